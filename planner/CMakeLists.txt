@@ -1,0 +1,21 @@
+# The GRID planner (LibTorch).  Every planner/*.cc is part of sgdb_planner.
+# LibTorch stays inside this module: public headers of planner/ must not
+# include torch (they are included by query/ and the CLI); sources use the
+# precompiled header planner/torch_pch.h.
+file(GLOB SGDB_PLANNER_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cc)
+add_library(sgdb_planner ${SGDB_PLANNER_SOURCES})
+add_library(sgdb::planner ALIAS sgdb_planner)
+target_include_directories(sgdb_planner PUBLIC
+  $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}>
+  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}/sgdb>)
+target_link_libraries(sgdb_planner PUBLIC sgdb::engine PRIVATE ${TORCH_LIBRARIES} nlohmann_json::nlohmann_json)
+if(TARGET sgdb_storage)
+  target_link_libraries(sgdb_planner PUBLIC sgdb::storage)
+endif()
+target_precompile_headers(sgdb_planner PRIVATE torch_pch.h)
+# Default location of the converted GloVe cache and the shipped model.
+target_compile_definitions(sgdb_planner PRIVATE
+  SGDB_DEFAULT_DATA_DIR="${PROJECT_SOURCE_DIR}/data"
+  SGDB_DEFAULT_MODEL="${PROJECT_SOURCE_DIR}/planner/models/grid-default.pt")
+set_target_properties(sgdb_planner PROPERTIES EXPORT_NAME planner OUTPUT_NAME sgdb_planner)
+sgdb_target_defaults(sgdb_planner)

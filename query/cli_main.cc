@@ -1,52 +1,50 @@
-// The `sgdb` command line.
+// The `sgdb` command line: a thin driver over the commands registered in
+// query/cmd_*.cc (see query/cli.h).
+#include <algorithm>
 #include <cstdio>
-#include <iostream>
+#include <exception>
 
 #include <CLI/CLI.hpp>
 #include <fmt/format.h>
-#include <nlohmann/json.hpp>
 
-#include "engine/effects.h"
 #include "engine/error.h"
-#include "engine/replay.h"
+#include "query/cli.h"
 
-using namespace sgdb;
+namespace sgdb::query::cli {
+
+std::vector<std::pair<std::string, Setup>>& registry() {
+  static std::vector<std::pair<std::string, Setup>> r;
+  return r;
+}
+
+Registrar::Registrar(const char* name, Setup setup) { registry().emplace_back(name, std::move(setup)); }
+
+namespace {
+int g_exit = 0;
+}
+void setExitCode(int code) { g_exit = code; }
+int exitCode() { return g_exit; }
+
+}  // namespace sgdb::query::cli
 
 int main(int argc, char** argv) {
-  CLI::App app{"sgdb: scene-graph database with a planning query engine"};
+  using namespace sgdb;
+  CLI::App app{"sgdb: an embedded scene-graph database with a planning query engine"};
   app.require_subcommand(1);
-
-  std::string dataset, profile_name = "grid";
-  bool as_json = false;
-  auto* ce = app.add_subcommand("check-effects", "replay ground-truth subtasks and compare stages");
-  ce->add_option("DATASET_DIR", dataset, "GRID-layout directory")->required();
-  ce->add_option("--profile", profile_name, "effect profile")->capture_default_str();
-  ce->add_flag("--json", as_json, "print JSON");
-
-  CLI11_PARSE(app, argc, argv);
+  app.set_help_all_flag("--help-all", "show help for every command");
+  auto& reg = query::cli::registry();
+  std::sort(reg.begin(), reg.end(), [](auto& a, auto& b) { return a.first < b.first; });
+  for (auto& [name, setup] : reg) setup(app);
   try {
-    if (*ce) {
-      auto rep = engine::checkEffects(dataset, engine::profile(profile_name));
-      if (as_json) {
-        nlohmann::ordered_json j;
-        j["transitions"] = rep.transitions;
-        j["matched"] = rep.matched;
-        j["violations"] = rep.violations;
-        j["tasks"] = rep.tasks;
-        std::cout << j.dump() << "\n";
-      } else {
-        fmt::print("{} tasks, {} transitions, {} matched, {} violations\n", rep.tasks,
-                   rep.transitions, rep.matched, rep.violations);
-        for (auto& m : rep.mismatches)
-          fmt::print("  mismatch scene {} task {} stage {} after '{}': {}\n", m.scene, m.task,
-                     m.stage, m.subtask, m.detail);
-        for (auto& v : rep.violation_samples) fmt::print("  violation {}\n", v);
-      }
-      return rep.matched == rep.transitions ? 0 : 1;
-    }
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e);
   } catch (const engine::Error& e) {
     fmt::print(stderr, "sgdb: error ({}): {}\n", engine::codeName(e.code()), e.what());
     return 2;
+  } catch (const std::exception& e) {
+    fmt::print(stderr, "sgdb: error (internal): {}\n", e.what());
+    return 3;
   }
-  return 0;
+  return query::cli::exitCode();
 }

@@ -1,0 +1,42 @@
+// Registry of `sgdb` subcommands.  Each query/cmd_*.cc file registers its
+// commands with a static SGDB_COMMAND(...) so that commands live beside the
+// code they drive and cli_main.cc stays small.
+//
+//   static void setupFoo(CLI::App& app) {
+//     auto* sub = app.add_subcommand("foo", "does foo");
+//     auto opts = std::make_shared<FooOptions>();
+//     sub->add_option("--db", opts->db, "database file")->required();
+//     sub->callback([opts] { runFoo(*opts); });   // throw engine::Error on failure
+//   }
+//   SGDB_COMMAND(foo, setupFoo)
+//
+// A callback reports failure by throwing sgdb::engine::Error (printed as
+// "sgdb: error (<code>): <message>", exit status 2) or by calling
+// sgdb::query::cli::setExitCode(n) for a result that is not an error
+// (e.g. check-effects found mismatches: exit 1).
+#pragma once
+
+#include <functional>
+#include <string>
+#include <vector>
+
+namespace CLI {
+class App;
+}
+
+namespace sgdb::query::cli {
+
+using Setup = std::function<void(CLI::App&)>;
+
+struct Registrar {
+  Registrar(const char* name, Setup setup);
+};
+
+std::vector<std::pair<std::string, Setup>>& registry();
+void setExitCode(int code);
+int exitCode();
+
+}  // namespace sgdb::query::cli
+
+#define SGDB_COMMAND(name, fn) \
+  static ::sgdb::query::cli::Registrar sgdb_registrar_##name(#name, fn);
