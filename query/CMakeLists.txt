@@ -1,5 +1,12 @@
 # The sgdb CLI: cli_main.cc plus every cmd_*.cc (each registers its commands).
 file(GLOB SGDB_CLI_COMMANDS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cmd_*.cc)
+# Commands that need the LibTorch planner.
+set(SGDB_PLANNER_COMMANDS glove train eval plan bench baseline serve)
+if(NOT SGDB_WITH_PLANNER)
+  foreach(c ${SGDB_PLANNER_COMMANDS})
+    list(REMOVE_ITEM SGDB_CLI_COMMANDS ${CMAKE_CURRENT_SOURCE_DIR}/cmd_${c}.cc)
+  endforeach()
+endif()
 add_executable(sgdb cli_main.cc ${SGDB_CLI_COMMANDS})
 target_link_libraries(sgdb PRIVATE sgdb::engine CLI11::CLI11 nlohmann_json::nlohmann_json)
 if(TARGET sgdb_storage)
