@@ -1,6 +1,6 @@
 # Project-wide warning and sanitizer flags, applied per target with sgdb_target_defaults().
 function(sgdb_target_defaults target)
-  target_compile_options(${target} PRIVATE -Wall -Wextra -Wpedantic)
+  target_compile_options(${target} PRIVATE -Wall -Wextra -Wpedantic -Wno-missing-field-initializers)
   if(SGDB_WERROR)
     target_compile_options(${target} PRIVATE -Werror)
   endif()

@@ -1,0 +1,4 @@
+sgdb_add_test(test_storage
+  store_test.cc
+  grid_io_test.cc
+  LIBS sgdb::storage)

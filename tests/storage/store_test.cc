@@ -1,0 +1,232 @@
+#include <doctest/doctest.h>
+
+#include <random>
+
+#include "engine/error.h"
+#include "engine/grid_json.h"
+#include "storage/schema.h"
+#include "storage/sqlite.h"
+#include "storage/store.h"
+#include "tests/fixtures.h"
+#include "tests/test_util.h"
+
+using namespace sgdb;
+using engine::Code;
+using engine::Subtask;
+namespace grid = engine::grid;
+
+namespace {
+
+std::string worldText(const engine::World& w) {
+  return grid::dumpSceneGraph(w.scene) + grid::dumpRobotGraph(w.robot);
+}
+
+// Every row of every table, as text: "nothing changed" means this is equal.
+std::string dumpAll(storage::Store& s) {
+  std::string out;
+  storage::Statement tables(s.connection(),
+                            "SELECT name FROM sqlite_schema WHERE type='table' ORDER BY name");
+  std::vector<std::string> names;
+  while (tables.step()) names.push_back(tables.text(0));
+  for (const auto& t : names) {
+    storage::Statement st(s.connection(), "SELECT * FROM " + t);
+    out += "#" + t + "\n";
+    while (st.step()) {
+      int n = sqlite3_column_count(st.handle());
+      for (int i = 0; i < n; ++i) out += st.text(i) + "|";
+      out += "\n";
+    }
+  }
+  return out;
+}
+
+struct Fixture {
+  testing::TempDir dir;
+  std::unique_ptr<storage::Store> db = storage::Store::open((dir / "t.db").string());
+  storage::SceneId scene = db->createScene("tiny", testing::tinyBlueprint());
+  storage::EpisodeId ep = db->createEpisode({.scene = scene, .instruction = "test"},
+                                            testing::tinyWorld());
+};
+
+}  // namespace
+
+TEST_CASE("a new database has the latest schema and sgdb's application id") {
+  testing::TempDir d;
+  auto db = storage::Store::open((d / "a.db").string());
+  CHECK(db->schemaVersion() == storage::latestSchemaVersion());
+  storage::Statement st(db->connection(), "PRAGMA application_id");
+  REQUIRE(st.step());
+  CHECK(st.integer(0) == storage::kApplicationId);
+  storage::Statement jm(db->connection(), "PRAGMA journal_mode");
+  REQUIRE(jm.step());
+  CHECK(jm.text(0) == "wal");
+  storage::Statement fk(db->connection(), "PRAGMA foreign_keys");
+  REQUIRE(fk.step());
+  CHECK(fk.integer(0) == 1);
+}
+
+TEST_CASE("opening a newer, foreign or non-database file is a clear schema error") {
+  testing::TempDir d;
+  {
+    auto db = storage::Store::open((d / "new.db").string());
+    db->connection().exec("PRAGMA user_version = 999");
+  }
+  try {
+    storage::Store::open((d / "new.db").string());
+    FAIL("expected an error");
+  } catch (const engine::Error& e) {
+    CHECK(e.code() == Code::kSchema);
+    CHECK(std::string(e.what()).find("newer than this sgdb supports") != std::string::npos);
+  }
+  {
+    storage::Connection c((d / "other.db").string(), {});
+    c.exec("CREATE TABLE t(x)");
+  }
+  CHECK_THROWS_WITH_AS(storage::Store::open((d / "other.db").string()),
+                       doctest::Contains("not an sgdb database"), engine::Error);
+  grid::writeFile(d / "junk.db", std::string(4096, 'x'));
+  CHECK_THROWS_WITH_AS(storage::Store::open((d / "junk.db").string()),
+                       doctest::Contains("not an sgdb database"), engine::Error);
+  storage::Options ro;
+  ro.read_only = true;
+  CHECK_THROWS_AS(storage::Store::open((d / "missing.db").string(), ro), engine::Error);
+}
+
+TEST_CASE("snapshots replay every stage exactly") {
+  Fixture f;
+  std::vector<std::string> oracle{worldText(testing::tinyWorld())};
+  engine::World w = testing::tinyWorld();
+  const auto tasks = testing::tinyTasks();
+  for (const auto& t : tasks[0].subtasks) {
+    auto r = f.db->applySubtask(f.ep, t);
+    if (t.action == engine::Action::kFinish) {
+      CHECK(r.finished);
+      break;
+    }
+    engine::apply(w, t, engine::profile("grid"));
+    oracle.push_back(worldText(w));
+    CHECK(r.stage == static_cast<int>(oracle.size()) - 1);
+  }
+  for (std::size_t s = 0; s < oracle.size(); ++s) {
+    CAPTURE(s);
+    CHECK(worldText(f.db->snapshot(f.ep, static_cast<int>(s))) == oracle[s]);
+  }
+  auto info = f.db->episode(f.ep);
+  CHECK(info.finished);
+  CHECK(info.latest == 4);
+  auto stages = f.db->stages(f.ep);
+  REQUIRE(stages.size() == 5);
+  CHECK(stages[0].cause == storage::StageCause::kInitial);
+  CHECK(stages[1].subtask->str() == "pick apple 5");
+  CHECK(stages[4].subtask->str() == "finish floor 0");
+  CHECK_THROWS_WITH_AS(f.db->applySubtask(f.ep, Subtask::parse("move mug 6")),
+                       doctest::Contains("finished"), engine::Error);
+}
+
+TEST_CASE("uids follow an object through pick and place") {
+  Fixture f;
+  const auto uid = f.db->snapshot(f.ep, 0).scene.getNode(5).uid;
+  CHECK(uid != 0);
+  for (const char* s : {"move apple 5", "pick apple 5", "move table 8", "place_to table 8"})
+    f.db->applySubtask(f.ep, Subtask::parse(s));
+  auto w = f.db->current(f.ep);
+  CHECK(w.scene.getNode(11).uid == uid);
+  CHECK(w.scene.getNode(5).uid == 0);
+  storage::Statement st(f.db->connection(),
+                        "SELECT count(DISTINCT node_id) FROM node_version WHERE uid = ?1");
+  st.bind(1, uid);
+  REQUIRE(st.step());
+  CHECK(st.integer(0) == 1);  // node 11; node 5 keeps blueprint row + a blank version
+}
+
+TEST_CASE("a failed subtask leaves the database unchanged") {
+  Fixture f;
+  f.db->applySubtask(f.ep, Subtask::parse("move apple 5"));
+  const std::string before = dumpAll(*f.db);
+  for (const char* bad : {"place_to table 2", "pick table 2", "move ghost 99", "RevClose cabinet 3"}) {
+    CAPTURE(bad);
+    try {
+      f.db->applySubtask(f.ep, Subtask::parse(bad));
+      FAIL("expected a precondition error");
+    } catch (const engine::Error& e) {
+      CHECK(e.code() == Code::kPrecondition);
+    }
+    CHECK(dumpAll(*f.db) == before);
+  }
+  CHECK_THROWS_AS(f.db->applySubtask(999, Subtask::parse("move apple 5")), engine::Error);
+  CHECK(dumpAll(*f.db) == before);
+}
+
+TEST_CASE("unknown episodes and stages are kNotFound with the valid range") {
+  Fixture f;
+  try {
+    f.db->snapshot(f.ep, 3);
+    FAIL("expected an error");
+  } catch (const engine::Error& e) {
+    CHECK(e.code() == Code::kNotFound);
+    CHECK(std::string(e.what()).find("stages 0..0") != std::string::npos);
+  }
+  CHECK_THROWS_WITH_AS(f.db->snapshot(42, 0), doctest::Contains("no episode 42"), engine::Error);
+  CHECK_THROWS_AS(f.db->createEpisode({.scene = 77}, testing::tinyWorld()), engine::Error);
+  CHECK_THROWS_WITH_AS(f.db->createScene("tiny", testing::tinyBlueprint()),
+                       doctest::Contains("already exists"), engine::Error);
+}
+
+TEST_CASE("observations are recorded as stages and planning continues from them") {
+  Fixture f;
+  auto w = f.db->current(f.ep);
+  // A person closes... opens the cabinet.
+  engine::Node cab = w.scene.getNode(3);
+  cab.state = "revolute_open";
+  w.scene.replaceNode(cab);
+  auto s = f.db->observe(f.ep, w);
+  CHECK(s == 1);
+  CHECK(f.db->stages(f.ep)[1].cause == storage::StageCause::kObservation);
+  f.db->applySubtask(f.ep, Subtask::parse("move cabinet 3"));
+  // Already open: RevOpen now violates its precondition, RevClose works.
+  CHECK_THROWS_AS(f.db->applySubtask(f.ep, Subtask::parse("RevOpen cabinet 3")), engine::Error);
+  f.db->applySubtask(f.ep, Subtask::parse("RevClose cabinet 3"));
+  CHECK(f.db->current(f.ep).scene.getNode(3).state == "revolute_close");
+  CHECK(f.db->snapshot(f.ep, 1).scene.getNode(3).state == "revolute_open");
+  CHECK(f.db->snapshot(f.ep, 0).scene.getNode(3).state == "revolute_close");
+}
+
+TEST_CASE("a long random episode replays exactly at every probed stage") {
+  Fixture f;
+  std::mt19937 rng(7);
+  engine::World w = testing::tinyWorld();
+  std::vector<std::string> oracle{worldText(w)};
+  // Random valid subtasks, written in one batch.
+  auto txn = f.db->beginWrite();
+  const auto& p = engine::profile("grid");
+  for (int i = 0; i < 600; ++i) {
+    std::vector<Subtask> options;
+    for (const auto& n : w.scene.nodes())
+      for (int a = 0; a < engine::kActionCount - 1; ++a) {
+        auto s = engine::makeSubtask(w, static_cast<engine::Action>(a), n.id);
+        if (p.violations(w, s).empty()) options.push_back(s);
+      }
+    REQUIRE_FALSE(options.empty());
+    auto s = options[rng() % options.size()];
+    f.db->applySubtask(f.ep, s);
+    engine::apply(w, s, p);
+    oracle.push_back(worldText(w));
+  }
+  txn.commit();
+  for (int s : {0, 1, 2, 50, 299, 300, 599, 600}) {
+    CAPTURE(s);
+    CHECK(worldText(f.db->snapshot(f.ep, s)) == oracle[s]);
+  }
+}
+
+TEST_CASE("an uncommitted batch rolls back everything") {
+  Fixture f;
+  const std::string before = dumpAll(*f.db);
+  {
+    auto txn = f.db->beginWrite();
+    f.db->applySubtask(f.ep, Subtask::parse("move apple 5"));
+    f.db->createScene("other", testing::tinyBlueprint());
+  }
+  CHECK(dumpAll(*f.db) == before);
+  CHECK(f.db->latestStage(f.ep) == 0);
+}
