@@ -210,6 +210,39 @@ ChangeSet apply(World& w, const Subtask& s, const EffectProfile& p, ApplyOptions
   return cs;
 }
 
+World startWorld(const SceneGraph& blueprint, std::optional<NodeId> near,
+                 std::optional<NodeId> holding) {
+  World w;
+  w.scene = blueprint;
+  if (near) {
+    const Node* n = w.scene.findNode(*near);
+    if (!n || n->blank() || n->type == node_type::kFloor || n->type == node_type::kRoom)
+      throw Error(Code::kInvalidArgument,
+                  fmt::format("the robot cannot start near node {}: not an object of the scene",
+                              *near));
+    auto room = w.scene.roomOf(*near);
+    if (!room)
+      throw Error(Code::kInvalidArgument, fmt::format("node {} is in no room", *near));
+    w.robot.slot(Slot::kNear) = slotCopy(*n, Slot::kNear);
+    w.robot.slot(Slot::kRoom) = slotCopy(w.scene.getNode(*room), Slot::kRoom);
+  }
+  if (holding) {
+    const Node* h = w.scene.findNode(*holding);
+    if (!h || !h->hasOperation("pick"))
+      throw Error(Code::kInvalidArgument,
+                  fmt::format("the robot cannot start holding node {}: not a pickable object",
+                              *holding));
+    if (near && *near == *holding)
+      throw Error(Code::kInvalidArgument, "the robot cannot start near what it holds");
+    w.robot.slot(Slot::kHeld) = slotCopy(*h, Slot::kHeld);
+    Node blank;
+    blank.id = h->id;
+    blank.attr_mask = kAttrColor | kAttrLabel;
+    w.scene.replaceNode(blank);
+  }
+  return w;
+}
+
 Subtask makeSubtask(const World& w, Action action, NodeId id) {
   Subtask s;
   s.action = action;

@@ -11,6 +11,7 @@
 // Error(kPrecondition) listing every violation, and `world` is unchanged.
 #pragma once
 
+#include <optional>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -45,6 +46,12 @@ ChangeSet apply(World& w, const Subtask& s, const EffectProfile& p, ApplyOptions
 // The subtask for `action` on node `id` in `w`, with the label written the way
 // GRID writes it (node label, or type for the floor).
 Subtask makeSubtask(const World& w, Action action, NodeId id);
+
+// A stage 0 for a blueprint: the robot near `near` (and in its room) and, when
+// given, holding `holding` (its scene node blanked the way GRID's stage 0
+// writes it).  Throws Error(kInvalidArgument) for an unknown or unsuitable node.
+World startWorld(const SceneGraph& blueprint, std::optional<NodeId> near,
+                 std::optional<NodeId> holding = std::nullopt);
 
 // The robot-slot copy of a scene node (what `move` puts in the near slot).
 Node slotCopy(const Node& n, Slot slot);

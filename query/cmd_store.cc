@@ -4,6 +4,8 @@
 //   sgdb show    --db FILE --episode E [--stage S] [--json]
 //   sgdb info    --db FILE            (scenes, episodes, sizes)
 //   sgdb apply   --db FILE --episode E "ACTION LABEL ID"
+//   sgdb add-scene   --db FILE [--name N] BLUEPRINT.json
+//   sgdb new-episode --db FILE --scene N [--near ID] [--holding ID] [--instruction T]
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
@@ -15,6 +17,7 @@
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
 
+#include "engine/effects.h"
 #include "engine/error.h"
 #include "engine/grid_json.h"
 #include "query/cli.h"
@@ -209,7 +212,58 @@ void setupApply(CLI::App& app) {
   });
 }
 
+void setupScene(CLI::App& app) {
+  struct O {
+    std::string db, file, name;
+  };
+  auto o = std::make_shared<O>();
+  auto* sub = app.add_subcommand("add-scene", "store a scene blueprint (a GRID scene_graph.json)");
+  sub->add_option("--db", o->db, "database file (created if missing)")->required();
+  sub->add_option("--name", o->name, "scene name (default: the file name)");
+  sub->add_option("BLUEPRINT", o->file, "scene graph JSON file")->required();
+  sub->callback([o] {
+    auto store = storage::Store::open(o->db);
+    auto g = engine::grid::readSceneGraph(o->file);
+    std::string name = o->name.empty() ? fs::path(o->file).stem().string() : o->name;
+    auto id = store->createScene(name, g);
+    fmt::print("scene {} '{}': {} nodes, {} edges\n", id, name, g.nodes().size(), g.edges().size());
+  });
+}
+
+void setupEpisode(CLI::App& app) {
+  struct O {
+    std::string db, scene, instruction, profile = "grid";
+    std::optional<std::int64_t> near, holding;
+  };
+  auto o = std::make_shared<O>();
+  auto* sub = app.add_subcommand("new-episode", "start an episode on a stored scene (stage 0)");
+  sub->add_option("--db", o->db, "database file")->required();
+  sub->add_option("--scene", o->scene, "scene name or id")->required();
+  sub->add_option("--near", o->near, "node the robot starts near (default: none)");
+  sub->add_option("--holding", o->holding, "node the robot starts holding");
+  sub->add_option("--instruction", o->instruction, "the task's instruction");
+  sub->add_option("--profile", o->profile, "effect profile: grid or strict")->capture_default_str();
+  sub->callback([o] {
+    auto store = openExisting(o->db, false);
+    auto sc = store->findScene(o->scene);
+    if (!sc && !o->scene.empty() &&
+        o->scene.find_first_not_of("0123456789") == std::string::npos &&
+        store->hasScene(std::stoll(o->scene)))
+      sc = std::stoll(o->scene);
+    if (!sc) throw Error(Code::kNotFound, fmt::format("no scene '{}' in {}", o->scene, o->db));
+    auto w = engine::startWorld(store->blueprint(*sc), o->near, o->holding);
+    storage::NewEpisode ne;
+    ne.scene = *sc;
+    ne.instruction = o->instruction;
+    ne.profile = o->profile;
+    auto ep = store->createEpisode(ne, w);
+    fmt::print("{}\n", ep);
+  });
+}
+
 void setupAll(CLI::App& app) {
+  setupScene(app);
+  setupEpisode(app);
   setupImport(app);
   setupExport(app);
   setupShow(app);
