@@ -702,16 +702,16 @@ World Store::snapshot(EpisodeId id, StageIndex stage) const {
   for (auto& e : extra_e) w.scene.addEdge(std::move(e));
 
   Statement& rv = impl_->stmt(
-      "SELECT slot, type, color, label, state, operations, position, attr_mask, uid"
-      " FROM robot_version v WHERE episode_id = ?1 AND stage_from ="
-      " (SELECT max(stage_from) FROM robot_version x WHERE x.episode_id = ?1 AND x.slot = v.slot"
-      "  AND x.stage_from <= ?2) ORDER BY slot");
-  rv.bind(1, id).bind(2, static_cast<std::int64_t>(stage));
-  while (rv.step()) {
-    int slot = static_cast<int>(rv.integer(0));
-    w.robot.slots[slot] = readNodeCols(rv, 1, slot);
+      "SELECT type, color, label, state, operations, position, attr_mask, uid FROM robot_version"
+      " WHERE episode_id = ?1 AND slot = ?2 AND stage_from <= ?3 ORDER BY stage_from DESC LIMIT 1");
+  for (int slot = 0; slot < engine::kSlotCount; ++slot) {
+    rv.bind(1, id).bind(2, slot).bind(3, static_cast<std::int64_t>(stage));
+    if (!rv.step())
+      throw Error(Code::kStorage, fmt::format("episode {} stage {}: robot slot {} is missing", id,
+                                              stage, slot));
+    w.robot.slots[slot] = readNodeCols(rv, 0, slot);
+    rv.reset();
   }
-  rv.reset();
   return w;
 }
 
