@@ -75,6 +75,22 @@ bool sameEdge(const engine::Edge& a, const engine::Edge& b) {
   return a.type == b.type && a.source == b.source && a.target == b.target && a.label == b.label;
 }
 
+// Gives nodes and slots of `w` that have no uid (0) the uid `guess` has for them.
+void fillMissingUids(World& w, const World& guess) {
+  for (const auto& n : w.scene.nodes()) {
+    if (n.uid != 0 || n.blank()) continue;
+    const Node* g = guess.scene.findNode(n.id);
+    if (g && g->uid != 0) {
+      Node m = n;
+      m.uid = g->uid;
+      w.scene.replaceNode(m);
+    }
+  }
+  for (int i = 0; i < engine::kSlotCount; ++i)
+    if (w.robot.slots[i].uid == 0 && !w.robot.slots[i].blank())
+      w.robot.slots[i].uid = guess.robot.slots[i].uid;
+}
+
 StageCause parseCause(std::string_view s) {
   if (s == "initial") return StageCause::kInitial;
   if (s == "observation") return StageCause::kObservation;
@@ -544,9 +560,14 @@ EpisodeId Store::createEpisode(const NewEpisode& e, const World& stage0) {
       "INSERT INTO stage(episode_id, stage, cause, sg_version) VALUES(?1, 0, 'initial', ?2)");
   st.bind(1, id).bind(2, stage0.scene.version);
   st.run();
+  // Callers that build stage 0 from a file have no uids: take the blueprint's.
+  World s0 = stage0;
+  World guess = stage0;
+  engine::assignStageUids(guess, bp);
+  fillMissingUids(s0, guess);
   World base;
   base.scene = bp;
-  impl_->writeDelta(id, 0, base, stage0, /*with_robot_all=*/true);
+  impl_->writeDelta(id, 0, base, s0, /*with_robot_all=*/true);
   w.commit();
   impl_->episode_scene[id] = e.scene;
   return id;
@@ -776,7 +797,12 @@ StageIndex Store::observe(EpisodeId id, const World& observed) {
   WriteScope w(*impl_->conn);
   EpisodeInfo info = episode(id);
   World cur = snapshot(id, info.latest);
-  StageIndex q = appendStage(id, cur, observed, StageCause::kObservation, std::nullopt);
+  // An observation from a sensor carries no uids: same node, same object.
+  World obs = observed;
+  World guess = observed;
+  engine::inheritUids(guess, cur, blueprint(info.scene));
+  fillMissingUids(obs, guess);
+  StageIndex q = appendStage(id, cur, obs, StageCause::kObservation, std::nullopt);
   if (info.finished) {
     Statement& f = impl_->stmt("UPDATE episode SET finished = 0 WHERE episode_id = ?1");
     f.bind(1, id);

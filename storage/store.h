@@ -129,6 +129,8 @@ class Store {
   TaskInfo task(TaskId id) const;  // throws kNotFound
 
   // ---- episodes and stages ----
+  // Nodes and robot slots of stage0 with uid 0 get the uid of the blueprint
+  // object they are (engine::assignStageUids); given uids are kept.
   EpisodeId createEpisode(const NewEpisode& e, const engine::World& stage0);
   bool hasEpisode(EpisodeId id) const;
   EpisodeInfo episode(EpisodeId id) const;  // throws kNotFound
@@ -153,6 +155,7 @@ class Store {
 
   // Writes an externally observed world (a person moved an object, a door
   // closed) as a new stage with cause kObservation; returns its index.
+  // Nodes without a uid inherit it from the same node of the latest stage.
   StageIndex observe(EpisodeId id, const engine::World& observed);
 
   // Low level (import): writes `next` as stage latest+1, storing only its

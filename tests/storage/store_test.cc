@@ -230,3 +230,25 @@ TEST_CASE("an uncommitted batch rolls back everything") {
   CHECK(dumpAll(*f.db) == before);
   CHECK(f.db->latestStage(f.ep) == 0);
 }
+
+TEST_CASE("a stage 0 built from a file without uids stores only what differs") {
+  testing::TempDir d;
+  auto db = storage::Store::open((d / "u.db").string());
+  engine::SceneGraph bp = testing::tinyBlueprint();
+  auto sc = db->createScene("tiny", bp);
+  // The blueprint as a file would give it: no uids.
+  engine::SceneGraph plain = grid::parseSceneGraph(grid::dumpSceneGraph(bp), "mem");
+  auto ep = db->createEpisode({.scene = sc}, engine::startWorld(plain, 3, 6));
+  storage::Statement st(db->connection(),
+                        "SELECT count(*) FROM node_version WHERE episode_id = ?1");
+  st.bind(1, ep);
+  REQUIRE(st.step());
+  CHECK(st.integer(0) == 1);  // only the held mug, blanked
+  auto w = db->snapshot(ep, 0);
+  CHECK(w.scene.getNode(5).uid == bp.getNode(5).uid);
+  CHECK(w.robot.slot(engine::Slot::kHeld).uid == bp.getNode(6).uid);
+  CHECK(w.robot.slot(engine::Slot::kNear).uid == bp.getNode(3).uid);
+  // Two white tables: a copy of one cannot be told apart, so it stays unknown.
+  auto ep2 = db->createEpisode({.scene = sc}, engine::startWorld(plain, 2));
+  CHECK(db->snapshot(ep2, 0).robot.slot(engine::Slot::kNear).uid == 0);
+}
