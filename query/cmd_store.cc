@@ -4,6 +4,7 @@
 //   sgdb show    --db FILE --episode E [--stage S] [--json]
 //   sgdb info    --db FILE            (scenes, episodes, sizes)
 //   sgdb apply   --db FILE --episode E "ACTION LABEL ID"
+//   sgdb observe --db FILE --episode E [--scene-graph SG.json] [--robot RG.json]
 //   sgdb add-scene   --db FILE [--name N] BLUEPRINT.json
 //   sgdb new-episode --db FILE --scene N [--near ID] [--holding ID] [--instruction T]
 #include <chrono>
@@ -261,8 +262,33 @@ void setupEpisode(CLI::App& app) {
   });
 }
 
+void setupObserve(CLI::App& app) {
+  struct O {
+    std::string db, scene_graph, robot;
+    std::int64_t episode = 0;
+  };
+  auto o = std::make_shared<O>();
+  auto* sub = app.add_subcommand(
+      "observe", "write an observed change (scene and/or robot graph) as a new stage");
+  sub->add_option("--db", o->db, "database file")->required();
+  sub->add_option("--episode", o->episode, "episode id")->required();
+  sub->add_option("--scene-graph", o->scene_graph, "observed scene graph JSON");
+  sub->add_option("--robot", o->robot, "observed robot graph JSON");
+  sub->callback([o] {
+    if (o->scene_graph.empty() && o->robot.empty())
+      throw Error(Code::kInvalidArgument, "give --scene-graph and/or --robot");
+    auto store = openExisting(o->db, false);
+    engine::World w = store->current(o->episode);
+    if (!o->scene_graph.empty()) w.scene = engine::grid::readSceneGraph(o->scene_graph);
+    if (!o->robot.empty()) w.robot = engine::grid::readRobotGraph(o->robot);
+    auto s = store->observe(o->episode, w);
+    fmt::print("stage {} written (observation)\n", s);
+  });
+}
+
 void setupAll(CLI::App& app) {
   setupScene(app);
+  setupObserve(app);
   setupEpisode(app);
   setupImport(app);
   setupExport(app);
