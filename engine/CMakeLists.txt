@@ -3,6 +3,10 @@ add_library(sgdb_engine
   grid_json.cc
   effects.cc
   replay.cc
+  vocabulary.cc
+  realiser.cc
+  generator.cc
+  dataset_stats.cc
 )
 add_library(sgdb::engine ALIAS sgdb_engine)
 target_include_directories(sgdb_engine PUBLIC

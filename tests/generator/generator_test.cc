@@ -1,0 +1,452 @@
+// Tests of the dataset generator (engine/generator.h).
+#include <doctest/doctest.h>
+
+#include <algorithm>
+#include <fstream>
+#include <map>
+#include <set>
+#include <sstream>
+
+#include "engine/dataset_stats.h"
+#include "engine/effects.h"
+#include "engine/error.h"
+#include "engine/generator.h"
+#include "engine/grid_json.h"
+#include "engine/replay.h"
+#include "tests/test_util.h"
+
+using namespace sgdb;
+namespace fs = std::filesystem;
+namespace grid = engine::grid;
+
+namespace {
+
+engine::GeneratorOptions smallOptions(const fs::path& out, std::uint64_t seed = 11) {
+  engine::GeneratorOptions o;
+  o.out = out;
+  o.scene.objects = 30;
+  o.scenes = 2;
+  o.tasks_per_scene = 40;
+  o.seed = seed;
+  return o;
+}
+
+std::map<std::string, std::string> readTree(const fs::path& dir) {
+  std::map<std::string, std::string> out;
+  for (const auto& e : fs::recursive_directory_iterator(dir))
+    if (e.is_regular_file()) out[fs::relative(e.path(), dir).string()] = grid::readFile(e.path());
+  return out;
+}
+
+std::string errorText(const std::function<void()>& f, engine::Code* code = nullptr) {
+  try {
+    f();
+  } catch (const engine::Error& e) {
+    if (code) *code = e.code();
+    return e.what();
+  }
+  return "";
+}
+
+std::set<std::string> labelsOf(const fs::path& dir) {
+  std::set<std::string> out;
+  for (int n : grid::listScenes(dir)) {
+    const auto g = grid::readSceneGraph(grid::blueprintPath(dir, n));
+    for (const auto& nd : g.nodes())
+      if (nd.type == "large_object" || nd.type == "small_object") out.insert(nd.label);
+  }
+  return out;
+}
+
+}  // namespace
+
+TEST_CASE("same seed gives byte-identical datasets; another seed another one") {
+  testing::TempDir a, b, c;
+  engine::generateDataset(smallOptions(a.path(), 5));
+  engine::generateDataset(smallOptions(b.path(), 5));
+  engine::generateDataset(smallOptions(c.path(), 6));
+  auto ta = readTree(a.path());
+  auto tb = readTree(b.path());
+  REQUIRE(ta.size() == tb.size());
+  CHECK(ta.size() > 100);
+  std::size_t differ = 0;
+  for (const auto& [name, text] : ta) {
+    auto it = tb.find(name);
+    REQUIRE(it != tb.end());
+    if (it->second != text) ++differ;
+  }
+  CHECK(differ == 0);
+  CHECK(grid::readFile(grid::blueprintPath(a.path(), 0)) !=
+        grid::readFile(grid::blueprintPath(c.path(), 0)));
+  CHECK(grid::readFile(grid::tasksPath(a.path(), 0)) !=
+        grid::readFile(grid::tasksPath(c.path(), 0)));
+}
+
+TEST_CASE("the GRID layout: blueprint, instr file and one (rg, sg) pair per subtask") {
+  testing::TempDir d;
+  auto rep = engine::generateDataset(smallOptions(d.path()));
+  CHECK(rep.scenes == 2);
+  CHECK(rep.tasks == 80);
+  CHECK(grid::listScenes(d.path()) == std::vector<int>{0, 1});
+  std::int64_t subtasks = 0;
+  for (int n : {0, 1}) {
+    auto bp = grid::readSceneGraph(grid::blueprintPath(d.path(), n));
+    int objects = 0;
+    for (const auto& nd : bp.nodes()) {
+      objects += nd.type == "large_object" || nd.type == "small_object";
+      // Openable containers start closed, as in GRID.
+      if (nd.hasOperation("revolute_open")) {
+        if (nd.type == "large_object") CHECK(nd.state == "revolute_close");
+      }
+      if (nd.hasOperation("longitudinal_open")) CHECK(nd.state == "longitudinal_close");
+    }
+    CHECK(objects == 30);
+    auto tasks = grid::readTasks(grid::tasksPath(d.path(), n));
+    REQUIRE(tasks.size() == 40);
+    for (const auto& t : tasks) {
+      subtasks += static_cast<std::int64_t>(t.subtasks.size());
+      CHECK(t.subtasks.back().str() == "finish floor 0");
+      CHECK_FALSE(t.instruction.empty());
+      for (std::size_t s = 0; s < t.subtasks.size(); ++s) {
+        CHECK(fs::exists(grid::stagePath(d.path(), n, t.id, static_cast<int>(s), false)));
+        CHECK(fs::exists(grid::stagePath(d.path(), n, t.id, static_cast<int>(s), true)));
+      }
+      CHECK_FALSE(fs::exists(
+          grid::stagePath(d.path(), n, t.id, static_cast<int>(t.subtasks.size()), false)));
+    }
+  }
+  CHECK(subtasks == rep.subtasks);
+}
+
+TEST_CASE("every generated task replays through check-effects: all matched, 0 violations") {
+  testing::TempDir d;
+  auto o = smallOptions(d.path());
+  o.scene.objects = 45;
+  auto rep = engine::generateDataset(o);
+  auto chk = engine::checkEffects(d.path(), engine::profile("grid"));
+  CHECK(chk.tasks == rep.tasks);
+  CHECK(chk.transitions == rep.subtasks - rep.tasks);
+  CHECK(chk.matched == chk.transitions);
+  CHECK(chk.violations == 0);
+  for (const auto& m : chk.mismatches) MESSAGE(m.task << " " << m.stage << " " << m.detail);
+  for (const auto& v : chk.violation_samples) MESSAGE(v);
+}
+
+TEST_CASE("long-horizon tasks: >= 12 subtasks, >= 3 rooms, valid under check-effects") {
+  testing::TempDir d;
+  auto o = smallOptions(d.path());
+  o.scene.objects = 50;
+  o.tasks.long_horizon = true;
+  o.tasks_per_scene = 15;
+  engine::generateDataset(o);
+  auto chk = engine::checkEffects(d.path(), engine::profile("grid"));
+  CHECK(chk.matched == chk.transitions);
+  CHECK(chk.violations == 0);
+  std::set<std::string> actions_seen;
+  for (int n : grid::listScenes(d.path())) {
+    for (const auto& t : grid::readTasks(grid::tasksPath(d.path(), n))) {
+      CHECK(t.subtasks.size() >= 13);  // 12 + finish
+      std::set<std::string> rooms;
+      for (std::size_t s = 0; s < t.subtasks.size(); ++s) {
+        auto rg =
+            grid::readRobotGraph(grid::stagePath(d.path(), n, t.id, static_cast<int>(s), true));
+        if (!rg.slot(engine::Slot::kRoom).label.empty())
+          rooms.insert(rg.slot(engine::Slot::kRoom).label);
+      }
+      CHECK(rooms.size() >= 3);
+      std::string expect;
+      for (const auto& s : t.subtasks) {
+        expect += (expect.empty() ? "" : "_") + std::string(engine::actionName(s.action));
+        actions_seen.insert(std::string(engine::actionName(s.action)));
+      }
+      CHECK(t.type == expect);
+    }
+  }
+  CHECK(actions_seen.count("pick") == 1);
+  CHECK(actions_seen.count("place_to") == 1);
+}
+
+TEST_CASE("--respect-closure tasks pass the strict profile") {
+  testing::TempDir d;
+  auto o = smallOptions(d.path());
+  o.tasks.respect_closure = true;
+  engine::generateDataset(o);
+  auto chk = engine::checkEffects(d.path(), engine::profile("strict"));
+  CHECK(chk.matched == chk.transitions);
+  CHECK(chk.violations == 0);
+}
+
+TEST_CASE("all 17 GRID task types, in GRID's proportions, with GRID's start states") {
+  engine::SceneOptions so;
+  so.objects = 70;
+  engine::Rng rng(3);
+  auto scene = engine::generateScene(so, rng);
+  engine::TaskGenerator gen(scene, {}, 99);
+  std::map<std::string, int> count;
+  const int n = 1590;  // 3 x GRID's 530
+  for (int i = 0; i < n; ++i) {
+    auto t = gen.next(i);
+    ++count[t.task.type];
+    // The type names the program: its actions joined by '_'.
+    std::string expect;
+    for (const auto& s : t.task.subtasks)
+      expect += (expect.empty() ? "" : "_") + std::string(engine::actionName(s.action));
+    CHECK(t.task.type == expect);
+    REQUIRE(t.stages.size() == t.task.subtasks.size());
+    // Start states as in the GRID data.
+    const auto& r0 = t.stages[0].robot;
+    const std::string& ty = t.task.type;
+    const bool first_move = ty.rfind("move_", 0) == 0;
+    const bool first_pick = ty.rfind("pick_", 0) == 0;
+    const bool holds = ty.find("place_to") != std::string::npos &&
+                       (ty.rfind("move_place", 0) == 0 || ty.rfind("place_to", 0) == 0 ||
+                        ty.find("Open_place_to") != std::string::npos);
+    CHECK(r0.holding() == holds);
+    if (first_move) {
+      CHECK(r0.slot(engine::Slot::kNear).blank());
+      CHECK(r0.slot(engine::Slot::kRoom).type == "room");
+      CHECK(r0.slot(engine::Slot::kRoom).label.empty());
+    }
+    if (first_pick) {
+      CHECK(r0.slot(engine::Slot::kNear).type == "small_object");
+      CHECK(r0.slot(engine::Slot::kNear).label == t.task.subtasks[0].label);
+      CHECK_FALSE(r0.slot(engine::Slot::kRoom).label.empty());
+    }
+    if (ty.rfind("place_to", 0) == 0) {
+      CHECK(r0.slot(engine::Slot::kNear).type == "large_object");
+      CHECK(r0.slot(engine::Slot::kNear).label == t.task.subtasks[0].label);
+    }
+    // pick_place_to_finish / move_pick_place_to_finish: the target is in the object's room.
+    if (ty == "pick_place_to_finish" || ty == "move_pick_place_to_finish") {
+      const auto& w = t.stages[0].scene;
+      engine::NodeId o = t.task.subtasks[ty[0] == 'p' ? 0 : 1].object;
+      engine::NodeId tg = t.task.subtasks[ty[0] == 'p' ? 1 : 2].object;
+      CHECK(w.roomOf(o) == w.roomOf(tg));
+      CHECK(w.containerOf(o) != std::optional<engine::NodeId>(tg));
+    }
+  }
+  REQUIRE(count.size() == 17);
+  for (const auto& k : engine::gridTaskTypes()) {
+    const double expect = 3.0 * k.grid_count;
+    const int got = count[std::string(k.name)];
+    CHECK_MESSAGE(got >= 1, k.name);
+    // Generous bounds: the draw is random (but fixed by the seed).
+    CHECK_MESSAGE(got >= expect * 0.6 - 3, k.name << ": " << got << " vs " << expect);
+    CHECK_MESSAGE(got <= expect * 1.4 + 4, k.name << ": " << got << " vs " << expect);
+  }
+}
+
+TEST_CASE("task types can be restricted") {
+  engine::SceneOptions so;
+  so.objects = 30;
+  engine::Rng rng(4);
+  auto scene = engine::generateScene(so, rng);
+  engine::TaskOptions to;
+  to.task_types = {"move_RevOpen_pick_RevClose_finish", "move_pick_finish"};
+  engine::TaskGenerator gen(scene, to, 1);
+  std::set<std::string> seen;
+  for (int i = 0; i < 60; ++i) seen.insert(gen.next(i).task.type);
+  CHECK(seen == std::set<std::string>(to.task_types.begin(), to.task_types.end()));
+}
+
+TEST_CASE("scenes from 30 to 500 objects: a tree floor -> rooms -> large -> small") {
+  for (int n : {30, 40, 50, 60, 70, 200, 500}) {
+    engine::SceneOptions so;
+    so.objects = n;
+    engine::Rng rng(static_cast<std::uint64_t>(n));
+    auto g = engine::generateScene(so, rng);
+    grid::validateSceneGraph(g, "generated");
+    int objects = 0, rooms = 0;
+    std::set<std::string> roomLabels;
+    for (const auto& nd : g.nodes()) {
+      if (nd.id == 0) {
+        CHECK(nd.type == "floor");
+        continue;
+      }
+      auto c = g.containerOf(nd.id);
+      REQUIRE(c);
+      const auto& parent = g.getNode(*c);
+      if (nd.type == "room") {
+        ++rooms;
+        roomLabels.insert(nd.label);
+        CHECK(parent.type == "floor");
+      } else if (nd.type == "large_object") {
+        ++objects;
+        CHECK(parent.type == "room");
+      } else {
+        ++objects;
+        CHECK(nd.type == "small_object");
+        CHECK(parent.type == "large_object");
+      }
+    }
+    CHECK(objects == n);
+    CHECK(rooms == engine::roomCount(so));
+    CHECK(roomLabels.size() == static_cast<std::size_t>(rooms));
+    CHECK(g.edges().size() == g.nodes().size() - 1);
+    // A few tasks work at every size.
+    engine::TaskGenerator gen(g, {}, 5);
+    for (int i = 0; i < 5; ++i) CHECK_FALSE(gen.next(i).task.instruction.empty());
+  }
+}
+
+TEST_CASE("unseen scenes share no scene or room layout with the training set") {
+  testing::TempDir train, unseen, unseen_vocab;
+  auto o = smallOptions(train.path(), 21);
+  o.tasks_per_scene = 3;
+  o.scenes = 4;
+  engine::generateDataset(o);
+  // The same seed would reproduce the training scenes: every one must be redrawn.
+  auto u = o;
+  u.out = unseen.path();
+  u.unseen_from = train.path();
+  auto rep = engine::generateDataset(u);
+  CHECK(rep.layout_rejections >= 4);
+  std::set<std::string> train_rooms, train_scenes;
+  for (int n : grid::listScenes(train.path())) {
+    auto g = grid::readSceneGraph(grid::blueprintPath(train.path(), n));
+    for (auto& r : engine::roomLayouts(g)) train_rooms.insert(r);
+    train_scenes.insert(engine::sceneLayout(g));
+  }
+  for (int n : grid::listScenes(unseen.path())) {
+    auto g = grid::readSceneGraph(grid::blueprintPath(unseen.path(), n));
+    CHECK(train_scenes.count(engine::sceneLayout(g)) == 0);
+    for (auto& r : engine::roomLayouts(g)) CHECK_MESSAGE(train_rooms.count(r) == 0, r);
+  }
+  // With an unseen vocabulary no object label of the training set occurs.
+  auto v = u;
+  v.out = unseen_vocab.path();
+  v.scene.unseen_vocabulary = true;
+  engine::generateDataset(v);
+  auto tl = labelsOf(train.path());
+  auto vl = labelsOf(unseen_vocab.path());
+  CHECK_FALSE(vl.empty());
+  for (const auto& l : vl) CHECK_MESSAGE(tl.count(l) == 0, l);
+  auto chk = engine::checkEffects(unseen_vocab.path(), engine::profile("grid"));
+  CHECK(chk.matched == chk.transitions);
+  CHECK(chk.violations == 0);
+}
+
+TEST_CASE("unseen scenes can be drawn against the real GRID scene") {
+  SGDB_REQUIRE_GRID_MINI(mini);
+  testing::TempDir d;
+  auto o = smallOptions(d.path());
+  o.scene.objects = 70;
+  o.scenes = 1;
+  o.tasks_per_scene = 5;
+  o.unseen_from = mini;
+  engine::generateDataset(o);
+  auto g = grid::readSceneGraph(grid::blueprintPath(mini, 2));
+  auto mine = grid::readSceneGraph(grid::blueprintPath(d.path(), 0));
+  auto rl = engine::roomLayouts(g);
+  for (const auto& r : engine::roomLayouts(mine))
+    CHECK(std::find(rl.begin(), rl.end(), r) == rl.end());
+}
+
+TEST_CASE("tasks can be drawn on the real GRID blueprint") {
+  SGDB_REQUIRE_GRID_MINI(mini);
+  auto bp = grid::readSceneGraph(grid::blueprintPath(mini, 2));
+  engine::TaskGenerator gen(bp, {}, 8);
+  std::set<std::string> types;
+  for (int i = 0; i < 300; ++i) {
+    auto t = gen.next(i);
+    types.insert(t.task.type);
+    // Replaying the subtasks from stage 0 reproduces every stage.
+    engine::World w = t.stages[0];
+    for (std::size_t s = 0; s + 1 < t.task.subtasks.size(); ++s) {
+      engine::apply(w, t.task.subtasks[s], engine::profile("grid"));
+      CHECK(w.scene.sameAs(t.stages[s + 1].scene));
+      CHECK(w.robot.sameAs(t.stages[s + 1].robot));
+    }
+  }
+  CHECK(types.size() >= 15);
+}
+
+TEST_CASE("bad arguments give clear errors") {
+  testing::TempDir d;
+  engine::Code code{};
+  auto o = smallOptions(d.path());
+
+  auto tooSmall = o;
+  tooSmall.scene.objects = 10;
+  tooSmall.scene.rooms = 5;
+  auto msg = errorText([&] { engine::generateDataset(tooSmall); }, &code);
+  CHECK(code == engine::Code::kInvalidArgument);
+  CHECK(msg.find("too small for 5 rooms") != std::string::npos);
+  CHECK(msg.find("at least 20") != std::string::npos);
+
+  auto tiny = o;
+  tiny.scene.objects = 5;
+  tiny.scene.rooms = 0;
+  CHECK(errorText([&] { engine::generateDataset(tiny); }).find("--objects 5") != std::string::npos);
+
+  auto badType = o;
+  badType.tasks.task_types = {"move_pick_finish", "fly_to_moon"};
+  msg = errorText([&] { engine::generateDataset(badType); }, &code);
+  CHECK(code == engine::Code::kInvalidArgument);
+  CHECK(msg.find("unknown task type 'fly_to_moon'") != std::string::npos);
+  CHECK(msg.find("move_pick_place_to_finish") != std::string::npos);
+
+  auto noOut = o;
+  noOut.out.clear();
+  msg = errorText([&] { engine::generateDataset(noOut); }, &code);
+  CHECK(code == engine::Code::kInvalidArgument);
+  CHECK(msg.find("--out is required") != std::string::npos);
+
+  auto lh = o;
+  lh.tasks.long_horizon = true;
+  lh.scene.rooms = 2;
+  msg = errorText([&] { engine::generateDataset(lh); }, &code);
+  CHECK(code == engine::Code::kInvalidArgument);
+  CHECK(msg.find("at least 3 rooms") != std::string::npos);
+
+  auto unseen = o;
+  unseen.unseen_from = d.path() / "missing";
+  msg = errorText([&] { engine::generateDataset(unseen); }, &code);
+  CHECK(code == engine::Code::kInvalidArgument);
+  CHECK(msg.find("no such directory") != std::string::npos);
+
+  auto zero = o;
+  zero.tasks_per_scene = 0;
+  CHECK(errorText([&] { engine::generateDataset(zero); }).find("--tasks-per-scene 0") !=
+        std::string::npos);
+
+  // An existing dataset is not overwritten without force.
+  auto ok = o;
+  ok.tasks_per_scene = 2;
+  engine::generateDataset(ok);
+  msg = errorText([&] { engine::generateDataset(ok); }, &code);
+  CHECK(code == engine::Code::kInvalidArgument);
+  CHECK(msg.find("--force") != std::string::npos);
+  ok.force = true;
+  ok.scenes = 1;
+  engine::generateDataset(ok);
+  CHECK(grid::listScenes(d.path()) == std::vector<int>{0});
+}
+
+TEST_CASE("dataset statistics count what the files hold") {
+  testing::TempDir d;
+  auto o = smallOptions(d.path());
+  auto rep = engine::generateDataset(o);
+  auto st = engine::datasetStats(d.path());
+  CHECK(st.scenes == 2);
+  CHECK(st.tasks == rep.tasks);
+  CHECK(st.subtasks == rep.subtasks);
+  CHECK(st.per_action == rep.per_action);
+  CHECK(st.per_type == rep.per_type);
+  CHECK(st.per_action.at("finish") == rep.tasks);
+  CHECK(st.min_objects == 30);
+  CHECK(st.max_objects == 30);
+  CHECK(st.distinct_instructions > rep.tasks / 2);
+  CHECK(st.word_types > 50);
+  CHECK(st.mean_words > 5);
+}
+
+TEST_CASE("dataset statistics of the shared GRID scene") {
+  SGDB_REQUIRE_GRID_MINI(mini);
+  auto st = engine::datasetStats(mini);
+  CHECK(st.tasks == 530);
+  CHECK(st.subtasks == 2507);
+  CHECK(st.per_type.size() == 17);
+  CHECK(st.distinct_instructions == 520);
+  MESSAGE("grid-mini: " << st.word_types << " word types, " << st.mean_words << " words/instr");
+}

@@ -1,0 +1,250 @@
+// Tests of the instruction realiser (engine/realiser.h): referring expressions
+// are unambiguous in the scene, and the text is well formed.
+#include <doctest/doctest.h>
+
+#include <algorithm>
+#include <cctype>
+#include <set>
+
+#include "engine/effects.h"
+#include "engine/generator.h"
+#include "engine/realiser.h"
+#include "engine/replay.h"
+#include "tests/test_util.h"
+
+using namespace sgdb;
+using engine::Node;
+using engine::NodeId;
+using engine::SceneGraph;
+using engine::World;
+
+namespace {
+
+// An independent reading of a reference: the objects of `w` it fits.
+std::string roomOf(const SceneGraph& g, NodeId id) {
+  std::optional<NodeId> cur = id;
+  for (int guard = 0; cur && guard < 10; ++guard) {
+    const Node& n = g.getNode(*cur);
+    if (n.type == "room") return n.label;
+    cur = g.containerOf(*cur);
+  }
+  return "";
+}
+
+std::vector<NodeId> fits(const World& w, const engine::Reference& r) {
+  std::vector<NodeId> out;
+  for (const auto& n : w.scene.nodes()) {
+    if (n.type != "large_object" && n.type != "small_object") continue;
+    if (n.label != r.label) continue;
+    if (!r.color.empty() && n.color != r.color) continue;
+    if (!r.room.empty() && roomOf(w.scene, n.id) != r.room) continue;
+    if (!r.container_label.empty()) {
+      auto c = w.scene.containerOf(n.id);
+      if (!c) continue;
+      const Node& cn = w.scene.getNode(*c);
+      if (cn.label != r.container_label || cn.color != r.container_color) continue;
+      if (!r.container_room.empty() && roomOf(w.scene, cn.id) != r.container_room) continue;
+    }
+    out.push_back(n.id);
+  }
+  return out;
+}
+
+std::string lower(std::string s) {
+  for (auto& c : s) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  return s;
+}
+
+void checkWellFormed(const std::string& text) {
+  REQUIRE_FALSE(text.empty());
+  CHECK_MESSAGE(std::isupper(static_cast<unsigned char>(text[0])), text);
+  CHECK_MESSAGE((text.back() == '.' || text.back() == '?'), text);
+  CHECK_MESSAGE(text.find("  ") == std::string::npos, text);
+  CHECK_MESSAGE(text.find_first_of("@#{}|~%") == std::string::npos, text);
+  CHECK_MESSAGE(text.find(" ,") == std::string::npos, text);
+  CHECK_MESSAGE(text.find(",,") == std::string::npos, text);
+}
+
+void checkTasks(engine::TaskGenerator& gen, int n, int* qualified = nullptr) {
+  for (int i = 0; i < n; ++i) {
+    auto t = gen.next(i);
+    checkWellFormed(t.task.instruction);
+    for (const auto& r : t.references) {
+      CHECK_MESSAGE(lower(t.task.instruction).find(lower(r.text)) != std::string::npos,
+                    t.task.instruction << " / " << r.text);
+      REQUIRE(r.last_stage < static_cast<int>(t.stages.size()));
+      for (int s = r.first_stage; s <= r.last_stage; ++s) {
+        auto f = fits(t.stages[s], r);
+        CHECK_MESSAGE(f == std::vector<NodeId>{r.node},
+                      "'" << r.text << "' in stage " << s << " of: " << t.task.instruction);
+      }
+      if (qualified && (!r.room.empty() || !r.container_label.empty())) ++*qualified;
+    }
+  }
+}
+
+Node mk(NodeId id, std::string type, std::string color, std::string label,
+        std::vector<std::string> ops = {}) {
+  Node n;
+  n.id = id;
+  n.type = std::move(type);
+  n.color = std::move(color);
+  n.label = std::move(label);
+  n.operations = std::move(ops);
+  return n;
+}
+
+void edge(SceneGraph& g, NodeId src, NodeId dst) {
+  engine::Edge e;
+  e.id = static_cast<engine::EdgeId>(g.edges().size());
+  e.type = "in";
+  e.source = src;
+  e.target = dst;
+  g.addEdge(e);
+}
+
+// floor; kitchen: white table(2) [red apple 6], red shelf(3) [red apple 7];
+// living room: white table(5) [green pear 8]; 9: red apple on the white table 2 too (optional).
+SceneGraph twoTables(bool twin_apples) {
+  SceneGraph g;
+  g.addNode(mk(0, "floor", "", ""));
+  g.addNode(mk(1, "room", "", "kitchen"));
+  g.addNode(mk(2, "large_object", "white", "table", {"place_to"}));
+  g.addNode(mk(3, "large_object", "red", "shelf", {"place_to"}));
+  g.addNode(mk(4, "room", "", "living room"));
+  g.addNode(mk(5, "large_object", "white", "table", {"place_to"}));
+  g.addNode(mk(6, "small_object", "red", "apple", {"pick"}));
+  g.addNode(mk(7, "small_object", "red", "apple", {"pick"}));
+  g.addNode(mk(8, "small_object", "green", "pear", {"pick"}));
+  edge(g, 0, 1);
+  edge(g, 1, 2);
+  edge(g, 1, 3);
+  edge(g, 0, 4);
+  edge(g, 4, 5);
+  edge(g, 2, 6);
+  edge(g, 3, 7);
+  edge(g, 5, 8);
+  if (twin_apples) {
+    g.addNode(mk(9, "small_object", "red", "apple", {"pick"}));
+    edge(g, 2, 9);
+  }
+  engine::assignBlueprintUids(g);
+  return g;
+}
+
+World worldOf(const SceneGraph& g) {
+  World w;
+  w.scene = g;
+  w.robot.slot(engine::Slot::kRoom).type = "room";
+  return w;
+}
+
+}  // namespace
+
+TEST_CASE("two white tables: the realiser says which room") {
+  World w = worldOf(twoTables(false));
+  engine::Realiser r;
+  for (std::uint64_t seed = 0; seed < 30; ++seed) {
+    engine::Rng rng(seed);
+    engine::Clause c{"move_place_to_finish", {{'T', 5, 0}, {'H', 8, 0}}};
+    auto out = r.realise({c}, {w}, rng);
+    REQUIRE(out);
+    REQUIRE(out->references.size() == 1);
+    const auto& ref = out->references[0];
+    CHECK(ref.room == "living room");
+    CHECK(ref.text == "white table in the living room");
+    CHECK(out->text.find("white table in the living room") != std::string::npos);
+    CHECK(fits(w, ref) == std::vector<NodeId>{5});
+  }
+}
+
+TEST_CASE("two red apples in one room: the realiser says what each lies on") {
+  World w = worldOf(twoTables(false));
+  engine::Realiser r;
+  std::set<std::string> texts;
+  for (std::uint64_t seed = 0; seed < 30; ++seed) {
+    engine::Rng rng(seed);
+    auto out = r.realise({{"move_pick_finish", {{'O', 7, 0}}}}, {w}, rng);
+    REQUIRE(out);
+    const auto& ref = out->references.at(0);
+    CHECK(ref.container_label == "shelf");
+    CHECK(fits(w, ref) == std::vector<NodeId>{7});
+    texts.insert(ref.text);
+  }
+  CHECK(texts.count("red apple on the red shelf") == 1);
+}
+
+TEST_CASE("an object no expression can single out is refused") {
+  // Two red apples on the same white table: nothing tells them apart.
+  World w = worldOf(twoTables(true));
+  engine::Realiser r;
+  engine::Rng rng(1);
+  CHECK_FALSE(r.realise({{"move_pick_finish", {{'O', 6, 0}}}}, {w}, rng));
+  // The one on the shelf is still fine.
+  CHECK(r.realise({{"move_pick_finish", {{'O', 7, 0}}}}, {w}, rng));
+}
+
+TEST_CASE("a look-alike placed during the task makes an expression ambiguous later") {
+  // Stage 0: the robot holds the kitchen's shelf apple (7); the pear is named
+  // at stage 3.  Put the apple on table 2, next to apple 6: from then on "the
+  // red apple on the white table" fits two objects.
+  SceneGraph g = twoTables(false);
+  World w = worldOf(g);
+  const auto& prof = engine::profile("grid");
+  w.robot.slot(engine::Slot::kHeld) = engine::slotCopy(g.getNode(7), engine::Slot::kHeld);
+  Node blank;
+  blank.id = 7;
+  blank.attr_mask = engine::kAttrColor | engine::kAttrLabel;
+  w.scene.replaceNode(blank);
+  std::vector<World> stages{w};
+  engine::apply(w, engine::makeSubtask(w, engine::Action::kPlaceTo, 2), prof);
+  stages.push_back(w);
+  engine::Realiser r;
+  engine::Rng rng(2);
+  // Apple 6 is unique at stage 0 (7 is in the hand) but not at stage 1.
+  CHECK(r.realise({{"move_pick_finish", {{'O', 6, 0}}}}, stages, rng));
+  CHECK_FALSE(r.realise({{"move_pick_finish", {{'O', 6, 1}}}}, stages, rng));
+}
+
+TEST_CASE("generated references are unambiguous in every stage up to their use") {
+  for (int objects : {40, 150, 500}) {
+    engine::SceneOptions so;
+    so.objects = objects;
+    engine::Rng rng(static_cast<std::uint64_t>(objects) * 7);
+    auto scene = engine::generateScene(so, rng);
+    engine::TaskGenerator gen(scene, {}, 17);
+    int qualified = 0;
+    checkTasks(gen, objects == 500 ? 40 : 120, &qualified);
+    if (objects == 500) CHECK(qualified > 0);  // big scenes need rooms and containers
+    engine::TaskOptions lh;
+    lh.long_horizon = true;
+    engine::TaskGenerator lgen(scene, lh, 18);
+    checkTasks(lgen, 10);
+  }
+}
+
+TEST_CASE("many phrasings per task type") {
+  engine::SceneOptions so;
+  so.objects = 60;
+  engine::Rng rng(5);
+  auto scene = engine::generateScene(so, rng);
+  engine::TaskOptions to;
+  to.task_types = {"move_pick_finish"};
+  engine::TaskGenerator gen(scene, to, 3);
+  std::set<std::string> texts, frames;
+  for (int i = 0; i < 200; ++i) {
+    auto t = gen.next(i);
+    texts.insert(t.task.instruction);
+    auto words = engine::instructionWords(t.task.instruction);
+    frames.insert(words.at(0));
+  }
+  CHECK(texts.size() > 150);
+  CHECK(frames.size() > 12);  // imperative verbs, please, could, your, i ...
+  CHECK(frames.count("could") + frames.count("can") + frames.count("would") >= 2);
+  CHECK(frames.count("please") == 1);
+}
+
+TEST_CASE("instruction words") {
+  CHECK(engine::instructionWords("Can't you go to the Red apple, please?") ==
+        std::vector<std::string>{"can't", "you", "go", "to", "the", "red", "apple", "please"});
+}
