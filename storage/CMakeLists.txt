@@ -4,10 +4,13 @@ list(SORT SGDB_SCHEMA_FILES)
 set(SGDB_SCHEMA_HEADER ${CMAKE_CURRENT_BINARY_DIR}/generated/storage/schema_sql.h)
 add_custom_command(
   OUTPUT ${SGDB_SCHEMA_HEADER}
-  COMMAND ${CMAKE_COMMAND} -DOUT=${SGDB_SCHEMA_HEADER} "-DFILES=${SGDB_SCHEMA_FILES}"
+  # The file list goes as ONE argument (a ;-list would be split into several).
+  COMMAND ${CMAKE_COMMAND} -DOUT=${SGDB_SCHEMA_HEADER}
+          "-DFILES=$<JOIN:${SGDB_SCHEMA_FILES},$<SEMICOLON>>"
           -P ${PROJECT_SOURCE_DIR}/cmake/EmbedSql.cmake
   DEPENDS ${SGDB_SCHEMA_FILES} ${PROJECT_SOURCE_DIR}/cmake/EmbedSql.cmake
-  COMMENT "Embedding schema/*.sql")
+  COMMENT "Embedding schema/*.sql"
+  VERBATIM)
 
 add_library(sgdb_storage
   sqlite.cc

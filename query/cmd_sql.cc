@@ -1,0 +1,64 @@
+// sgdb sql --db FILE [--mode table|csv|json|list] [--readonly] "SQL" ["SQL" ...]
+//
+// Runs SQL with the sgdb functions (scene_at, diff, history, room_of, ...;
+// see query/functions.h) and prints each result: a boxed table that fits the
+// terminal (default), CSV, or JSON lines.  "-" reads the SQL from stdin.
+#include <iostream>
+#include <iterator>
+#include <memory>
+
+#include <CLI/CLI.hpp>
+
+#include "query/cli.h"
+#include "query/shell.h"
+#include "query/sql_session.h"
+#include "storage/sqlite.h"
+
+namespace sgdb::query {
+namespace {
+
+struct Options {
+  std::string db;
+  std::vector<std::string> sql;
+  std::string mode = "table";
+  int width = -1;
+  bool readonly = false;
+  bool no_headers = false;
+};
+
+void run(const Options& o) {
+  OutputOptions out;
+  out.mode = parseOutputMode(o.mode);
+  out.width = o.width >= 0 ? o.width : terminalWidth();
+  out.headers = !o.no_headers;
+  auto store = openForQuery(o.db, o.readonly);
+  for (const auto& s : o.sql) {
+    if (s == "-") {
+      std::string all((std::istreambuf_iterator<char>(std::cin)), std::istreambuf_iterator<char>());
+      runSql(store->connection().handle(), all, std::cout, out);
+    } else {
+      runSql(store->connection().handle(), s, std::cout, out);
+    }
+  }
+}
+
+void setup(CLI::App& app) {
+  auto o = std::make_shared<Options>();
+  auto* sub = app.add_subcommand(
+      "sql",
+      "run SQL (with scene_at, edges_at, robot_at, diff, history, room_of, path, "
+      "plan_step and the v_* views) and print the results");
+  sub->add_option("--db", o->db, "database file")->required();
+  sub->add_option("SQL", o->sql, "statements to run (\"-\" reads stdin)")->required();
+  sub->add_option("--mode", o->mode, "output: table, csv, json (JSON lines) or list")
+      ->capture_default_str();
+  sub->add_option("--width", o->width, "table width limit (default: the terminal; 0 = none)");
+  sub->add_flag("--readonly", o->readonly, "open the database read-only");
+  sub->add_flag("--no-headers", o->no_headers, "csv/list: leave out the header row");
+  sub->callback([o] { run(*o); });
+}
+
+}  // namespace
+}  // namespace sgdb::query
+
+SGDB_COMMAND(sql, sgdb::query::setup)
