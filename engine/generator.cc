@@ -174,7 +174,10 @@ SceneGraph generateScene(const SceneOptions& o, Rng& rng) {
         for (auto* c : v.large)
           if (!force_joint || c->joint == want) pool.push_back(c);
       std::vector<double> w;
-      for (auto* c : pool) w.push_back((c->in_grid ? 2.0 : 1.0) * (c->placeable ? 1.0 : 0.25));
+      // GRID: about a quarter of the large objects are openable.
+      for (auto* c : pool)
+        w.push_back((c->in_grid ? 2.0 : 1.0) * (c->placeable ? 1.0 : 0.25) *
+                    (c->joint != Joint::kNone && !force_joint ? 0.6 : 1.0));
       k = pool[rng.weighted(w)];
       if (need_placeable && !k->placeable) continue;
       best = k;
@@ -245,7 +248,7 @@ SceneGraph generateScene(const SceneOptions& o, Rng& rng) {
   std::unordered_set<std::string> cont_keys;  // "large index|colour label"
   std::vector<double> cont_w;
   for (const auto& x : larges)
-    cont_w.push_back(!x.lk->placeable ? 0.4 : x.lk->joint != Joint::kNone ? 1.4 : 1.0);
+    cont_w.push_back(!x.lk->placeable ? 0.4 : x.lk->joint != Joint::kNone ? 1.2 : 1.0);
   auto drawSmall = [&]() {
     const vocab::SmallKind* best = nullptr;
     for (int tries = 0; tries < 8; ++tries) {
@@ -568,6 +571,21 @@ struct TaskGenerator::Impl {
     return c.empty() ? -1 : r.pick(c);
   }
 
+  // A place target of a plain (no open/close) placement.  GRID places into a
+  // closed container without opening it less often than its share of the
+  // large objects: weight 0.4.
+  template <class Pred>
+  NodeId chooseTarget(Pred pred, Rng& r) const {
+    std::vector<NodeId> c;
+    std::vector<double> w;
+    for (NodeId x : placeables)
+      if (placeTarget(x) && pred(x)) {
+        c.push_back(x);
+        w.push_back(closed(x) ? 0.4 : 1.0);
+      }
+    return c.empty() ? -1 : c[r.weighted(w)];
+  }
+
   // The primary object of each type (the deck it is dealt from).
   bool primaryOk(int t, NodeId o) const {
     switch (t) {
@@ -613,14 +631,10 @@ struct TaskGenerator::Impl {
     Plan p;
     p.type = std::string(gridTaskTypes()[t].name);
     auto sameRoomTarget = [&](NodeId x) {
-      return choose(
-          placeables,
-          [&](NodeId y) { return placeTarget(y) && room.at(y) == room.at(x) && y != cont.at(x); },
-          r);
+      return chooseTarget([&](NodeId y) { return room.at(y) == room.at(x) && y != cont.at(x); }, r);
     };
     auto anyTarget = [&](NodeId x) {
-      return choose(
-          placeables, [&](NodeId y) { return placeTarget(y) && y != cont.at(x); }, r);
+      return chooseTarget([&](NodeId y) { return y != cont.at(x); }, r);
     };
     auto otherSmall = [&](NodeId x, bool must_pick) {
       return choose(
@@ -637,8 +651,7 @@ struct TaskGenerator::Impl {
     using A = Action;
     switch (t) {
       case 0: {  // move_place_to_finish
-        NodeId T = choose(
-            placeables, [&](NodeId y) { return placeTarget(y); }, r);
+        NodeId T = chooseTarget([](NodeId) { return true; }, r);
         if (T < 0) return std::nullopt;
         p.start = Start::kHoldNowhere;
         p.held = o;
@@ -713,11 +726,9 @@ struct TaskGenerator::Impl {
       case 7: {  // place_to_move_pick_move_place_to_finish
         NodeId H = otherSmall(o, false);
         if (H < 0) return std::nullopt;
-        NodeId T = choose(
-            placeables, [&](NodeId y) { return placeTarget(y); }, r);
+        NodeId T = chooseTarget([](NodeId) { return true; }, r);
         if (T < 0) return std::nullopt;
-        NodeId U = choose(
-            placeables, [&](NodeId y) { return placeTarget(y) && y != cont.at(o) && y != T; }, r);
+        NodeId U = chooseTarget([&](NodeId y) { return y != cont.at(o) && y != T; }, r);
         if (U < 0) return std::nullopt;
         p.start = Start::kNearHold;
         p.near = T;
@@ -754,8 +765,7 @@ struct TaskGenerator::Impl {
           if (joint(C) != j) return std::nullopt;
           NodeId T = -1;
           if (k == 3) {
-            T = choose(
-                placeables, [&](NodeId y) { return placeTarget(y) && y != C; }, r);
+            T = chooseTarget([&](NodeId y) { return y != C; }, r);
             if (T < 0) return std::nullopt;
           }
           add(A::kMove, C);

@@ -247,7 +247,7 @@ const std::vector<RawKind>& rawKinds() {
         "{Start by|Begin by} #pickup_ing @O. {Then, |}{convey|take|carry|bring} it to @T.",
         "@!O needs to be {transported|taken|moved|brought|carried} to @T. {Start|Begin} by "
         "picking it up.",
-        "@!O should {be|end up} ~T @T. {Please, |}#pickit and {move|take|bring} it there.",
+        "@!O should {be|end up} ~T @T. {Please, |}#pickit and {move|bring|carry} it there.",
         "#pickup @O. {Its|The} {new location|destination|designated place|target location} is "
         "@T.",
         "#pickup @O. It should be {relocated|moved|taken} to @T.",
@@ -366,7 +366,7 @@ const std::vector<RawKind>& rawKinds() {
        {}},
       {"lh_visit",
        0,
-       {"#goto @D", "{wait|stop} {at|by|next to} @D", "{end|finish} {up |}{at|by|next to} @D"},
+       {"#goto @D", "{wait|stop} {at|by|next to} @D", "finish {up |}{at|by|next to} @D"},
        {},
        {}},
   };

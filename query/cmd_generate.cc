@@ -1,6 +1,6 @@
 // sgdb generate --out DIR [--objects N] [--scenes K] [--tasks-per-scene T] [--seed S]
 //               [--rooms R] [--unseen-from DIR [--unseen-vocabulary]] [--long-horizon]
-//               [--task-types a,b,...] [--respect-closure] [--force] [--quiet]
+//               [--task-types a,b,...] [--respect-closure] [--force] [--quiet] [--db FILE]
 // sgdb dataset-stats DIR... [--json | --markdown]
 #include <unistd.h>
 #include <chrono>
@@ -18,6 +18,8 @@
 #include "engine/error.h"
 #include "engine/generator.h"
 #include "query/cli.h"
+#include "storage/grid_io.h"
+#include "storage/store.h"
 
 namespace sgdb::query {
 namespace {
@@ -27,6 +29,7 @@ struct GenerateArgs {
   std::string out;
   std::string unseen_from;
   std::string task_types;
+  std::string db;
   bool quiet = false;
 };
 
@@ -94,6 +97,18 @@ void runGenerate(GenerateArgs& a) {
   if (!a.unseen_from.empty())
     fmt::print("unseen layouts: {} scene draws rejected for a layout of {}\n",
                rep.layout_rejections, a.unseen_from);
+  if (!a.db.empty()) {
+    // Straight into a database: the store's GRID import (one transaction).
+    auto store = storage::Store::open(a.db);
+    storage::ImportOptions io;
+    ProgressBar ibar(a.quiet);
+    io.progress = [&](std::size_t d, std::size_t t) {
+      ibar(static_cast<std::int64_t>(d), static_cast<std::int64_t>(t));
+    };
+    auto ir = storage::importGrid(*store, a.out, io);
+    fmt::print("imported {} scene{}, {} tasks, {} stages into {}\n", ir.scenes,
+               ir.scenes == 1 ? "" : "s", ir.tasks, ir.stages, a.db);
+  }
 }
 
 void setupGenerate(CLI::App& app) {
@@ -131,6 +146,7 @@ void setupGenerate(CLI::App& app) {
                 "never pick from or place into a closed container without opening it (GRID "
                 "does; tasks then pass the strict profile)");
   sub->add_flag("--force", a->o.force, "replace a GRID dataset already in --out");
+  sub->add_option("--db", a->db, "also import the generated dataset into this database");
   sub->add_flag("--quiet", a->quiet, "no progress bar");
   sub->callback([a] { runGenerate(*a); });
 }

@@ -63,6 +63,15 @@ void checkWellFormed(const std::string& text) {
   CHECK_MESSAGE(text.find_first_of("@#{}|~%") == std::string::npos, text);
   CHECK_MESSAGE(text.find(" ,") == std::string::npos, text);
   CHECK_MESSAGE(text.find(",,") == std::string::npos, text);
+  // No stutter ("and and", "the the"); "orange orange" is GRID's orange fruit.
+  std::vector<std::string> w;
+  for (std::size_t b = 0, e; b < text.size(); b = e + 1) {
+    e = text.find(' ', b);
+    if (e == std::string::npos) e = text.size();
+    w.push_back(lower(text.substr(b, e - b)));
+  }
+  for (std::size_t i = 1; i < w.size(); ++i)
+    if (w[i] == w[i - 1]) CHECK_MESSAGE(w[i] == "orange", text);
 }
 
 void checkTasks(engine::TaskGenerator& gen, int n, int* qualified = nullptr) {
