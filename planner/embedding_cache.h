@@ -69,10 +69,10 @@ struct CacheOptions {
 };
 
 struct CacheStats {
-  std::uint64_t hits = 0;        // found in memory
-  std::uint64_t store_hits = 0;  // found in the persistent store
-  std::uint64_t misses = 0;      // computed by the wrapped encoder
-  std::uint64_t evictions = 0;   // dropped from memory to respect max_entries
+  std::uint64_t hits = 0;          // found in memory
+  std::uint64_t store_hits = 0;    // found in the persistent store
+  std::uint64_t misses = 0;        // computed by the wrapped encoder
+  std::uint64_t evictions = 0;     // dropped from memory to respect max_entries
   std::uint64_t store_errors = 0;  // store get/put that threw (the encoding is still returned)
   std::uint64_t lookups() const { return hits + store_hits + misses; }
 };

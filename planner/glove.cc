@@ -179,16 +179,36 @@ class Scanner {
       if (p_ >= end_) fail("unterminated escape");
       char e = *p_++;
       switch (e) {
-        case '"': out += '"'; break;
-        case '\\': out += '\\'; break;
-        case '/': out += '/'; break;
-        case 'b': out += '\b'; break;
-        case 'f': out += '\f'; break;
-        case 'n': out += '\n'; break;
-        case 'r': out += '\r'; break;
-        case 't': out += '\t'; break;
-        case 'u': appendUtf8(out, codePoint()); break;
-        default: --p_; fail(std::string("bad escape '\\") + e + "'");
+        case '"':
+          out += '"';
+          break;
+        case '\\':
+          out += '\\';
+          break;
+        case '/':
+          out += '/';
+          break;
+        case 'b':
+          out += '\b';
+          break;
+        case 'f':
+          out += '\f';
+          break;
+        case 'n':
+          out += '\n';
+          break;
+        case 'r':
+          out += '\r';
+          break;
+        case 't':
+          out += '\t';
+          break;
+        case 'u':
+          appendUtf8(out, codePoint());
+          break;
+        default:
+          --p_;
+          fail(std::string("bad escape '\\") + e + "'");
       }
     }
   }
@@ -252,10 +272,14 @@ class Scanner {
     for (int i = 0; i < 4; ++i) {
       char c = *p_++;
       v <<= 4;
-      if (c >= '0' && c <= '9') v |= static_cast<unsigned>(c - '0');
-      else if (c >= 'a' && c <= 'f') v |= static_cast<unsigned>(c - 'a' + 10);
-      else if (c >= 'A' && c <= 'F') v |= static_cast<unsigned>(c - 'A' + 10);
-      else fail("bad \\u escape");
+      if (c >= '0' && c <= '9')
+        v |= static_cast<unsigned>(c - '0');
+      else if (c >= 'a' && c <= 'f')
+        v |= static_cast<unsigned>(c - 'a' + 10);
+      else if (c >= 'A' && c <= 'F')
+        v |= static_cast<unsigned>(c - 'A' + 10);
+      else
+        fail("bad \\u escape");
     }
     return v;
   }
@@ -301,9 +325,9 @@ struct Package {
   // Optional integer fields; -1 = absent.
   long long dimensions = -1, l2_norm_index = -1, word_index = -1, size = -1;
   bool has_vectors = false;
-  std::string words;                   // all keys of "vectors", concatenated
+  std::string words;                    // all keys of "vectors", concatenated
   std::vector<std::uint64_t> word_end;  // end offset of each key in words
-  std::vector<float> values;           // all arrays, concatenated
+  std::vector<float> values;            // all arrays, concatenated
   std::vector<std::uint64_t> value_end;
 };
 
@@ -381,7 +405,9 @@ GloveConvertReport convertWinkJson(const std::string& json_path, const std::stri
   }
   const char* begin = reinterpret_cast<const char*>(in.data());
   Package pkg = scanPackage(json_path, begin, begin + in.size());
-  auto bad = [&](const std::string& what) { throw Error(Code::kBadInput, json_path + ": " + what); };
+  auto bad = [&](const std::string& what) {
+    throw Error(Code::kBadInput, json_path + ": " + what);
+  };
 
   if (!pkg.has_vectors) bad("no \"vectors\" object");
   const std::size_t count = pkg.word_end.size();
@@ -397,8 +423,7 @@ GloveConvertReport convertWinkJson(const std::string& json_path, const std::stri
           std::to_string(pkg.value_end[i] - pkg.value_end[i - 1]) + " numbers, the first has " +
           std::to_string(len));
   long long dim = pkg.dimensions;
-  if (dim < 0)
-    dim = static_cast<long long>(len) - (pkg.l2_norm_index >= 0) - (pkg.word_index >= 0);
+  if (dim < 0) dim = static_cast<long long>(len) - (pkg.l2_norm_index >= 0) - (pkg.word_index >= 0);
   if (dim < 1 || dim > kMaxDim) bad("bad vector width " + std::to_string(dim));
   if (static_cast<std::uint64_t>(dim) > len)
     bad("\"dimensions\" is " + std::to_string(dim) + " but vectors have " + std::to_string(len) +
@@ -499,7 +524,8 @@ GloveConvertReport convertWinkJson(const std::string& json_path, const std::stri
   const std::string tmp = out_path + ".tmp";
   {
     std::ofstream f(tmp, std::ios::binary | std::ios::trunc);
-    if (f) f.write(reinterpret_cast<const char*>(img.data()), static_cast<std::streamsize>(img.size()));
+    if (f)
+      f.write(reinterpret_cast<const char*>(img.data()), static_cast<std::streamsize>(img.size()));
     if (f) f.flush();
     if (!f) {
       fs::remove(tmp, ec);
@@ -624,8 +650,8 @@ bool GloveVectors::verify() const {
 // ---------------------------------------------------------------- encoder
 
 std::unique_ptr<GloveEncoder> GloveEncoder::open(const std::string& path) {
-  return std::make_unique<GloveEncoder>(
-      std::shared_ptr<const GloveVectors>(GloveVectors::open(path.empty() ? defaultGlovePath() : path)));
+  return std::make_unique<GloveEncoder>(std::shared_ptr<const GloveVectors>(
+      GloveVectors::open(path.empty() ? defaultGlovePath() : path)));
 }
 
 GloveEncoder::GloveEncoder(std::shared_ptr<const GloveVectors> vectors)
@@ -643,7 +669,8 @@ bool GloveEncoder::wordVector(std::string_view token, float* out) const {
     return true;
   }
   static constexpr std::pair<std::string_view, std::string_view> kClitics[] = {
-      {"n't", "not"}, {"'re", "are"}, {"'m", "am"}, {"'ll", "will"}, {"'ve", "have"}, {"'d", "would"}};
+      {"n't", "not"},  {"'re", "are"},  {"'m", "am"},
+      {"'ll", "will"}, {"'ve", "have"}, {"'d", "would"}};
   for (auto [clitic, full] : kClitics)
     if (token == clitic)
       if (auto i = g.find(full); i >= 0) {

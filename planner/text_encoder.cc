@@ -99,8 +99,8 @@ void splitClitics(std::string word, std::vector<std::string>& out) {
   auto p = word.rfind('\'');
   if (p != std::string::npos && p > 0) {
     std::string_view suffix = std::string_view(word).substr(p);
-    if (suffix == "'s" || suffix == "'re" || suffix == "'ve" || suffix == "'ll" ||
-        suffix == "'m" || suffix == "'d") {
+    if (suffix == "'s" || suffix == "'re" || suffix == "'ve" || suffix == "'ll" || suffix == "'m" ||
+        suffix == "'d") {
       std::string clitic(suffix);
       word.resize(p);
       out.push_back(std::move(word));
@@ -217,8 +217,9 @@ std::unique_ptr<TextEncoder> makeEncoder(const EncoderOptions& opts) {
   if (opts.kind == "glove") return GloveEncoder::open(opts.path);
   if (opts.kind == "torchscript") {
     if (opts.path.empty())
-      throw Error(Code::kInvalidArgument,
-                  "text encoder 'torchscript' needs the path of a .pt module (EncoderOptions::path)");
+      throw Error(
+          Code::kInvalidArgument,
+          "text encoder 'torchscript' needs the path of a .pt module (EncoderOptions::path)");
     return TorchScriptEncoder::open(opts.path);
   }
   throw Error(Code::kInvalidArgument, "unknown text encoder kind '" + opts.kind +

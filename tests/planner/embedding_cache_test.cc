@@ -166,9 +166,7 @@ TEST_CASE("cache: concurrent use") {
   CHECK(s.misses == static_cast<std::uint64_t>(counting->calls.load()));
 }
 
-TEST_CASE("cache: needs an encoder") {
-  CHECK_THROWS_AS(CachedEncoder(nullptr), engine::Error);
-}
+TEST_CASE("cache: needs an encoder") { CHECK_THROWS_AS(CachedEncoder(nullptr), engine::Error); }
 
 }  // namespace
 }  // namespace sgdb::planner

@@ -147,14 +147,16 @@ TEST_CASE("glove encoder: known words, clitics, hyphens, fallbacks, sentence mea
   CHECK(enc->id().rfind(g->id(), 0) == 0);
 
   auto e = enc->encode("The King, well-known. Don't!");
-  REQUIRE(e.tokens == std::vector<std::string>{"the", "king", ",", "well-known", ".", "do",
-                                               "n't", "!"});
+  REQUIRE(e.tokens ==
+          std::vector<std::string>{"the", "king", ",", "well-known", ".", "do", "n't", "!"});
   REQUIRE(e.words.size() == 8 * 4);
-  auto row = [&](int r) { return std::vector<float>(e.words.begin() + r * 4, e.words.begin() + r * 4 + 4); };
+  auto row = [&](int r) {
+    return std::vector<float>(e.words.begin() + r * 4, e.words.begin() + r * 4 + 4);
+  };
   CHECK(row(0) == vec(*g, "the"));
   CHECK(row(1) == vec(*g, "king"));
   CHECK(row(3) == std::vector<float>{0.5f, 0.5f, 0.0f, 0.0f});  // mean of "well" and "known"
-  CHECK(row(6) == vec(*g, "not"));                             // "n't" -> "not"
+  CHECK(row(6) == vec(*g, "not"));                              // "n't" -> "not"
   // "," and "do" are unknown: hashing vectors scaled to the fallback norm, deterministic.
   std::vector<float> h(4);
   hashedWordVector("do", 4, h.data());
@@ -213,10 +215,10 @@ TEST_CASE("glove: missing and damaged cache files give typed errors") {
   CHECK(damaged("") == Code::kBadInput);
   CHECK(damaged("not a cache at all, just some text that is long enough for a header....") ==
         Code::kBadInput);
-  CHECK(damaged(good.substr(0, 64)) == Code::kBadInput);                 // header cut
-  CHECK(damaged(good.substr(0, good.size() / 2)) == Code::kBadInput);    // truncated
-  CHECK(damaged(good.substr(0, good.size() - 1)) == Code::kBadInput);    // one byte short
-  CHECK(damaged(good + std::string(64, '\0')) == Code::kBadInput);       // trailing bytes
+  CHECK(damaged(good.substr(0, 64)) == Code::kBadInput);               // header cut
+  CHECK(damaged(good.substr(0, good.size() / 2)) == Code::kBadInput);  // truncated
+  CHECK(damaged(good.substr(0, good.size() - 1)) == Code::kBadInput);  // one byte short
+  CHECK(damaged(good + std::string(64, '\0')) == Code::kBadInput);     // trailing bytes
   std::string v2 = good;
   v2[8] = 2;  // format version 2
   CHECK(damaged(v2) == Code::kBadInput);
@@ -248,15 +250,14 @@ TEST_CASE("glove: bad packages are refused and leave nothing behind") {
   const std::string pkg = kPackage;
   CHECK(convert(pkg.substr(0, pkg.size() / 2)) == Code::kBadInput);  // truncated
   CHECK(convert(pkg.substr(0, pkg.size() - 1)) == Code::kBadInput);  // last brace missing
-  CHECK(convert(pkg + "x") == Code::kBadInput);                     // trailing garbage
+  CHECK(convert(pkg + "x") == Code::kBadInput);                      // trailing garbage
   CHECK(convert("[1,2,3]") == Code::kBadInput);
   CHECK(convert("{\"dimensions\":4}") == Code::kBadInput);  // no vectors
   CHECK(convert("{\"vectors\":{}}") == Code::kBadInput);
   CHECK(convert(R"({"dimensions":2,"vectors":{"a":[1,2],"b":[1,2,3]}})") == Code::kBadInput);
   CHECK(convert(R"({"dimensions":3,"vectors":{"a":[1,2],"b":[1,2]}})") == Code::kBadInput);
   CHECK(convert(R"({"dimensions":2,"vectors":{"a":[1,2],"a":[3,4]}})") == Code::kBadInput);
-  CHECK(convert(R"({"size":3,"dimensions":2,"vectors":{"a":[1,2],"b":[3,4]}})") ==
-        Code::kBadInput);
+  CHECK(convert(R"({"size":3,"dimensions":2,"vectors":{"a":[1,2],"b":[3,4]}})") == Code::kBadInput);
   CHECK(convert(R"({"dimensions":2,"wordIndex":2,"vectors":{"a":[1,2,0],"b":[3,4,0]}})") ==
         Code::kBadInput);  // two words with rank 0
   CHECK(convert(R"({"dimensions":2,"vectors":{"a":[1,"x"]}})") == Code::kBadInput);
@@ -272,13 +273,13 @@ TEST_CASE("glove: bad packages are refused and leave nothing behind") {
   } catch (const engine::Error& e) {
     CHECK(std::string(e.what()).find("byte") != std::string::npos);
   }
-
 }
 
 TEST_CASE("glove: order of appearance without ranks; unknown keys skipped") {
   testing::TempDir dir;
-  writeFile(dir / "p.json",
-            R"( {"meta":{"x":[true,false,null,"s",{"y":-1.5e3}]},"vectors":{"b":[3,4],"a":[1,2]}} )");
+  writeFile(
+      dir / "p.json",
+      R"( {"meta":{"x":[true,false,null,"s",{"y":-1.5e3}]},"vectors":{"b":[3,4],"a":[1,2]}} )");
   auto rep = convertWinkJson((dir / "p.json").string(), (dir / "o.sgv").string());
   CHECK(rep.words == 2);
   CHECK(rep.dim == 2);

@@ -37,8 +37,8 @@ TEST_CASE("tokenize: lower case, punctuation apart, GloVe clitics") {
   CHECK(tokenize("we're I'm you've they'll he'd") ==
         Tokens{"we", "'re", "i", "'m", "you", "'ve", "they", "'ll", "he", "'d"});
   CHECK(tokenize("Pick up the apple, then (slowly) place it on the table;") ==
-        Tokens{"pick", "up", "the", "apple", ",", "then", "(", "slowly", ")", "place", "it",
-               "on", "the", "table", ";"});
+        Tokens{"pick", "up", "the", "apple", ",", "then", "(", "slowly", ")", "place", "it", "on",
+               "the", "table", ";"});
 }
 
 TEST_CASE("tokenize: hyphens, numbers, apostrophes at the edges, quotes, spacing") {
