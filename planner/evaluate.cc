@@ -1,0 +1,197 @@
+#include "planner/evaluate.h"
+
+#include <fmt/format.h>
+
+#include <chrono>
+#include <nlohmann/json.hpp>
+#include <set>
+
+#include "engine/error.h"
+#include "planner/checkpoint.h"
+#include "planner/train.h"
+
+namespace sgdb::planner {
+namespace {
+
+using engine::Code;
+using engine::Error;
+using json = nlohmann::ordered_json;
+
+struct Tally {
+  std::int64_t samples = 0, action_ok = 0, object_n = 0, object_ok = 0, subtask_ok = 0;
+  std::map<std::int64_t, bool> tasks;  // task key -> all stages right so far
+  void add(const Sample& s, const SampleOutcome& o) {
+    ++samples;
+    action_ok += o.action_ok;
+    if (s.target.action != engine::Action::kFinish) {
+      ++object_n;
+      object_ok += o.object_ok;
+    }
+    subtask_ok += o.subtask_ok;
+    auto it = tasks.emplace(s.task_key, true).first;
+    it->second = it->second && o.subtask_ok;
+  }
+  Accuracy result() const {
+    Accuracy a;
+    a.samples = samples;
+    a.tasks = static_cast<std::int64_t>(tasks.size());
+    auto frac = [](std::int64_t k, std::int64_t n) { return n ? static_cast<double>(k) / n : 0.0; };
+    a.action_acc = frac(action_ok, samples);
+    a.object_acc = frac(object_ok, object_n);
+    a.subtask_acc = frac(subtask_ok, samples);
+    std::int64_t ok = 0;
+    for (auto& [k, v] : tasks) ok += v;
+    a.task_acc = frac(ok, a.tasks);
+    return a;
+  }
+};
+
+json accJson(const Accuracy& a) {
+  return {{"samples", a.samples},         {"tasks", a.tasks},
+          {"action_acc", a.action_acc},   {"object_acc", a.object_acc},
+          {"subtask_acc", a.subtask_acc}, {"task_acc", a.task_acc}};
+}
+
+}  // namespace
+
+std::vector<SampleOutcome> predictOutcomes(GridNet& net, const std::vector<SampleFeatures>& feats,
+                                           int batch_size) {
+  std::vector<SampleOutcome> out(feats.size());
+  const bool was_training = net->is_training();
+  net->eval();
+  try {
+    torch::InferenceMode guard;
+    const std::size_t bs = static_cast<std::size_t>(std::max(1, batch_size));
+    for (std::size_t start = 0; start < feats.size(); start += bs) {
+      const std::size_t end = std::min(feats.size(), start + bs);
+      std::vector<const SampleFeatures*> ptrs;
+      for (std::size_t i = start; i < end; ++i) ptrs.push_back(&feats[i]);
+      Batch b = collate(ptrs);
+      GridOutput o = net->forward(b);
+      auto act = o.action.argmax(1).contiguous();
+      auto obj = o.object.argmax(1).contiguous();
+      const auto* pa = act.data_ptr<std::int64_t>();
+      const auto* po = obj.data_ptr<std::int64_t>();
+      for (std::size_t i = start; i < end; ++i) {
+        auto& r = out[i];
+        const auto& f = feats[i];
+        r.predicted_action = static_cast<engine::Action>(pa[i - start]);
+        r.predicted_row = po[i - start];
+        r.action_ok = pa[i - start] == f.action;
+        r.object_ok = po[i - start] == f.object;
+        const bool finish = f.action == static_cast<std::int64_t>(engine::Action::kFinish);
+        r.subtask_ok = r.action_ok && (finish || r.object_ok);
+      }
+    }
+  } catch (const c10::Error& e) {
+    if (was_training) net->train();
+    throw Error(Code::kModel, fmt::format("evaluation failed: {}", e.what_without_backtrace()));
+  }
+  if (was_training) net->train();
+  return out;
+}
+
+EvalReport aggregate(const std::vector<Sample>& samples, const std::vector<SampleOutcome>& outcomes) {
+  Tally all;
+  std::map<int, Tally> by_len;
+  std::map<std::string, Tally> by_type;
+  for (std::size_t i = 0; i < samples.size() && i < outcomes.size(); ++i) {
+    all.add(samples[i], outcomes[i]);
+    by_len[samples[i].task_length].add(samples[i], outcomes[i]);
+    by_type[samples[i].task_type].add(samples[i], outcomes[i]);
+  }
+  EvalReport r;
+  r.all = all.result();
+  for (auto& [k, t] : by_len) r.by_length[k] = t.result();
+  for (auto& [k, t] : by_type) r.by_type[k] = t.result();
+  return r;
+}
+
+std::string EvalReport::toJson() const {
+  json j = accJson(all);
+  j["model"] = model;
+  j["variant"] = variant;
+  j["samples_per_s"] = samples_per_s;
+  j["seconds"] = seconds;
+  j["featurize_seconds"] = featurize_seconds;
+  json bl = json::object(), bt = json::object();
+  for (auto& [k, a] : by_length) bl[std::to_string(k)] = accJson(a);
+  for (auto& [k, a] : by_type) bt[k] = accJson(a);
+  j["by_length"] = bl;
+  j["by_type"] = bt;
+  return j.dump();
+}
+
+std::string EvalReport::toText() const {
+  std::string s = fmt::format(
+      "model {} (variant {})\n{} samples, {} tasks: action {:.1f}%  object {:.1f}%  subtask "
+      "{:.1f}%  task {:.1f}%\n{:.0f} samples/s (network {:.2f} s, featurisation {:.2f} s)\n",
+      model, variant, all.samples, all.tasks, 100 * all.action_acc, 100 * all.object_acc,
+      100 * all.subtask_acc, 100 * all.task_acc, samples_per_s, seconds, featurize_seconds);
+  s += "by task length:\n";
+  for (auto& [k, a] : by_length)
+    s += fmt::format("  {:2d} subtasks  {:4d} tasks  subtask {:5.1f}%  task {:5.1f}%\n", k, a.tasks,
+                     100 * a.subtask_acc, 100 * a.task_acc);
+  s += "by task type:\n";
+  for (auto& [k, a] : by_type)
+    s += fmt::format("  {:50s} {:4d} tasks  subtask {:5.1f}%  task {:5.1f}%\n", k, a.tasks,
+                     100 * a.subtask_acc, 100 * a.task_acc);
+  return s;
+}
+
+std::filesystem::path resolveModelPath(const std::string& model, const std::string& variant) {
+  if (!model.empty()) return model;
+  std::filesystem::path def = SGDB_DEFAULT_MODEL;
+  if (variant.empty() || variant == "full") return def;
+  return def.parent_path() / fmt::format("grid-{}.pt", variant);
+}
+
+EvalReport evaluate(const EvalOptions& opt) {
+  if (opt.datasets.empty()) throw Error(Code::kInvalidArgument, "eval: no dataset directory given");
+  if (opt.threads > 0) torch::set_num_threads(opt.threads);
+  const auto path = resolveModelPath(opt.model, opt.variant);
+  CheckpointMeta meta;
+  GridNet net = loadCheckpoint(path, &meta);
+  if (!opt.variant.empty()) {
+    ModelConfig want;
+    want.setVariant(opt.variant);
+    if (want.variant() != meta.model.variant())
+      throw Error(Code::kInvalidArgument,
+                  fmt::format("{}: the model is variant '{}', not '{}'", path.string(),
+                              meta.model.variant(), want.variant()));
+  }
+  EncoderInfo enc_info = meta.encoder;
+  if (!opt.encoder_path.empty()) enc_info.path = opt.encoder_path;
+  const std::string trained_id = meta.encoder.id;
+  auto encoder = makeEncoderFor(enc_info);
+  if (!trained_id.empty() && enc_info.id != trained_id)
+    throw Error(Code::kModel, fmt::format("{}: trained with text encoder '{}', but '{}' was loaded",
+                                          path.string(), trained_id, enc_info.id));
+  EmbeddingCache cache(*encoder);
+  auto samples = loadGridSamples(opt.datasets);
+  auto t0 = std::chrono::steady_clock::now();
+  std::vector<SampleFeatures> feats;
+  FeaturizeOptions fo;
+  fo.max_words = static_cast<int>(meta.model.max_words);
+  for (auto& s : samples) {
+    auto f = featurize(s.world, s.instruction, cache, fo);
+    if (!setTarget(f, s.target)) {
+      // The ground truth names no node of the stage: counts as a wrong prediction.
+      f.action = static_cast<std::int64_t>(s.target.action);
+      f.object = -2;
+    }
+    feats.push_back(std::move(f));
+  }
+  auto t1 = std::chrono::steady_clock::now();
+  auto outcomes = predictOutcomes(net, feats, opt.batch_size);
+  auto t2 = std::chrono::steady_clock::now();
+  EvalReport r = aggregate(samples, outcomes);
+  r.model = path.string();
+  r.variant = meta.model.variant();
+  r.featurize_seconds = std::chrono::duration<double>(t1 - t0).count();
+  r.seconds = std::chrono::duration<double>(t2 - t1).count();
+  r.samples_per_s = r.seconds > 0 ? static_cast<double>(samples.size()) / r.seconds : 0;
+  return r;
+}
+
+}  // namespace sgdb::planner

@@ -1,0 +1,289 @@
+#include "planner/featurize.h"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <unordered_map>
+
+#include "engine/error.h"
+#include "engine/grid_json.h"
+
+namespace sgdb::planner {
+namespace {
+
+using engine::Code;
+using engine::Error;
+using engine::Node;
+
+// "large_object" -> "large object", "revolute_open" -> "revolute open".
+std::string words(std::string_view s) {
+  std::string out(s);
+  std::replace(out.begin(), out.end(), '_', ' ');
+  return out;
+}
+
+void append(std::string& out, std::string_view w) {
+  if (w.empty()) return;
+  if (!out.empty()) out += ' ';
+  out += w;
+}
+
+// Type, color and label of a node.
+std::string idWords(const Node& n) {
+  std::string s = words(n.type);
+  append(s, n.color);
+  append(s, n.label);
+  return s;
+}
+
+// "can pick place to state revolute close" (operations and state).
+std::string tailWords(const Node& n) {
+  std::string s;
+  bool first = true;
+  for (const auto& op : n.operations) {
+    if (op.empty()) continue;
+    if (first) append(s, "can");
+    first = false;
+    append(s, words(op));
+  }
+  if (!n.state.empty()) {
+    append(s, "state");
+    append(s, words(n.state));
+  }
+  return s;
+}
+
+std::string ownWords(const Node& n) {
+  std::string s = idWords(n);
+  append(s, tailWords(n));
+  return s;
+}
+
+}  // namespace
+
+std::string nodeSentence(const engine::SceneGraph& g, const Node& n) {
+  if (n.blank()) return "empty";
+  if (n.type == engine::node_type::kFloor) return "floor";
+  if (n.type == engine::node_type::kRoom) return words(n.type) + (n.label.empty() ? "" : " " + n.label);
+  std::string out = idWords(n);
+  // Containment: "in <container> in <room>" (stops at the room; guards cycles).
+  auto cur = g.containerOf(n.id);
+  for (std::size_t guard = 0; cur && guard < 8; ++guard) {
+    const Node* c = g.findNode(*cur);
+    if (!c || c->blank() || c->type == engine::node_type::kFloor) break;
+    append(out, "in");
+    if (c->type != engine::node_type::kRoom) append(out, c->color);
+    append(out, c->label);
+    if (c->type == engine::node_type::kRoom) break;
+    cur = g.containerOf(*cur);
+  }
+  append(out, tailWords(n));
+  return out;
+}
+
+std::string slotSentence(const engine::RobotGraph& r, engine::Slot s) {
+  const Node& n = r.slot(s);
+  switch (s) {
+    case engine::Slot::kRobot:
+      return "robot";
+    case engine::Slot::kNear:
+      return n.blank() ? "near nothing" : "near " + ownWords(n);
+    case engine::Slot::kHeld:
+      return n.blank() ? "holding nothing" : "holding " + ownWords(n);
+    case engine::Slot::kRoom:
+      if (n.blank()) return "in no room";
+      return n.label.empty() ? "in room" : "in room " + n.label;
+  }
+  return "";
+}
+
+// ---- EmbeddingCache -----------------------------------------------------------
+
+namespace {
+torch::Tensor fromVector(const std::vector<float>& v, std::int64_t rows, std::int64_t dim) {
+  if (static_cast<std::int64_t>(v.size()) != rows * dim)
+    throw Error(Code::kModel, fmt::format("text encoder returned {} floats, expected {} x {}",
+                                          v.size(), rows, dim));
+  return torch::from_blob(const_cast<float*>(v.data()), {rows, dim}, torch::kFloat32).clone();
+}
+}  // namespace
+
+torch::Tensor EmbeddingCache::sentence(const std::string& text) {
+  {
+    std::lock_guard<std::mutex> lock(mu_);
+    auto it = sentences_.find(text);
+    if (it != sentences_.end()) {
+      ++hits_;
+      return it->second;
+    }
+  }
+  TextEncoding e = enc_.encode(text);
+  torch::Tensor t = fromVector(e.sentence, 1, enc_.dim()).squeeze(0);
+  std::lock_guard<std::mutex> lock(mu_);
+  ++misses_;
+  return sentences_.emplace(text, t).first->second;
+}
+
+std::pair<torch::Tensor, torch::Tensor> EmbeddingCache::instruction(const std::string& text) {
+  {
+    std::lock_guard<std::mutex> lock(mu_);
+    auto it = instructions_.find(text);
+    if (it != instructions_.end()) {
+      ++hits_;
+      return it->second;
+    }
+  }
+  TextEncoding e = enc_.encode(text);
+  const std::int64_t d = enc_.dim();
+  std::int64_t rows = static_cast<std::int64_t>(e.words.size()) / std::max<std::int64_t>(d, 1);
+  torch::Tensor w = rows > 0 ? fromVector(e.words, rows, d) : torch::zeros({1, d});
+  torch::Tensor s = fromVector(e.sentence, 1, d).squeeze(0);
+  std::lock_guard<std::mutex> lock(mu_);
+  ++misses_;
+  return instructions_.emplace(text, std::make_pair(w, s)).first->second;
+}
+
+std::size_t EmbeddingCache::size() const {
+  std::lock_guard<std::mutex> lock(mu_);
+  return sentences_.size() + instructions_.size();
+}
+
+// ---- featurize ------------------------------------------------------------------
+
+torch::Tensor robotAdjacency() {
+  static const torch::Tensor adj = [] {
+    auto a = torch::eye(engine::kSlotCount, torch::kBool);
+    for (const auto& e : engine::RobotGraph::fixedEdges()) {
+      a[e.source][e.target] = true;
+      a[e.target][e.source] = true;
+    }
+    return a;
+  }();
+  return adj;
+}
+
+SampleFeatures featurize(const engine::World& w, std::string_view instruction,
+                         EmbeddingCache& cache, const FeaturizeOptions& opt) {
+  const auto& nodes = w.scene.nodes();
+  if (nodes.empty()) throw Error(Code::kInvalidArgument, "featurize: the scene graph has no nodes");
+  SampleFeatures f;
+  auto [words_t, sent] = cache.instruction(std::string(instruction));
+  f.words = words_t.size(0) > opt.max_words ? words_t.narrow(0, 0, opt.max_words) : words_t;
+  f.instr = sent;
+
+  std::vector<torch::Tensor> rows;
+  rows.reserve(engine::kSlotCount);
+  for (int i = 0; i < engine::kSlotCount; ++i)
+    rows.push_back(cache.sentence(slotSentence(w.robot, static_cast<engine::Slot>(i))));
+  f.robot = torch::stack(rows);
+
+  const auto n = static_cast<std::int64_t>(nodes.size());
+  rows.clear();
+  rows.reserve(n);
+  std::unordered_map<engine::NodeId, std::int64_t> row_of;
+  f.node_ids.reserve(n);
+  for (std::int64_t i = 0; i < n; ++i) {
+    rows.push_back(cache.sentence(nodeSentence(w.scene, nodes[i])));
+    f.node_ids.push_back(nodes[i].id);
+    row_of[nodes[i].id] = i;
+  }
+  f.scene = torch::stack(rows);
+
+  auto adj = torch::eye(n, torch::kBool);
+  auto* a = adj.data_ptr<bool>();
+  for (const auto& e : w.scene.edges()) {
+    auto s = row_of.find(e.source), t = row_of.find(e.target);
+    if (s == row_of.end() || t == row_of.end()) continue;
+    a[s->second * n + t->second] = true;
+    a[t->second * n + s->second] = true;
+  }
+  f.scene_adj = adj;
+  return f;
+}
+
+bool setTarget(SampleFeatures& s, const engine::Subtask& target) {
+  s.action = -1;
+  s.object = -1;
+  auto it = std::find(s.node_ids.begin(), s.node_ids.end(), target.object);
+  if (it == s.node_ids.end()) return false;
+  s.action = static_cast<std::int64_t>(target.action);
+  s.object = it - s.node_ids.begin();
+  return true;
+}
+
+Batch collate(const std::vector<const SampleFeatures*>& samples) {
+  if (samples.empty()) throw Error(Code::kInvalidArgument, "collate: empty batch");
+  const auto b = static_cast<std::int64_t>(samples.size());
+  const std::int64_t d = samples[0]->instr.size(0);
+  std::int64_t max_l = 1, max_n = 1;
+  for (auto* s : samples) {
+    if (s->instr.size(0) != d || s->scene.size(1) != d)
+      throw Error(Code::kInvalidArgument, "collate: samples have different embedding widths");
+    max_l = std::max(max_l, s->words.size(0));
+    max_n = std::max(max_n, s->scene.size(0));
+  }
+  Batch out;
+  out.words = torch::zeros({b, max_l, d});
+  out.word_pad = torch::ones({b, max_l}, torch::kBool);
+  out.scene = torch::zeros({b, max_n, d});
+  out.scene_pad = torch::ones({b, max_n}, torch::kBool);
+  out.scene_adj = torch::eye(max_n, torch::kBool).unsqueeze(0).repeat({b, 1, 1});
+  out.action = torch::empty({b}, torch::kInt64);
+  out.object = torch::empty({b}, torch::kInt64);
+  std::vector<torch::Tensor> instr, robot;
+  instr.reserve(b);
+  robot.reserve(b);
+  auto* act = out.action.data_ptr<std::int64_t>();
+  auto* obj = out.object.data_ptr<std::int64_t>();
+  for (std::int64_t i = 0; i < b; ++i) {
+    const auto& s = *samples[i];
+    const auto l = s.words.size(0), n = s.scene.size(0);
+    out.words[i].narrow(0, 0, l).copy_(s.words);
+    out.word_pad[i].narrow(0, 0, l).fill_(false);
+    out.scene[i].narrow(0, 0, n).copy_(s.scene);
+    out.scene_pad[i].narrow(0, 0, n).fill_(false);
+    out.scene_adj[i].narrow(0, 0, n).narrow(1, 0, n).copy_(s.scene_adj);
+    instr.push_back(s.instr);
+    robot.push_back(s.robot);
+    act[i] = s.action;
+    obj[i] = s.object;
+  }
+  out.instr = torch::stack(instr);
+  out.robot = torch::stack(robot);
+  out.robot_adj = robotAdjacency().unsqueeze(0).expand({b, engine::kSlotCount, engine::kSlotCount});
+  return out;
+}
+
+// ---- Data sets --------------------------------------------------------------------
+
+std::vector<Sample> loadGridSamples(const std::vector<std::filesystem::path>& dirs) {
+  namespace grid = engine::grid;
+  std::vector<Sample> out;
+  std::int64_t key = 0;
+  for (const auto& dir : dirs) {
+    for (int scene : grid::listScenes(dir)) {
+      for (const auto& task : grid::readTasks(grid::tasksPath(dir, scene))) {
+        const int len = static_cast<int>(task.subtasks.size());
+        for (int stage = 0; stage < len; ++stage) {
+          Sample s;
+          s.dataset = dir.string();
+          s.scene = scene;
+          s.task = task.id;
+          s.stage = stage;
+          s.task_type = task.type;
+          s.task_length = len;
+          s.instruction = task.instruction;
+          s.world.robot = grid::readRobotGraph(grid::stagePath(dir, scene, task.id, stage, true));
+          s.world.scene = grid::readSceneGraph(grid::stagePath(dir, scene, task.id, stage, false));
+          s.target = task.subtasks[stage];
+          s.task_key = key;
+          out.push_back(std::move(s));
+        }
+        ++key;
+      }
+    }
+  }
+  return out;
+}
+
+}  // namespace sgdb::planner

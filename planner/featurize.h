@@ -1,0 +1,140 @@
+// Featurisation: World + instruction -> tensors for the GRID network.
+// INTERNAL header of planner/ (includes LibTorch); the CLI uses planner.h.
+//
+// Every graph node becomes one attribute sentence, encoded by the frozen text
+// encoder (sentence embedding only); the instruction is encoded as word
+// tokens + a sentence embedding.  Sentences (see nodeSentence/slotSentence):
+//
+//   floor          "floor"
+//   room           "room dining room"
+//   large object   "large object orange dining table in dining room can place to"
+//   small object   "small object yellow mug in dining table in dining room can pick"
+//   with a state   "... state revolute close"
+//   blank node     "empty" (a picked object's place in the scene graph)
+//   robot slots    "robot", "near <object sentence>", "holding <object sentence>",
+//                  "in <room sentence>"; an empty slot: "near nothing",
+//                  "holding nothing", "in no room"
+//
+// Embeddings are memoised by sentence text in an EmbeddingCache, so a
+// planning step encodes only the nodes whose sentence changed.
+#pragma once
+
+#include <cstdint>
+#include <filesystem>
+#include <memory>
+#include <mutex>
+#include <string>
+#include <string_view>
+#include <unordered_map>
+#include <vector>
+
+#include <torch/torch.h>
+
+#include "engine/types.h"
+#include "planner/text_encoder.h"
+
+namespace sgdb::planner {
+
+// Attribute sentence of scene node `n` of `g` (containment and room included).
+std::string nodeSentence(const engine::SceneGraph& g, const engine::Node& n);
+// Attribute sentence of robot slot `s`.
+std::string slotSentence(const engine::RobotGraph& r, engine::Slot s);
+
+// Memoising front of a TextEncoder.  Thread-safe.  Not copyable.
+class EmbeddingCache {
+ public:
+  // REQUIRES: `enc` outlives the cache.
+  explicit EmbeddingCache(const TextEncoder& enc) : enc_(enc) {}
+  EmbeddingCache(const EmbeddingCache&) = delete;
+  EmbeddingCache& operator=(const EmbeddingCache&) = delete;
+
+  int dim() const { return enc_.dim(); }
+  const TextEncoder& encoder() const { return enc_; }
+  // Sentence embedding of `text`, a [dim] float tensor (shared, do not modify).
+  torch::Tensor sentence(const std::string& text);
+  // Word-token embeddings [tokens, dim] and sentence embedding [dim] of an
+  // instruction (at least one token row: an empty text gives one zero row).
+  std::pair<torch::Tensor, torch::Tensor> instruction(const std::string& text);
+
+  std::int64_t hits() const { return hits_; }
+  std::int64_t misses() const { return misses_; }
+  std::size_t size() const;
+
+ private:
+  const TextEncoder& enc_;
+  mutable std::mutex mu_;
+  std::unordered_map<std::string, torch::Tensor> sentences_;
+  std::unordered_map<std::string, std::pair<torch::Tensor, torch::Tensor>> instructions_;
+  std::int64_t hits_ = 0, misses_ = 0;
+};
+
+// One (world, instruction) as unbatched CPU tensors.  D = encoder dim.
+struct SampleFeatures {
+  torch::Tensor words;      // [L, D] instruction word tokens (L >= 1, L <= max_words)
+  torch::Tensor instr;      // [D] instruction sentence embedding
+  torch::Tensor robot;      // [4, D] robot slots robot/near/held/room
+  torch::Tensor scene;      // [N, D] scene nodes in graph order
+  torch::Tensor scene_adj;  // [N, N] bool: symmetric `in` edges + self loops
+  std::vector<engine::NodeId> node_ids;  // scene row -> node id
+  std::int64_t action = -1;  // target action index (-1 = unknown)
+  std::int64_t object = -1;  // target scene row (-1 = unknown)
+};
+
+struct FeaturizeOptions {
+  int max_words = 40;  // instruction tokens kept (the authors' max_sequence_length)
+};
+
+// REQUIRES: w.scene has at least one node.  Throws engine::Error(kInvalidArgument)
+// for an empty scene.
+SampleFeatures featurize(const engine::World& w, std::string_view instruction,
+                         EmbeddingCache& cache, const FeaturizeOptions& opt = {});
+
+// Sets s.action / s.object from a ground-truth subtask.  Returns false (and
+// leaves them -1) when the subtask's object is not a node of the scene.
+bool setTarget(SampleFeatures& s, const engine::Subtask& target);
+
+// A padded batch.  Masks follow PyTorch's key_padding_mask convention:
+// true = padding.
+struct Batch {
+  torch::Tensor words;      // [B, L, D]
+  torch::Tensor word_pad;   // [B, L] bool
+  torch::Tensor instr;      // [B, D]
+  torch::Tensor robot;      // [B, 4, D]
+  torch::Tensor robot_adj;  // [B, 4, 4] bool (the fixed robot-graph edges, symmetric, self loops)
+  torch::Tensor scene;      // [B, N, D]
+  torch::Tensor scene_pad;  // [B, N] bool
+  torch::Tensor scene_adj;  // [B, N, N] bool (padding rows: self loop only)
+  torch::Tensor action;     // [B] int64 targets (-1 unknown)
+  torch::Tensor object;     // [B] int64 target rows (-1 unknown)
+  std::int64_t size() const { return words.size(0); }
+};
+
+// REQUIRES: !samples.empty().
+Batch collate(const std::vector<const SampleFeatures*>& samples);
+
+// The fixed robot-graph adjacency [4, 4] (edges 1-0, 0-2, 0-3, 1-3, self loops).
+torch::Tensor robotAdjacency();
+
+// ---- Data sets --------------------------------------------------------------
+
+// One training / evaluation sample: stage `stage` of a task with its
+// ground-truth subtask.
+struct Sample {
+  std::string dataset;  // directory it came from
+  int scene = 0;
+  std::int64_t task = 0;
+  int stage = 0;
+  std::string task_type;
+  int task_length = 0;  // number of subtasks of the task
+  std::string instruction;
+  engine::World world;
+  engine::Subtask target;
+  std::int64_t task_key = 0;  // unique per (dataset, scene, task) within one load
+};
+
+// Reads every (task, stage) of every scene of the GRID-layout directories.
+// Only tasks listed in scene.N.instr.json are read.  Throws engine::Error
+// (kNotFound / kBadInput) naming the file.
+std::vector<Sample> loadGridSamples(const std::vector<std::filesystem::path>& dirs);
+
+}  // namespace sgdb::planner

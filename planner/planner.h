@@ -1,0 +1,133 @@
+// The GRID planner: public, torch-free facade.
+//
+//   PlannerOptions o;                      // o.model = "" -> the shipped default model
+//   auto planner = Planner::load(o);       // throws engine::Error(kNotFound / kModel)
+//   Prediction p = planner->predict(world, "Bring the yellow mug to the kitchen table");
+//   auto s = bestFeasible(p, world, engine::profile("grid"));   // masks infeasible pairs
+//
+// A Planner is immutable after load() apart from its embedding cache, and
+// predict() may be called from several threads at once.  Not copyable.
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <memory>
+#include <optional>
+#include <string>
+#include <string_view>
+#include <utility>
+#include <vector>
+
+#include "engine/effects.h"
+#include "engine/types.h"
+
+namespace sgdb::planner {
+
+struct PlannerOptions {
+  // Checkpoint written by `sgdb train`; "" = the shipped default model
+  // (SGDB_DEFAULT_MODEL, planner/models/grid-default.pt).
+  std::string model;
+  // Text-encoder file overriding the one recorded in the checkpoint (e.g. the
+  // GloVe cache); "" = as recorded / the encoder kind's default.
+  std::string encoder_path;
+  // torch intra-op threads; 0 = leave LibTorch's setting alone.  One planning
+  // step is fastest with 1 thread on small scenes.
+  int threads = 0;
+};
+
+struct Prediction {
+  engine::Subtask subtask;  // argmax action with argmax object (floor 0 for finish)
+  // Log-probabilities of the actions, indexed by engine::Action.
+  std::array<float, engine::kActionCount> action_scores{};
+  // (scene node id, log-probability) for every scene node, in graph order.
+  std::vector<std::pair<engine::NodeId, float>> object_scores;
+};
+
+struct ModelInfo {
+  std::string path;
+  std::string variant;     // "full", "no-gat", "no-enhancer", "no-gat-no-enhancer"
+  std::string encoder_id;  // text encoder the model was trained with
+  std::string config_json; // the model's hyperparameters
+  std::int64_t epochs = 0;
+  double val_subtask_acc = -1;
+};
+
+class Planner {
+ public:
+  // Loads a checkpoint and its text encoder.  Throws engine::Error: kNotFound
+  // (no such model file; the message names the path), kModel (not a checkpoint,
+  // unsupported format version, encoder mismatch), or the encoder's errors.
+  static std::unique_ptr<Planner> load(const PlannerOptions& opts);
+  ~Planner();
+  Planner(const Planner&) = delete;
+  Planner& operator=(const Planner&) = delete;
+
+  // One planning step.  REQUIRES: world.scene has at least one node.  Node
+  // sentences and the instruction are encoded once and cached.  Throws
+  // engine::Error(kInvalidArgument) for an empty scene, kModel for LibTorch failures.
+  Prediction predict(const engine::World& world, std::string_view instruction) const;
+  // Several steps in one batch (same semantics, faster per step).
+  std::vector<Prediction> predictBatch(
+      const std::vector<std::pair<const engine::World*, std::string>>& queries) const;
+
+  const ModelInfo& info() const;
+
+ private:
+  struct Impl;
+  explicit Planner(std::unique_ptr<Impl> impl);
+  std::unique_ptr<Impl> impl_;
+};
+
+// The most probable (action, object) pair that `profile` finds executable in
+// `world` (no violations), scoring a pair by action + object log-probability
+// (finish is scored by its action alone and names floor 0).  Considers the
+// `top_actions` best actions and `top_objects` best objects.  nullopt when no
+// considered pair is executable.
+std::optional<engine::Subtask> bestFeasible(const Prediction& p, const engine::World& world,
+                                            const engine::EffectProfile& profile,
+                                            int top_actions = engine::kActionCount,
+                                            int top_objects = 16);
+
+// ---- Training and evaluation entry points (behind `sgdb train` / `sgdb eval`) ----
+
+struct TrainRequest {
+  std::vector<std::string> data;  // GRID-layout directories
+  std::string out;                // checkpoint written after every epoch
+  std::string config;             // JSON training config ("" = defaults, see planner/train.h)
+  std::string resume;             // checkpoint to continue from ("" = fresh)
+  std::string encoder;            // encoder kind override ("" = config's, default "hashing")
+  std::string encoder_path;       // encoder file override
+  std::string variant;            // ablation variant override ("" = config's)
+  std::int64_t epochs = -1;       // > 0 overrides the config
+  std::int64_t seed = -1;         // >= 0 overrides the config
+  int threads = 0;                // > 0 overrides the config
+  bool progress = true;           // progress bar and per-epoch lines on stderr
+  std::string created_by;         // recorded in the checkpoint (e.g. the command line)
+};
+
+// Trains and returns a JSON summary {"train_samples", "val_samples", "train_tasks",
+// "val_tasks", "epochs": [{"epoch","loss","val_subtask_acc",...,"seconds","samples_per_s"}]}.
+// Throws engine::Error.
+std::string runTraining(const TrainRequest& req);
+
+struct EvalRequest {
+  std::string model;    // "" = the shipped default model (or the variant's file)
+  std::string variant;  // "" = any; else required variant ("full", "no-gat", ...)
+  std::string encoder_path;
+  std::vector<std::string> datasets;
+  int batch_size = 256;
+  int threads = 2;
+  int latency_steps = 0;  // > 0: also time this many single planning steps (1 thread)
+};
+
+struct EvalSummary {
+  std::string json;  // {"samples","tasks","action_acc","object_acc","subtask_acc","task_acc",
+                     //  "by_length","by_type","samples_per_s",...[,"step_ms_p50","step_ms_p95"]}
+  std::string text;  // the same for people
+};
+
+// Teacher-forced evaluation of the tasks listed in the datasets' scene.N.instr.json.
+// Throws engine::Error.
+EvalSummary runEvaluation(const EvalRequest& req);
+
+}  // namespace sgdb::planner

@@ -1,0 +1,173 @@
+// Featurisation: node sentences, the embedding cache, tensors and masks, GRID loading.
+#include <doctest/doctest.h>
+
+#include <torch/torch.h>
+
+#include "engine/effects.h"
+#include "engine/error.h"
+#include "engine/grid_json.h"
+#include "planner/featurize.h"
+#include "planner/text_encoder.h"
+#include "tests/fixtures.h"
+#include "tests/test_util.h"
+
+namespace sgdb::planner {
+namespace {
+
+std::unique_ptr<TextEncoder> hashing(int dim = 16) {
+  EncoderOptions o;
+  o.kind = "hashing";
+  o.hashing_dim = dim;
+  return makeEncoder(o);
+}
+
+TEST_CASE("nodeSentence / slotSentence describe type, attributes, containment and room") {
+  auto w = testing::tinyWorld();
+  const auto& g = w.scene;
+  CHECK(nodeSentence(g, g.getNode(0)) == "floor");
+  CHECK(nodeSentence(g, g.getNode(1)) == "room kitchen");
+  CHECK(nodeSentence(g, g.getNode(2)) == "large object white table in kitchen can place to");
+  CHECK(nodeSentence(g, g.getNode(6)) ==
+        "small object yellow mug in white table in kitchen can pick pour to");
+  CHECK(nodeSentence(g, g.getNode(3)) ==
+        "large object brown cabinet in kitchen can place to revolute open revolute close state "
+        "revolute close");
+  // The two white tables differ by their room.
+  CHECK(nodeSentence(g, g.getNode(2)) != nodeSentence(g, g.getNode(8)));
+  CHECK(nodeSentence(g, g.getNode(8)).find("bedroom") != std::string::npos);
+
+  CHECK(slotSentence(w.robot, engine::Slot::kRobot) == "robot");
+  CHECK(slotSentence(w.robot, engine::Slot::kNear) == "near large object white table can place to");
+  CHECK(slotSentence(w.robot, engine::Slot::kHeld) == "holding nothing");
+  CHECK(slotSentence(w.robot, engine::Slot::kRoom) == "in room kitchen");
+
+  // After pick: the scene node is blank, the held slot names the object.
+  const auto& p = engine::profile("grid");
+  engine::apply(w, engine::Subtask::parse("move apple 5"), p);
+  engine::apply(w, engine::Subtask::parse("pick apple 5"), p);
+  CHECK(nodeSentence(w.scene, w.scene.getNode(5)) == "empty");
+  CHECK(slotSentence(w.robot, engine::Slot::kHeld) == "holding small object red apple can pick");
+  // After place_to: the new node sits in the target (placed-edge direction).
+  engine::apply(w, engine::Subtask::parse("move table 8"), p);
+  engine::apply(w, engine::Subtask::parse("place_to table 8"), p);
+  const auto& placed = w.scene.nodes().back();
+  CHECK(nodeSentence(w.scene, placed) == "small object red apple in white table in bedroom");
+}
+
+TEST_CASE("featurize: shapes, adjacency, targets, cache reuse") {
+  auto enc = hashing(16);
+  EmbeddingCache cache(*enc);
+  auto w = testing::tinyWorld();
+  auto f = featurize(w, "Put the red apple on the table in the bedroom.", cache);
+  const auto n = static_cast<std::int64_t>(w.scene.nodes().size());
+  CHECK(f.scene.sizes() == torch::IntArrayRef({n, 16}));
+  CHECK(f.robot.sizes() == torch::IntArrayRef({4, 16}));
+  CHECK(f.instr.sizes() == torch::IntArrayRef({16}));
+  CHECK(f.words.size(0) == static_cast<std::int64_t>(tokenize("Put the red apple on the table in the bedroom.").size()));
+  CHECK(f.node_ids.size() == static_cast<std::size_t>(n));
+  // Symmetric, self loops, one edge per `in` edge.
+  CHECK(torch::equal(f.scene_adj, f.scene_adj.t()));
+  CHECK(f.scene_adj.diagonal().all().item<bool>());
+  CHECK(f.scene_adj.sum().item<std::int64_t>() == n + 2 * static_cast<std::int64_t>(w.scene.edges().size()));
+  CHECK(f.scene_adj[2][6].item<bool>());
+  CHECK_FALSE(f.scene_adj[2][10].item<bool>());
+  // The embedding of a node equals the encoder's sentence embedding.
+  auto e = enc->encode(nodeSentence(w.scene, w.scene.getNode(6))).sentence;
+  CHECK(torch::allclose(f.scene[6], torch::from_blob(e.data(), {16}).clone()));
+
+  CHECK(setTarget(f, engine::Subtask::parse("pick mug 6")));
+  CHECK(f.action == static_cast<std::int64_t>(engine::Action::kPick));
+  CHECK(f.object == 6);
+  CHECK_FALSE(setTarget(f, engine::Subtask::parse("pick ghost 99")));
+  CHECK(f.object == -1);
+
+  // A second step of the same world encodes nothing new; changing one node
+  // re-encodes only that node's sentence.
+  const auto misses = cache.misses();
+  featurize(w, "Put the red apple on the table in the bedroom.", cache);
+  CHECK(cache.misses() == misses);
+  auto w2 = w;
+  engine::Node mug = w2.scene.getNode(6);
+  mug.color = "purple";
+  w2.scene.replaceNode(mug);
+  featurize(w2, "Put the red apple on the table in the bedroom.", cache);
+  CHECK(cache.misses() == misses + 1);
+
+  // Instruction truncation and an empty instruction.
+  FeaturizeOptions fo;
+  fo.max_words = 3;
+  CHECK(featurize(w, "one two three four five", cache, fo).words.size(0) == 3);
+  auto empty = featurize(w, "", cache);
+  CHECK(empty.words.size(0) == 1);
+
+  engine::World none;
+  CHECK_THROWS_AS(featurize(none, "x", cache), engine::Error);
+}
+
+TEST_CASE("collate: padding and masks") {
+  auto enc = hashing(8);
+  EmbeddingCache cache(*enc);
+  auto w1 = testing::tinyWorld();
+  auto w2 = testing::tinyWorld();
+  const auto& p = engine::profile("grid");
+  for (auto s : {"move apple 5", "pick apple 5", "move table 8", "place_to table 8"})
+    engine::apply(w2, engine::Subtask::parse(s), p);
+  auto a = featurize(w1, "go", cache);
+  auto b = featurize(w2, "put the apple on the bedroom table", cache);
+  const auto na = a.scene.size(0), nb = b.scene.size(0);
+  REQUIRE(nb == na + 1);
+  Batch batch = collate({&a, &b});
+  CHECK(batch.size() == 2);
+  CHECK(batch.scene.sizes() == torch::IntArrayRef({2, nb, 8}));
+  CHECK(batch.scene_pad[0][na].item<bool>());
+  CHECK_FALSE(batch.scene_pad[0][na - 1].item<bool>());
+  CHECK_FALSE(batch.scene_pad[1].any().item<bool>());
+  CHECK(batch.word_pad[0].sum().item<std::int64_t>() == batch.words.size(1) - 1);
+  CHECK(batch.scene[0][na].abs().sum().item<float>() == 0);
+  // Padding rows of the adjacency have their self loop only.
+  CHECK(batch.scene_adj[0][na].sum().item<std::int64_t>() == 1);
+  CHECK(batch.scene_adj[0][na][na].item<bool>());
+  CHECK(torch::equal(batch.robot_adj[0], robotAdjacency()));
+  CHECK(robotAdjacency().sum().item<std::int64_t>() == 4 + 2 * 4);
+  CHECK_THROWS_AS(collate({}), engine::Error);
+}
+
+TEST_CASE("loadGridSamples: every (task, stage) of a GRID directory") {
+  testing::TempDir tmp;
+  auto tasks = testing::tinyTasks();
+  testing::writeTinyDataset(tmp.path(), 3, tasks);
+  auto samples = loadGridSamples({tmp.path()});
+  REQUIRE(samples.size() == tasks[0].subtasks.size() + tasks[1].subtasks.size());
+  CHECK(samples[0].scene == 3);
+  CHECK(samples[0].task == 0);
+  CHECK(samples[0].task_length == 5);
+  CHECK(samples[1].stage == 1);
+  CHECK(samples[1].target.str() == "pick apple 5");
+  CHECK(samples[5].task_key != samples[0].task_key);
+  CHECK(samples[5].task_type == "move_RevOpen_pick_RevClose_finish");
+  CHECK(samples[0].instruction == tasks[0].instruction);
+  CHECK_THROWS_AS(loadGridSamples({tmp / "missing"}), engine::Error);
+}
+
+TEST_CASE("loadGridSamples + featurize on the shared GRID scene") {
+  SGDB_REQUIRE_GRID_MINI(dir);
+  auto samples = loadGridSamples({dir});
+  std::size_t expected = 0;
+  for (int scene : engine::grid::listScenes(dir))
+    for (const auto& t : engine::grid::readTasks(engine::grid::tasksPath(dir, scene)))
+      expected += t.subtasks.size();
+  CHECK(samples.size() == expected);
+  auto enc = hashing(32);
+  EmbeddingCache cache(*enc);
+  std::size_t with_target = 0;
+  for (std::size_t i = 0; i < samples.size(); i += 7) {
+    auto f = featurize(samples[i].world, samples[i].instruction, cache);
+    CHECK(f.scene.size(0) == static_cast<std::int64_t>(samples[i].world.scene.nodes().size()));
+    with_target += setTarget(f, samples[i].target);
+  }
+  // Every ground-truth object of the authors' data is a node of its stage.
+  CHECK(with_target == (samples.size() + 6) / 7);
+}
+
+}  // namespace
+}  // namespace sgdb::planner
