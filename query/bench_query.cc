@@ -1,14 +1,24 @@
 // Benchmarks of the query layer (sgdb bench --only query_scene_at,query_diff,...).
+// Use --scene-dir ../shared/datasets/grid-mini for GRID's 81-node scene (the
+// default is the bundled 41-node home scene).  Episodes built:
+//   short   10 random stages;
+//   random  --stages (10,000) random stages without pick/place (scene size fixed);
+//   toggle  one container opened and closed --stages times (its history has a
+//           row per stage);
+//   grow    --stages random stages with pick/place (GRID re-numbers a placed
+//           object and a placed object cannot be picked again, so the scene
+//           grows by at most its number of small objects).
 //
-//   query_scene_at   SELECT * FROM scene_at(E, S) on the bench scene (~80 nodes):
-//                    stage 10 of a 10-stage episode vs stages 10 / mid / last of a
-//                    --stages (10,000) episode; target < 1 ms and last within 2x.
-//   query_diff       diff(E, from, to) on the long episode: the last step, half the
-//                    episode, and 0 -> last; target < 10 ms.
-//   query_history    history(E, object) on the long episode for the object that
-//                    changed most, and for the most-moved object of a pick/place
-//                    walk (its stage count printed); target < 10 ms.
-//   query_scalar     room_of and path on the bench scene (one call each).
+//   query_scene_at   SELECT * FROM scene_at(E, S): short at stage 10 vs random at
+//                    10 / mid / last; target < 1 ms and last within 2x of short.
+//   query_diff       diff(E, from, to): the last step, half, and 0 -> last on
+//                    random, toggle and grow; target < 10 ms.
+//   query_history    history(E, object) for the busiest and a quiet object of
+//                    random, the toggled container and, on grow, the object
+//                    placed last (its node id changed);
+//                    target < 10 ms.
+//   query_scalar     room_of and path (one call each, a fresh statement run) and
+//                    room_of over every node of a stage.
 //
 // Each measurement prepares the statement once, then re-runs it (bind, step
 // every row reading every column, reset): the cost of the query itself.
@@ -42,10 +52,51 @@ engine::World startOf(const engine::SceneGraph& bp) {
 struct Bench {
   std::unique_ptr<storage::Store> db;
   storage::SceneId scene = 0;
-  storage::EpisodeId short_ep = 0, long_ep = 0;
+  storage::EpisodeId short_ep = 0, long_ep = 0, toggle_ep = 0, grow_ep = 0;
   int last = 0;
-  double build_s = 0;
+  double build_s = 0, toggle_build_s = 0, grow_build_s = 0;
+  engine::NodeId toggled = -1;  // -1: the scene has no container
 };
+
+// Opens and closes one container n times (after moving to it).
+engine::NodeId toggleWalk(storage::Store& db, storage::EpisodeId ep, int n) {
+  engine::World w = db.current(ep);
+  const auto& p = engine::profile("grid");
+  for (const auto& node : w.scene.nodes()) {
+    auto move = engine::makeSubtask(w, engine::Action::kMove, node.id);
+    if (!p.violations(w, move).empty()) continue;
+    engine::World t = w;
+    engine::apply(t, move, p);
+    for (auto a : {engine::Action::kRevOpen, engine::Action::kRevClose, engine::Action::kLongOpen,
+                   engine::Action::kLongClose}) {
+      auto s = engine::makeSubtask(t, a, node.id);
+      if (!p.violations(t, s).empty()) continue;
+      // Found a closed (or open) container: alternate a and its opposite.
+      auto opposite = [](engine::Action x) {
+        switch (x) {
+          case engine::Action::kRevOpen:
+            return engine::Action::kRevClose;
+          case engine::Action::kRevClose:
+            return engine::Action::kRevOpen;
+          case engine::Action::kLongOpen:
+            return engine::Action::kLongClose;
+          default:
+            return engine::Action::kLongOpen;
+        }
+      };
+      auto txn = db.beginWrite();
+      db.applySubtask(ep, move);
+      engine::Action cur = a;
+      for (int i = 1; i < n; ++i) {
+        db.applySubtask(ep, engine::makeSubtask(t, cur, node.id));
+        cur = opposite(cur);
+      }
+      txn.commit();
+      return node.id;
+    }
+  }
+  return -1;
+}
 
 // One database per run of `sgdb bench`, shared by the query benchmarks.
 Bench& setup(const Context& ctx) {
@@ -65,6 +116,14 @@ Bench& setup(const Context& ctx) {
   randomWalk(*b->db, b->long_ep, ctx.stages, 3, false);
   b->build_s = micros(t0, Clock::now()) / 1e6;
   b->last = b->db->latestStage(b->long_ep);
+  b->toggle_ep = b->db->createEpisode({.scene = sc}, startOf(bp));
+  t0 = Clock::now();
+  b->toggled = toggleWalk(*b->db, b->toggle_ep, ctx.stages);
+  b->toggle_build_s = micros(t0, Clock::now()) / 1e6;
+  b->grow_ep = b->db->createEpisode({.scene = sc}, startOf(bp));
+  t0 = Clock::now();
+  randomWalk(*b->db, b->grow_ep, ctx.stages, 4, true);
+  b->grow_build_s = micros(t0, Clock::now()) / 1e6;
   registerFunctions(b->db->connection().handle());
   return *b;
 }
@@ -140,78 +199,87 @@ void benchDiff(const Context& ctx, Reporter& out) {
   Bench& b = setup(ctx);
   sqlite3* db = b.db->connection().handle();
   const std::string q = "SELECT * FROM diff(?1, ?2, ?3)";
-  std::size_t r_step = 0, r_half = 0, r_all = 0;
-  auto step = measure(db, q, {b.long_ep, b.last - 1, b.last}, 300, &r_step);
-  auto half = measure(db, q, {b.long_ep, b.last / 2, b.last}, 300, &r_half);
-  auto all = measure(db, q, {b.long_ep, 0, b.last}, 300, &r_all);
   nlohmann::ordered_json j;
-  j["stages"] = b.last + 1;
-  j["last_step"] = toJson(step);
-  j["last_step_rows"] = r_step;
-  j["half"] = toJson(half);
-  j["half_rows"] = r_half;
-  j["all"] = toJson(all);
-  j["all_rows"] = r_all;
-  out.report(
-      "query_diff", j,
-      fmt::format("diff p50 on a {}-stage episode: last step {:.0f} us ({} rows), half {:.0f} "
-                  "us ({} rows), 0->last {:.0f} us ({} rows)",
-                  b.last + 1, step.p50_us, r_step, half.p50_us, r_half, all.p50_us, r_all));
+  std::string line;
+  double worst = 0;
+  for (auto [name, ep] : {std::pair<const char*, storage::EpisodeId>{"random", b.long_ep},
+                          {"toggle", b.toggle_ep},
+                          {"grow", b.grow_ep}}) {
+    int last = b.db->latestStage(ep);
+    if (last < 2) continue;
+    std::size_t r_step = 0, r_half = 0, r_all = 0;
+    auto step = measure(db, q, {ep, last - 1, last}, 100, &r_step);
+    auto half = measure(db, q, {ep, last / 2, last}, 100, &r_half);
+    auto all = measure(db, q, {ep, 0, last}, 100, &r_all);
+    auto& e = j[name];
+    e["stages"] = last + 1;
+    e["nodes_last"] = scalar(db, fmt::format("SELECT count(*) FROM scene_at({})", ep));
+    e["last_step"] = toJson(step);
+    e["last_step_rows"] = r_step;
+    e["half"] = toJson(half);
+    e["half_rows"] = r_half;
+    e["all"] = toJson(all);
+    e["all_rows"] = r_all;
+    worst = std::max({worst, step.p50_us, half.p50_us, all.p50_us});
+    line += fmt::format(
+        "{}{} ({} stages, {} nodes): step {:.0f} us, half {:.0f} us, 0->last "
+        "{:.0f} us ({} rows)",
+        line.empty() ? "" : "; ", name, last + 1, e["nodes_last"].get<std::int64_t>(), step.p50_us,
+        half.p50_us, all.p50_us, r_all);
+  }
+  j["worst_p50_us"] = worst;
+  out.report("query_diff", j, "diff p50: " + line);
 }
 
 void benchHistory(const Context& ctx, Reporter& out) {
   Bench& b = setup(ctx);
   sqlite3* db = b.db->connection().handle();
-  // The node with the most versions (a container opened and closed often).
+  const std::string q = "SELECT * FROM history(?1, ?2)";
+  // random: the node with the most versions, and a quiet small object.
   std::int64_t busy = scalar(
-      db, fmt::format("SELECT node_id FROM node_version WHERE episode_id = {} GROUP BY node_id "
-                      "ORDER BY count(*) DESC, node_id LIMIT 1",
-                      b.long_ep));
-  std::size_t rows_busy = 0;
-  auto hb = measure(db, "SELECT * FROM history(?1, ?2)", {b.long_ep, busy}, 100, &rows_busy);
-  // A quiet object (the first small object): few rows, the whole episode scanned.
+      db, fmt::format("SELECT node_id FROM node_version WHERE episode_id = {} AND node_id IN "
+                      "(SELECT node FROM scene_at({}, 0)) GROUP BY node_id ORDER BY count(*) "
+                      "DESC, node_id LIMIT 1",
+                      b.long_ep, b.long_ep));
   std::int64_t quiet =
       scalar(db, fmt::format("SELECT node FROM scene_at({}, 0) WHERE type = 'small_object' LIMIT 1",
                              b.long_ep));
-  std::size_t rows_quiet = 0;
-  auto hq = measure(db, "SELECT * FROM history(?1, ?2)", {b.long_ep, quiet}, 100, &rows_quiet);
-
-  // A pick/place walk: objects change node ids; follow the most moved one.
-  const auto& bp = b.db->blueprint(b.scene);
-  auto grow_ep = b.db->createEpisode({.scene = b.scene}, startOf(bp));
-  const int grow_n = std::min(ctx.stages, 2000);  // the scene grows by a node per place_to
-  auto t0 = Clock::now();
-  randomWalk(*b.db, grow_ep, grow_n, 5, true);
-  double grow_build = micros(t0, Clock::now()) / 1e6;
-  std::int64_t moved_uid = scalar(
-      db, fmt::format("SELECT uid FROM robot_version WHERE episode_id = {} AND slot = 2 AND uid "
-                      "!= 0 GROUP BY uid ORDER BY count(*) DESC, uid LIMIT 1",
-                      grow_ep));
-  std::size_t rows_moved = 0;
-  Stats hm{};
-  if (moved_uid > 0)
-    hm = measure(db, "SELECT * FROM history WHERE episode = ?1 AND uid = ?2", {grow_ep, moved_uid},
-                 100, &rows_moved);
-  int grow_last = b.db->latestStage(grow_ep);
+  struct Case {
+    const char* name;
+    storage::EpisodeId ep;
+    std::int64_t object;
+  };
+  std::vector<Case> cases = {{"random_busiest", b.long_ep, busy},
+                             {"random_quiet", b.long_ep, quiet}};
+  if (b.toggled >= 0) cases.push_back({"toggled_container", b.toggle_ep, b.toggled});
+  // grow: the object placed last (a node added by place_to, resolved to its uid).
+  std::int64_t placed = scalar(
+      db, fmt::format("SELECT node_id FROM node_version WHERE episode_id = {} AND present = 1 "
+                      "AND uid != 0 AND node_id NOT IN (SELECT node FROM scene_at({}, 0)) "
+                      "ORDER BY stage_from DESC LIMIT 1",
+                      b.grow_ep, b.grow_ep));
+  if (placed >= 0) cases.push_back({"grow_placed_object", b.grow_ep, placed});
   nlohmann::ordered_json j;
-  j["stages"] = b.last + 1;
-  j["busy_object"] = busy;
-  j["busy_rows"] = rows_busy;
-  j["busy"] = toJson(hb);
-  j["quiet_object"] = quiet;
-  j["quiet_rows"] = rows_quiet;
-  j["quiet"] = toJson(hq);
-  j["pick_place_stages"] = grow_last + 1;
-  j["pick_place_build_s"] = grow_build;
-  j["moved_uid"] = moved_uid;
-  j["moved_rows"] = rows_moved;
-  j["moved"] = toJson(hm);
+  std::string line;
+  double worst = 0;
+  for (const auto& c : cases) {
+    if (c.object < 0) continue;
+    std::size_t rows = 0;
+    auto st = measure(db, q, {c.ep, c.object}, 50, &rows);
+    auto& e = j[c.name];
+    e["stages"] = b.db->latestStage(c.ep) + 1;
+    e["object"] = c.object;
+    e["rows"] = rows;
+    e["latency"] = toJson(st);
+    worst = std::max(worst, st.p50_us);
+    line +=
+        fmt::format("{}{} {:.0f} us ({} rows)", line.empty() ? "" : "; ", c.name, st.p50_us, rows);
+  }
+  j["worst_p50_us"] = worst;
+  j["toggle_build_s"] = b.toggle_build_s;
+  j["grow_build_s"] = b.grow_build_s;
   out.report("query_history", j,
-             fmt::format("history p50 on a {}-stage episode: busiest object {:.0f} us ({} rows), "
-                         "quiet object {:.0f} us ({} rows); {}-stage pick/place walk, most moved "
-                         "object {:.0f} us ({} rows)",
-                         b.last + 1, hb.p50_us, rows_busy, hq.p50_us, rows_quiet, grow_last + 1,
-                         hm.p50_us, rows_moved));
+             fmt::format("history p50 on {}-stage episodes: {}", b.last + 1, line));
 }
 
 void benchScalar(const Context& ctx, Reporter& out) {

@@ -25,7 +25,7 @@ struct Options {
   std::string db, out;
   std::int64_t episode = 0;
   std::optional<std::int64_t> stage, from, to;
-  bool strip = false, blank = false, no_changes = false;
+  bool strip = false, blank = false, no_changes = false, all_rooms = false;
   int max_stages = 12;
 };
 
@@ -36,6 +36,7 @@ void run(const Options& o) {
   ro.mark_changed = !o.no_changes;
   ro.show_blank = o.blank;
   ro.max_stages = o.max_stages;
+  ro.show_all_rooms = o.all_rooms;
   std::string dot =
       o.strip ? stripDot(db, o.episode, o.from, o.to, ro) : stageDot(db, o.episode, o.stage, ro);
   writeGraph(dot, o.out);
@@ -54,6 +55,9 @@ void setup(CLI::App& app) {
   sub->add_option("--to", o->to, "strip: last stage (default: the latest)");
   sub->add_option("--max-stages", o->max_stages, "strip: at most this many stages")
       ->capture_default_str();
+  sub->add_flag(
+      "--all-rooms", o->all_rooms,
+      "strip: draw every room (default: those the robot, the subtasks or a change touch)");
   sub->add_flag("--blank", o->blank, "also draw blank nodes (picked objects' old places)");
   sub->add_flag("--no-changes", o->no_changes, "do not mark changed nodes");
   sub->callback([o] {

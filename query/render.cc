@@ -63,8 +63,10 @@ std::string nodeName(const NodeRow& n) {
 }
 
 // Appends the DOT of one stage's contents; every DOT id is prefixed by `p`.
+// Rooms are laid out in a grid of `cols` columns (invisible edges push each
+// room below the one `cols` places before it); only `only` rooms when given.
 void emitStage(std::string& o, const StageRows& s, const std::string& p, const RenderOptions& opt,
-               const std::string& indent) {
+               const std::string& indent, int cols, const std::set<NodeId>* only) {
   Containment c(s);
   const bool mark = opt.mark_changed && s.stage > 0;
   auto changed = [&](const NodeRow& n) { return mark && n.since == s.stage; };
@@ -79,11 +81,13 @@ void emitStage(std::string& o, const StageRows& s, const std::string& p, const R
   for (const auto& n : s.nodes) {
     if (n.type == engine::node_type::kFloor) continue;
     if (n.type == engine::node_type::kRoom) {
-      rooms.push_back(&n);
+      if (!only || only->count(n.id)) rooms.push_back(&n);
       continue;
     }
     if (n.blank() && !opt.show_blank && !changed(n)) continue;
-    by_room[c.roomOf(n.id)].push_back(&n);
+    auto room = c.roomOf(n.id);
+    if (only && room && !only->count(*room)) continue;
+    by_room[room].push_back(&n);
     drawn.insert(n.id);
   }
 
@@ -143,9 +147,11 @@ void emitStage(std::string& o, const StageRows& s, const std::string& p, const R
   };
 
   bool robot_placed = false;
+  auto anchor = [&](NodeId room) { return q(fmt::format("{}anchor{}", p, room)); };
   for (const NodeRow* r : rooms) {
     o += fmt::format("{}subgraph {} {{\n", indent, q(fmt::format("cluster_{}room{}", p, r->id)));
     std::string in = indent + "  ";
+    o += fmt::format("{}{} [label=\"\", shape=point, style=invis, width=0];\n", in, anchor(r->id));
     o += fmt::format("{}label={}; style=\"rounded\"; color=gray40; fontsize=12;\n", in,
                      q(fmt::format("{} #{}", nodeName(*r), r->id)));
     if (changed(*r)) o += in + "color=red; penwidth=2;\n";
@@ -156,10 +162,35 @@ void emitStage(std::string& o, const StageRows& s, const std::string& p, const R
       robotLines(in);
       robot_placed = true;
     }
-    if (it == by_room.end() && !(robot_room && *robot_room == r->id))
-      o += fmt::format("{}{} [label=\"\", shape=point, style=invis];\n", in,
-                       q(fmt::format("{}empty{}", p, r->id)));
     o += indent + "}\n";
+  }
+  // The grid: the anchor of room i sits below every node of room i - cols.
+  if (cols > 0)
+    for (std::size_t i = static_cast<std::size_t>(cols); i < rooms.size(); ++i) {
+      const NodeRow* above = rooms[i - static_cast<std::size_t>(cols)];
+      o += fmt::format("{}{} -> {} [style=invis];\n", indent, anchor(above->id),
+                       anchor(rooms[i]->id));
+      auto it = by_room.find(above->id);
+      if (it != by_room.end())
+        for (const NodeRow* n : it->second)
+          o += fmt::format("{}{} -> {} [style=invis];\n", indent, id(n->id), anchor(rooms[i]->id));
+      if (robot_room && *robot_room == above->id)
+        o += fmt::format("{}{} -> {} [style=invis];\n", indent, q(p + "robot"),
+                         anchor(rooms[i]->id));
+      if (robot_room && *robot_room == above->id && !held.blank())
+        o +=
+            fmt::format("{}{} -> {} [style=invis];\n", indent, q(p + "held"), anchor(rooms[i]->id));
+    }
+  // Inside a room the anchor is on top.
+  if (robot_placed)
+    o += fmt::format("{}{} -> {} [style=invis];\n", indent, anchor(*robot_room), q(p + "robot"));
+  for (const auto& [room, list] : by_room) {
+    if (!room) continue;
+    for (const NodeRow* n : list) {
+      auto k = c.containerOf(n->id);
+      if (k && *k == *room)
+        o += fmt::format("{}{} -> {} [style=invis];\n", indent, anchor(*room), id(n->id));
+    }
   }
   auto outside = by_room.find(std::nullopt);
   if (outside != by_room.end())
@@ -210,7 +241,11 @@ std::string stageDot(sqlite3* db, std::int64_t episode, std::optional<std::int64
   std::string o = "digraph sgdb {\n";
   o += kHeader;
   o += "  label=" + q(title) + ";\n";
-  emitStage(o, s, "", opt, "  ");
+  int rooms = 0;
+  for (const auto& n : s.nodes) rooms += n.type == engine::node_type::kRoom;
+  int cols = 1;
+  while (cols * cols < rooms) ++cols;
+  emitStage(o, s, "", opt, "  ", cols, nullptr);
   o += "}\n";
   return o;
 }
@@ -230,7 +265,31 @@ std::string stripDot(sqlite3* db, std::int64_t episode, std::optional<std::int64
   std::string title = fmt::format("episode {}: stages {}..{}", episode, a, b);
   if (!m.instruction.empty()) title += "\n" + m.instruction;
   o += "  label=" + q(title) + ";\n";
+  // The rooms worth showing: where the robot is, where the subtasks act and
+  // where something changes, at any stage of the strip (all rooms with
+  // show_all_rooms or when that leaves none).
+  std::set<NodeId> involved;
   StageRows s;
+  for (StageIndex k = a; k <= b && !opt.show_all_rooms; ++k) {
+    r.read(m, k, s);
+    Containment c(s);
+    auto add = [&](NodeId n) {
+      if (auto room = c.roomOf(n)) involved.insert(*room);
+    };
+    if (auto rr = nodeOfSlot(s, static_cast<int>(engine::Slot::kRoom))) involved.insert(*rr);
+    if (auto nn = nodeOfSlot(s, static_cast<int>(engine::Slot::kNear))) add(*nn);
+    for (const auto& n : s.nodes)
+      if (k > a && n.since == k) add(n.id);
+    std::string sub = subtaskAt(r, episode, k);
+    if (!sub.empty()) {
+      try {
+        auto st = engine::Subtask::parse(sub);
+        if (st.action != engine::Action::kFinish && s.find(st.object)) add(st.object);
+      } catch (const Error&) {
+      }
+    }
+  }
+  const std::set<NodeId>* only = involved.empty() ? nullptr : &involved;
   for (StageIndex k = a; k <= b; ++k) {
     r.read(m, k, s);
     std::string sub = subtaskAt(r, episode, k);
@@ -238,7 +297,7 @@ std::string stripDot(sqlite3* db, std::int64_t episode, std::optional<std::int64
     o += fmt::format("  subgraph {} {{\n", q(fmt::format("cluster_stage{}", k)));
     o += fmt::format("    label={}; style=\"rounded,bold\"; color=gray20; fontsize=13;\n",
                      q(fmt::format("stage {}{}", k, sub.empty() ? "" : ": " + sub)));
-    emitStage(o, s, p, opt, "    ");
+    emitStage(o, s, p, opt, "    ", 0, only);
     o += "  }\n";
   }
   o += "}\n";
@@ -269,7 +328,12 @@ void writeGraph(const std::string& dot, const std::filesystem::path& out) {
   writeText(tmp);
   std::string fmtArg = "-T" + ext.substr(1);
   std::string in = tmp.string(), dst = out.string(), oarg = "-o" + dst;
-  std::vector<char*> argv = {const_cast<char*>("dot"), fmtArg.data(), oarg.data(), in.data(),
+  // -q: no layout warnings on the user's terminal (spline routing notes).
+  std::vector<char*> argv = {const_cast<char*>("dot"),
+                             const_cast<char*>("-q"),
+                             fmtArg.data(),
+                             oarg.data(),
+                             in.data(),
                              nullptr};
   pid_t pid = 0;
   int rc = posix_spawnp(&pid, "dot", nullptr, nullptr, argv.data(), environ);

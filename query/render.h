@@ -10,8 +10,10 @@
 // blue), and nodes that changed at this stage (added or modified since the
 // previous stage) get a red double outline.  Blank nodes (a picked object's
 // old place) are drawn dashed only when they changed at this stage.
-// A strip puts several stages of an episode side by side, each in its own
-// cluster titled with its index and the subtask executed there.
+// A single stage lays its rooms out in a grid.  A strip puts several stages
+// of an episode side by side, each in its own cluster titled with its index
+// and the subtask executed there, showing the rooms involved in the strip
+// (the robot's, the subtasks' and where something changed).
 #pragma once
 
 #include <sqlite3.h>
@@ -30,6 +32,9 @@ struct RenderOptions {
   bool show_blank = false;
   // Strip: at most this many stages (the first ones of the range).
   int max_stages = 12;
+  // Strip: draw every room, not only those where the robot is, the subtasks
+  // act or something changes.
+  bool show_all_rooms = false;
 };
 
 // DOT text of stage `stage` (nullopt = latest) of an episode.  Throws

@@ -16,6 +16,7 @@
 
 #include <cstdint>
 #include <initializer_list>
+#include <memory>
 #include <new>
 #include <optional>
 #include <string>
@@ -29,21 +30,24 @@
 
 namespace sgdb::query::vtab {
 
-// One result cell.
+// One result cell; text lives in the RowSet's arena (cells stay small and
+// trivially copyable: a 10,000-row history is a few MB, reused between runs).
 struct Value {
   enum Kind : unsigned char { kNull, kInt, kReal, kText } kind = kNull;
-  std::int64_t i = 0;
-  double d = 0;
-  std::string s;
+  std::int64_t i = 0;              // kInt
+  double d = 0;                    // kReal
+  std::uint32_t off = 0, len = 0;  // kText: arena range
 };
 
 // Rows of `ncol` cells each, stored flat.
 class RowSet {
  public:
   explicit RowSet(int ncol = 0) : ncol_(ncol) {}
+  // Drops the rows, keeping the memory for the next call.
   void reset(int ncol) {
     ncol_ = ncol;
     cells_.clear();
+    text_.clear();
   }
   // Appends a row of NULLs and returns its index.
   std::size_t addRow() {
@@ -51,48 +55,52 @@ class RowSet {
     return rows() - 1;
   }
   std::size_t rows() const { return ncol_ ? cells_.size() / static_cast<std::size_t>(ncol_) : 0; }
-  Value& at(std::size_t row, int col) {
-    return cells_[row * static_cast<std::size_t>(ncol_) + static_cast<std::size_t>(col)];
-  }
   const Value& at(std::size_t row, int col) const {
     return cells_[row * static_cast<std::size_t>(ncol_) + static_cast<std::size_t>(col)];
   }
   void setInt(std::size_t row, int col, std::int64_t v) {
-    Value& c = at(row, col);
+    Value& c = cell(row, col);
     c.kind = Value::kInt;
     c.i = v;
   }
   void setText(std::size_t row, int col, std::string_view v) {
-    Value& c = at(row, col);
+    Value& c = cell(row, col);
     c.kind = Value::kText;
-    c.s.assign(v.data(), v.size());
+    c.off = static_cast<std::uint32_t>(text_.size());
+    c.len = static_cast<std::uint32_t>(v.size());
+    text_.append(v.data(), v.size());
   }
   void setOptInt(std::size_t row, int col, const std::optional<std::int64_t>& v) {
     if (v) setInt(row, col, *v);
   }
   int columns() const { return ncol_; }
 
+  void result(sqlite3_context* ctx, std::size_t row, int col) const {
+    const Value& v = at(row, col);
+    switch (v.kind) {
+      case Value::kNull:
+        sqlite3_result_null(ctx);
+        break;
+      case Value::kInt:
+        sqlite3_result_int64(ctx, v.i);
+        break;
+      case Value::kReal:
+        sqlite3_result_double(ctx, v.d);
+        break;
+      case Value::kText:
+        sqlite3_result_text(ctx, text_.data() + v.off, static_cast<int>(v.len), SQLITE_TRANSIENT);
+        break;
+    }
+  }
+
  private:
+  Value& cell(std::size_t row, int col) {
+    return cells_[row * static_cast<std::size_t>(ncol_) + static_cast<std::size_t>(col)];
+  }
   int ncol_;
   std::vector<Value> cells_;
+  std::string text_;
 };
-
-inline void resultValue(sqlite3_context* ctx, const Value& v) {
-  switch (v.kind) {
-    case Value::kNull:
-      sqlite3_result_null(ctx);
-      break;
-    case Value::kInt:
-      sqlite3_result_int64(ctx, v.i);
-      break;
-    case Value::kReal:
-      sqlite3_result_double(ctx, v.d);
-      break;
-    case Value::kText:
-      sqlite3_result_text(ctx, v.s.data(), static_cast<int>(v.s.size()), SQLITE_TRANSIENT);
-      break;
-  }
-}
 
 // ---- arguments ------------------------------------------------------------------
 
@@ -235,10 +243,31 @@ inline int bestIndexArgs(sqlite3_index_info* info, std::initializer_list<int> ar
 
 // ---- the module ------------------------------------------------------------------
 
+// Row buffers kept by a table between calls, so that a repeated query does
+// not allocate (and page in) its result memory again.
+struct RowSetPool {
+  std::vector<std::unique_ptr<RowSet>> free;
+  RowSet* take() {
+    if (free.empty()) return new RowSet(0);
+    RowSet* r = free.back().release();
+    free.pop_back();
+    return r;
+  }
+  void give(RowSet* r) {
+    if (free.size() >= 2) {
+      delete r;
+      return;
+    }
+    r->reset(0);
+    free.emplace_back(r);
+  }
+};
+
 template <class T>
 struct Table {
   sqlite3_vtab base;  // first: SQLite sees a sqlite3_vtab*
   T* impl;
+  RowSetPool* pool;
 };
 
 struct Cursor {
@@ -263,9 +292,13 @@ struct Module {
     auto* t = static_cast<Table<T>*>(sqlite3_malloc(sizeof(Table<T>)));
     if (!t) return SQLITE_NOMEM;
     t->base = sqlite3_vtab{};
+    t->impl = nullptr;
+    t->pool = nullptr;
     try {
       t->impl = new T(db);
+      t->pool = new RowSetPool;
     } catch (const std::exception& e) {
+      delete t->impl;
       sqlite3_free(t);
       *err = sqlite3_mprintf("%s: %s", T::kName, e.what());
       return SQLITE_ERROR;
@@ -276,6 +309,7 @@ struct Module {
   static int disconnect(sqlite3_vtab* vt) {
     auto* t = reinterpret_cast<Table<T>*>(vt);
     delete t->impl;
+    delete t->pool;
     sqlite3_free(t);
     return SQLITE_OK;
   }
@@ -286,13 +320,14 @@ struct Module {
       return setError<T>(vt, e.what());
     }
   }
-  static int open(sqlite3_vtab*, sqlite3_vtab_cursor** out) {
+  static int open(sqlite3_vtab* vt, sqlite3_vtab_cursor** out) {
     auto* c = static_cast<Cursor*>(sqlite3_malloc(sizeof(Cursor)));
     if (!c) return SQLITE_NOMEM;
     c->base = sqlite3_vtab_cursor{};
-    c->rows = new (std::nothrow) RowSet(0);
     c->row = 0;
-    if (!c->rows) {
+    try {
+      c->rows = reinterpret_cast<Table<T>*>(vt)->pool->take();
+    } catch (const std::bad_alloc&) {
       sqlite3_free(c);
       return SQLITE_NOMEM;
     }
@@ -301,7 +336,11 @@ struct Module {
   }
   static int close(sqlite3_vtab_cursor* cur) {
     auto* c = reinterpret_cast<Cursor*>(cur);
-    delete c->rows;
+    try {
+      reinterpret_cast<Table<T>*>(cur->pVtab)->pool->give(c->rows);
+    } catch (...) {
+      delete c->rows;
+    }
     sqlite3_free(c);
     return SQLITE_OK;
   }
@@ -335,7 +374,7 @@ struct Module {
       sqlite3_result_null(ctx);
       return SQLITE_OK;
     }
-    resultValue(ctx, c->rows->at(c->row, col));
+    c->rows->result(ctx, c->row, col);
     return SQLITE_OK;
   }
   static int rowid(sqlite3_vtab_cursor* cur, sqlite_int64* out) {

@@ -437,17 +437,32 @@ class History {
     held_ = Lite{};
     room_ = Lite{};
 
-    // Event order: by stage; within a stage the order does not matter.
-    std::vector<std::pair<StageIndex, std::size_t>> order;  // (stage, tagged index)
-    order.reserve(node_events_.size() + edge_events_.size() + slot_events_.size());
+    // Event order: by stage (a counting sort: stages are 0..latest); within a
+    // stage the order does not matter.  Versions past the latest stage (none
+    // in a consistent database) are dropped.
     const std::size_t kEdgeTag = std::size_t{1} << 62, kSlotTag = std::size_t{1} << 63;
-    for (std::size_t i = 0; i < node_events_.size(); ++i)
-      order.emplace_back(node_events_[i].stage, i);
-    for (std::size_t i = 0; i < edge_events_.size(); ++i)
-      order.emplace_back(edge_events_[i].stage, i | kEdgeTag);
-    for (std::size_t i = 0; i < slot_events_.size(); ++i)
-      order.emplace_back(slot_events_[i].stage, i | kSlotTag);
-    std::sort(order.begin(), order.end());
+    const std::size_t nstages = static_cast<std::size_t>(meta_.latest) + 1;
+    std::vector<std::uint32_t> start(nstages + 1, 0);
+    auto inRange = [&](StageIndex st) { return st >= 0 && st <= meta_.latest; };
+    for (const auto& e : node_events_)
+      if (inRange(e.stage)) ++start[static_cast<std::size_t>(e.stage) + 1];
+    for (const auto& e : edge_events_)
+      if (inRange(e.stage)) ++start[static_cast<std::size_t>(e.stage) + 1];
+    for (const auto& e : slot_events_)
+      if (inRange(e.stage)) ++start[static_cast<std::size_t>(e.stage) + 1];
+    for (std::size_t k = 1; k <= nstages; ++k) start[k] += start[k - 1];
+    std::vector<std::pair<StageIndex, std::size_t>> order(start[nstages]);
+    {
+      std::vector<std::uint32_t> fill(start.begin(), start.end() - 1);
+      auto put = [&](StageIndex st, std::size_t tagged) {
+        if (inRange(st)) order[fill[static_cast<std::size_t>(st)]++] = {st, tagged};
+      };
+      for (std::size_t k = 0; k < node_events_.size(); ++k) put(node_events_[k].stage, k);
+      for (std::size_t k = 0; k < edge_events_.size(); ++k)
+        put(edge_events_[k].stage, k | kEdgeTag);
+      for (std::size_t k = 0; k < slot_events_.size(); ++k)
+        put(slot_events_[k].stage, k | kSlotTag);
+    }
 
     struct Open {
       StageIndex from;
@@ -484,15 +499,19 @@ class History {
       if (s > meta_.latest) break;
       if (first && s != 0) s = 0;  // nothing at stage 0 in the tables: the blueprint holds
       bool relevant = first;
+      // structural: the set of carriers, a container chain or the robot's
+      // hand/room may have changed; otherwise only a carrier's own
+      // attributes did, and the placements are patched in place.
+      bool structural = first;
       for (; i < order.size() && order[i].first == s; ++i) {
         std::size_t k = order[i].second;
         if (k & kSlotTag) {
           const SlotEvent& ev = slot_events_[k & ~kSlotTag];
           if (ev.slot == 2) {
-            if (held_.uid == uid_ || ev.lite.uid == uid_) relevant = true;
+            if (held_.uid == uid_ || ev.lite.uid == uid_) relevant = structural = true;
             held_ = ev.lite;
           } else {
-            if (held_.uid == uid_) relevant = true;
+            if (held_.uid == uid_) relevant = structural = true;
             room_ = ev.lite;
           }
         } else if (k & kEdgeTag) {
@@ -501,12 +520,16 @@ class History {
             setEdge(ev.id, ev.lite);
           else
             removeEdge(ev.id);
-          relevant = true;
+          relevant = structural = true;
         } else {
           const NodeEvent& ev = node_events_[k];
           auto it = nodes_.find(ev.id);
           bool was = it != nodes_.end() && it->second.uid == uid_;
-          if (watch_.count(ev.id) || was || (ev.present && ev.lite.uid == uid_)) relevant = true;
+          bool is = ev.present && ev.lite.uid == uid_;
+          if (was || is || watch_.count(ev.id)) relevant = true;
+          if (was != is || (!was && watch_.count(ev.id)) ||
+              (was && it->second.type != ev.lite.type))
+            structural = true;
           if (ev.present)
             setNode(ev.id, ev.lite);
           else
@@ -516,7 +539,19 @@ class History {
       if (relevant) {
         // A held object's room comes from the room slot: make sure it is
         // current even when the object became held at this stage.
-        std::vector<Placement> now = place();
+        std::vector<Placement> now;
+        if (structural) {
+          now = place();
+        } else {
+          now = cur;
+          for (auto& p : now) {
+            if (p.place != "scene") continue;
+            const Lite& l = nodes_.at(*p.node);
+            p.label = l.label;
+            p.color = l.color;
+            p.state = l.state;
+          }
+        }
         if (now.size() != 1 || now[0].place != "absent") seen = true;
         if (first || now != cur) {
           for (auto& o : open) emit(o.from, s, o.p);
