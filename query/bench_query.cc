@@ -22,6 +22,8 @@
 //
 // Each measurement prepares the statement once, then re-runs it (bind, step
 // every row reading every column, reset): the cost of the query itself.
+#include <time.h>
+
 #include <algorithm>
 #include <chrono>
 #include <memory>
@@ -128,16 +130,25 @@ Bench& setup(const Context& ctx) {
   return *b;
 }
 
-// Runs `sql` with integer binds `reps` times; returns latencies and the row count.
+double threadCpuMicros() {
+  timespec ts{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return static_cast<double>(ts.tv_sec) * 1e6 + static_cast<double>(ts.tv_nsec) / 1e3;
+}
+
+// Runs `sql` with integer binds `reps` times; returns wall-clock latencies and
+// the row count, and in *cpu_out the thread CPU time per run (which does not
+// count the time other processes hold the core: the machine is shared).
 Stats measure(sqlite3* db, const std::string& sql, const std::vector<std::int64_t>& binds, int reps,
-              std::size_t* rows_out = nullptr) {
+              std::size_t* rows_out = nullptr, Stats* cpu_out = nullptr) {
   sqlite3_stmt* st = nullptr;
   if (sqlite3_prepare_v2(db, sql.c_str(), -1, &st, nullptr) != SQLITE_OK)
     throw engine::Error(engine::Code::kInternal, fmt::format("bench: {}", sqlite3_errmsg(db)));
-  std::vector<double> us;
+  std::vector<double> us, cpu;
   std::size_t rows = 0;
   for (int i = 0; i < reps + 3; ++i) {  // 3 warm-up runs
     auto a = Clock::now();
+    const double c0 = threadCpuMicros();
     for (std::size_t k = 0; k < binds.size(); ++k)
       sqlite3_bind_int64(st, static_cast<int>(k + 1), binds[k]);
     rows = 0;
@@ -153,10 +164,14 @@ Stats measure(sqlite3* db, const std::string& sql, const std::vector<std::int64_
       throw engine::Error(engine::Code::kInternal, fmt::format("bench: {}", m));
     }
     sqlite3_reset(st);
-    if (i >= 3) us.push_back(micros(a, Clock::now()));
+    if (i >= 3) {
+      us.push_back(micros(a, Clock::now()));
+      cpu.push_back(threadCpuMicros() - c0);
+    }
   }
   sqlite3_finalize(st);
   if (rows_out) *rows_out = rows;
+  if (cpu_out) *cpu_out = summarize(cpu);
   return summarize(us);
 }
 
@@ -175,7 +190,8 @@ void benchSceneAt(const Context& ctx, Reporter& out) {
   auto s10 = measure(db, q, {b.short_ep, 10}, 500, &nodes);
   auto l10 = measure(db, q, {b.long_ep, 10}, 500);
   auto lmid = measure(db, q, {b.long_ep, b.last / 2}, 500);
-  auto llast = measure(db, q, {b.long_ep, b.last}, 500);
+  Stats llast_cpu;
+  auto llast = measure(db, q, {b.long_ep, b.last}, 500, nullptr, &llast_cpu);
   auto lnow = measure(db, "SELECT * FROM scene_at(?1)", {b.long_ep}, 500);
   nlohmann::ordered_json j;
   j["nodes"] = nodes;
@@ -187,12 +203,13 @@ void benchSceneAt(const Context& ctx, Reporter& out) {
   j["long_episode_stage_last"] = toJson(llast);
   j["long_episode_now"] = toJson(lnow);
   j["ratio_last_vs_short"] = llast.p50_us / s10.p50_us;
-  out.report(
-      "query_scene_at", j,
-      fmt::format("scene_at p50 ({} nodes): 10-stage episode {:.0f} us; {}-stage episode at "
-                  "10 {:.0f} us, mid {:.0f} us, last {:.0f} us (x{:.2f}), now-form {:.0f} us",
-                  nodes, s10.p50_us, b.last + 1, l10.p50_us, lmid.p50_us, llast.p50_us,
-                  llast.p50_us / s10.p50_us, lnow.p50_us));
+  j["long_episode_stage_last_cpu"] = toJson(llast_cpu);
+  out.report("query_scene_at", j,
+             fmt::format("scene_at p50 ({} nodes): 10-stage episode {:.0f} us; {}-stage episode at "
+                         "10 {:.0f} us, mid {:.0f} us, last {:.0f} us (x{:.2f}; cpu {:.0f} us), "
+                         "now-form {:.0f} us",
+                         nodes, s10.p50_us, b.last + 1, l10.p50_us, lmid.p50_us, llast.p50_us,
+                         llast.p50_us / s10.p50_us, llast_cpu.p50_us, lnow.p50_us));
 }
 
 void benchDiff(const Context& ctx, Reporter& out) {
@@ -210,7 +227,8 @@ void benchDiff(const Context& ctx, Reporter& out) {
     std::size_t r_step = 0, r_half = 0, r_all = 0;
     auto step = measure(db, q, {ep, last - 1, last}, 100, &r_step);
     auto half = measure(db, q, {ep, last / 2, last}, 100, &r_half);
-    auto all = measure(db, q, {ep, 0, last}, 100, &r_all);
+    Stats all_cpu;
+    auto all = measure(db, q, {ep, 0, last}, 100, &r_all, &all_cpu);
     auto& e = j[name];
     e["stages"] = last + 1;
     e["nodes_last"] = scalar(db, fmt::format("SELECT count(*) FROM scene_at({})", ep));
@@ -220,12 +238,13 @@ void benchDiff(const Context& ctx, Reporter& out) {
     e["half_rows"] = r_half;
     e["all"] = toJson(all);
     e["all_rows"] = r_all;
+    e["all_cpu"] = toJson(all_cpu);
     worst = std::max({worst, step.p50_us, half.p50_us, all.p50_us});
     line += fmt::format(
         "{}{} ({} stages, {} nodes): step {:.0f} us, half {:.0f} us, 0->last "
-        "{:.0f} us ({} rows)",
+        "{:.0f} us (cpu {:.0f} us, {} rows)",
         line.empty() ? "" : "; ", name, last + 1, e["nodes_last"].get<std::int64_t>(), step.p50_us,
-        half.p50_us, all.p50_us, r_all);
+        half.p50_us, all.p50_us, all_cpu.p50_us, r_all);
   }
   j["worst_p50_us"] = worst;
   out.report("query_diff", j, "diff p50: " + line);
@@ -265,15 +284,17 @@ void benchHistory(const Context& ctx, Reporter& out) {
   for (const auto& c : cases) {
     if (c.object < 0) continue;
     std::size_t rows = 0;
-    auto st = measure(db, q, {c.ep, c.object}, 50, &rows);
+    Stats cpu;
+    auto st = measure(db, q, {c.ep, c.object}, 50, &rows, &cpu);
     auto& e = j[c.name];
     e["stages"] = b.db->latestStage(c.ep) + 1;
     e["object"] = c.object;
     e["rows"] = rows;
     e["latency"] = toJson(st);
+    e["cpu"] = toJson(cpu);
     worst = std::max(worst, st.p50_us);
-    line +=
-        fmt::format("{}{} {:.0f} us ({} rows)", line.empty() ? "" : "; ", c.name, st.p50_us, rows);
+    line += fmt::format("{}{} {:.0f} us (cpu {:.0f} us, {} rows)", line.empty() ? "" : "; ", c.name,
+                        st.p50_us, cpu.p50_us, rows);
   }
   j["worst_p50_us"] = worst;
   j["toggle_build_s"] = b.toggle_build_s;

@@ -526,6 +526,17 @@ bool Shell::meta(const std::string& line) {
       return true;
     }
     std::string e = arg(1), s = w.size() == 3 ? arg(2) : "NULL";
+    // Check the episode and stage once (one clear error, not three).
+    std::string check = "SELECT count(*) FROM robot_at(" + e + ", " + s + ")";
+    sqlite3_stmt* st = nullptr;
+    int rc = sqlite3_prepare_v2(db_, check.c_str(), -1, &st, nullptr);
+    if (rc == SQLITE_OK) rc = sqlite3_step(st);
+    if (rc != SQLITE_ROW) {
+      error(sqlite3_errmsg(db_));
+      sqlite3_finalize(st);
+      return true;
+    }
+    sqlite3_finalize(st);
     query("SELECT stage, cause, subtask FROM v_stages WHERE episode_id = " + e +
           " AND stage = coalesce(" + s + ", latest_stage(" + e + "));");
     query("SELECT name, type, label, color, state, node FROM robot_at(" + e + ", " + s + ");");

@@ -14,6 +14,7 @@
 
 #include <sqlite3.h>
 
+#include <algorithm>
 #include <cstdint>
 #include <initializer_list>
 #include <memory>
@@ -49,6 +50,10 @@ class RowSet {
     cells_.clear();
     text_.clear();
   }
+  // Columns the query reads (xBestIndex's colUsed; bit 63 = 63 and above):
+  // setters skip the others, so unused text is never copied.
+  void setUsed(std::uint64_t mask) { used_ = mask; }
+  bool used(int col) const { return (used_ >> std::min(col, 63)) & 1; }
   // Appends a row of NULLs and returns its index.
   std::size_t addRow() {
     cells_.resize(cells_.size() + static_cast<std::size_t>(ncol_));
@@ -59,11 +64,13 @@ class RowSet {
     return cells_[row * static_cast<std::size_t>(ncol_) + static_cast<std::size_t>(col)];
   }
   void setInt(std::size_t row, int col, std::int64_t v) {
+    if (!used(col)) return;
     Value& c = cell(row, col);
     c.kind = Value::kInt;
     c.i = v;
   }
   void setText(std::size_t row, int col, std::string_view v) {
+    if (!used(col)) return;
     Value& c = cell(row, col);
     c.kind = Value::kText;
     c.off = static_cast<std::uint32_t>(text_.size());
@@ -98,6 +105,7 @@ class RowSet {
     return cells_[row * static_cast<std::size_t>(ncol_) + static_cast<std::size_t>(col)];
   }
   int ncol_;
+  std::uint64_t used_ = ~std::uint64_t{0};
   std::vector<Value> cells_;
   std::string text_;
 };
@@ -313,9 +321,19 @@ struct Module {
     sqlite3_free(t);
     return SQLITE_OK;
   }
+  // idxNum: bits 0..7 are the table's own plan bits (its argument mask); bits
+  // 8..30 carry colUsed for columns 0..22 (a column from 22 up sets bit 30,
+  // which then stands for "22 and above").
   static int bestIndex(sqlite3_vtab* vt, sqlite3_index_info* info) {
     try {
-      return reinterpret_cast<Table<T>*>(vt)->impl->bestIndex(info);
+      int rc = reinterpret_cast<Table<T>*>(vt)->impl->bestIndex(info);
+      if (rc == SQLITE_OK) {
+        std::uint64_t used = info->colUsed;
+        std::uint64_t bits = used & ((std::uint64_t{1} << 22) - 1);
+        if (used >> 22) bits |= std::uint64_t{1} << 22;
+        info->idxNum = (info->idxNum & 0xFF) | static_cast<int>(bits << 8);
+      }
+      return rc;
     } catch (const std::exception& e) {
       return setError<T>(vt, e.what());
     }
@@ -350,7 +368,10 @@ struct Module {
     c->row = 0;
     try {
       c->rows->reset(0);
-      t->impl->filter(idx_num, argv, *c->rows);
+      std::uint64_t used = static_cast<std::uint64_t>(idx_num) >> 8;
+      if (used & (std::uint64_t{1} << 22)) used |= ~((std::uint64_t{1} << 22) - 1);
+      c->rows->setUsed(used);
+      t->impl->filter(idx_num & 0xFF, argv, *c->rows);
       return SQLITE_OK;
     } catch (const std::bad_alloc&) {
       c->rows->reset(0);

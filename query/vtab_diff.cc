@@ -33,6 +33,9 @@
 //
 // xBestIndex: idxNum bit 0 (1) = `episode = ?`, bit 1 (2) = `from_stage = ?`,
 // bit 2 (4) = `to_stage = ?` (argv in that order); episode is required.
+// (Bits 8 and up of idxNum carry colUsed: unused columns are not filled;
+// see query/sql_vtab.h.)
+
 #include <algorithm>
 #include <map>
 

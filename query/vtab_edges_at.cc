@@ -24,6 +24,9 @@
 // xBestIndex: idxNum bit 0 (1) = `episode = ?`, bit 1 (2) = `stage = ?`
 // (argv in that order); episode is required (a plan without it is priced out
 // and xFilter reports the missing argument).
+// (Bits 8 and up of idxNum carry colUsed: unused columns are not filled;
+// see query/sql_vtab.h.)
+
 #include "query/sql_vtab.h"
 
 namespace sgdb::query {

@@ -39,6 +39,9 @@
 // xBestIndex: idxNum bit 0 (1) = `episode = ?`, bit 1 (2) = `object = ?`,
 // bit 2 (4) = `uid = ?` (argv in that order).  episode is required, and one
 // of object / uid; with both, rows are those of object whose uid matches.
+// (Bits 8 and up of idxNum carry colUsed: unused columns are not filled;
+// see query/sql_vtab.h.)
+
 #include <algorithm>
 #include <map>
 #include <set>

@@ -20,6 +20,9 @@
 //
 // xBestIndex: idxNum bit 0 (1) = `episode = ?`, bit 1 (2) = `stage = ?`
 // (argv in that order); episode is required.
+// (Bits 8 and up of idxNum carry colUsed: unused columns are not filled;
+// see query/sql_vtab.h.)
+
 #include "query/sql_vtab.h"
 
 namespace sgdb::query {

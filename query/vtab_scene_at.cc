@@ -29,6 +29,9 @@
 // usable; argv holds them in that order.  Without bit 0 the plan is priced out
 // and xFilter fails with "the episode argument is required".  An unknown
 // episode or stage is an SQL error naming the valid range.
+// (Bits 8 and up of idxNum carry colUsed: unused columns are not filled;
+// see query/sql_vtab.h.)
+
 #include "query/sql_vtab.h"
 
 namespace sgdb::query {

@@ -454,10 +454,14 @@ TEST_CASE("shell: SQL over several lines, meta-commands, errors reported and sur
   CHECK(out.str().find("move table 8") != std::string::npos);  // the stage's subtask
   CHECK(out.str().find("| held ") != std::string::npos);
   out.str("");
+  CHECK(sh.feed(".stage 1 9"));
+  CHECK(sh.errors() == 2);
+  CHECK(err.str().find("robot_at: episode 1 has stages 0..4; there is no stage 9") !=
+        std::string::npos);
   CHECK(sh.feed(".functions"));
   CHECK(out.str().find("history(episode, object)") != std::string::npos);
   CHECK(sh.feed(".nonsense"));
-  CHECK(sh.errors() == 2);
+  CHECK(sh.errors() == 3);
   CHECK(sh.feed(".help"));
   CHECK_FALSE(sh.feed(".quit"));
 }
