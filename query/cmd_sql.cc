@@ -10,12 +10,51 @@
 #include <CLI/CLI.hpp>
 
 #include "query/cli.h"
+#include "query/functions.h"
 #include "query/shell.h"
 #include "query/sql_session.h"
 #include "storage/sqlite.h"
 
+#ifdef SGDB_HAVE_PLANNER
+#include <mutex>
+
+#include "engine/effects.h"
+#include "engine/error.h"
+#include "planner/planner.h"
+#endif
+
 namespace sgdb::query {
 namespace {
+
+#ifdef SGDB_HAVE_PLANNER
+// In a build with the planner, plan_step (in `sgdb sql` and `sgdb shell`)
+// uses the shipped default model, loaded on the first call; the step is the
+// most probable executable subtask (planner::bestFeasible), else the argmax.
+struct PlannerHook {
+  PlannerHook() {
+    setPlanStepHook([](const PlanRequest& r) -> std::string {
+      static std::mutex m;
+      static std::unique_ptr<planner::Planner> p;
+      static std::string load_error;
+      {
+        std::lock_guard<std::mutex> lock(m);
+        if (!p && load_error.empty()) {
+          try {
+            p = planner::Planner::load(planner::PlannerOptions{});
+          } catch (const engine::Error& e) {
+            load_error = e.what();
+          }
+        }
+      }
+      if (!p) throw engine::Error(engine::Code::kModel, "cannot load the planner: " + load_error);
+      planner::Prediction pred = p->predict(*r.world, r.instruction);
+      auto s = planner::bestFeasible(pred, *r.world, engine::profile(r.profile));
+      return (s ? *s : pred.subtask).str();
+    });
+  }
+};
+const PlannerHook g_planner_hook;
+#endif
 
 struct Options {
   std::string db;
