@@ -160,6 +160,6 @@ CREATE TABLE embedding (
   encoder_id TEXT NOT NULL,
   text_hash  INTEGER NOT NULL,
   dim        INTEGER NOT NULL,
-  vec        BLOB NOT NULL,     -- dim little-endian float32
+  vec        BLOB NOT NULL,     -- the encoding, serialised by the planner (tokens, words, sentence)
   PRIMARY KEY (encoder_id, text_hash)
 ) WITHOUT ROWID;

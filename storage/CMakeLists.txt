@@ -17,6 +17,7 @@ add_library(sgdb_storage
   schema.cc
   store.cc
   grid_io.cc
+  embedding_table.cc
   ${SGDB_SCHEMA_HEADER})
 add_library(sgdb::storage ALIAS sgdb_storage)
 target_include_directories(sgdb_storage

@@ -82,7 +82,9 @@ Statement& Statement::bind(int i, double v) {
   return *this;
 }
 Statement& Statement::bind(int i, std::string_view v) {
-  int rc = sqlite3_bind_text(st_, i, v.data(), static_cast<int>(v.size()), SQLITE_TRANSIENT);
+  // A default string_view has data() == nullptr, which SQLite would bind as NULL.
+  int rc = sqlite3_bind_text(st_, i, v.data() ? v.data() : "", static_cast<int>(v.size()),
+                             SQLITE_TRANSIENT);
   if (rc != SQLITE_OK) throwSqlite(db_, rc, "bind");
   return *this;
 }

@@ -4,6 +4,7 @@
 
 #include "engine/error.h"
 #include "engine/grid_json.h"
+#include "storage/embedding_table.h"
 #include "storage/schema.h"
 #include "storage/sqlite.h"
 #include "storage/store.h"
@@ -251,4 +252,25 @@ TEST_CASE("a stage 0 built from a file without uids stores only what differs") {
   // Two white tables: a copy of one cannot be told apart, so it stays unknown.
   auto ep2 = db->createEpisode({.scene = sc}, engine::startWorld(plain, 2));
   CHECK(db->snapshot(ep2, 0).robot.slot(engine::Slot::kNear).uid == 0);
+}
+
+TEST_CASE("the embedding table keys blobs by encoder id and text hash, across reopen") {
+  testing::TempDir d;
+  const std::string path = (d / "e.db").string();
+  const std::uint64_t big = 0xfedcba9876543210ull;  // beyond int64: stored by bit pattern
+  {
+    auto db = storage::Store::open(path);
+    storage::EmbeddingTable t(*db);
+    CHECK_FALSE(t.get("enc-a", big).has_value());
+    t.put("enc-a", big, std::string("x\0y", 3), 100);
+    t.put("enc-b", big, "other", 100);
+    t.put("enc-a", big, std::string("x\0z", 3), 100);  // replaces
+    CHECK(t.count() == 2);
+  }
+  auto db = storage::Store::open(path);
+  storage::EmbeddingTable t(*db);
+  CHECK(*t.get("enc-a", big) == std::string("x\0z", 3));
+  CHECK(*t.get("enc-b", big) == "other");
+  CHECK_FALSE(t.get("enc-a", 1).has_value());
+  CHECK(t.count("enc-a") == 1);
 }
