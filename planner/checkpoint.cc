@@ -52,7 +52,8 @@ CheckpointMeta parseMeta(const std::string& text, int version, const fs::path& w
     m.val_subtask_acc = j.value("val_subtask_acc", -1.0);
     m.created_by = j.value("created_by", "");
   } catch (const json::exception& e) {
-    throw Error(Code::kModel, fmt::format("{}: bad checkpoint metadata: {}", where.string(), e.what()));
+    throw Error(Code::kModel,
+                fmt::format("{}: bad checkpoint metadata: {}", where.string(), e.what()));
   } catch (const Error& e) {
     throw Error(Code::kModel, fmt::format("{}: {}", where.string(), e.what()));
   }
@@ -113,7 +114,8 @@ void saveCheckpoint(const fs::path& path, GridNet& net, torch::optim::Optimizer*
   try {
     torch::serialize::OutputArchive ar;
     ar.write("sgdb_format", c10::IValue(std::string(kCheckpointFormat)));
-    ar.write("sgdb_format_version", c10::IValue(static_cast<std::int64_t>(kCheckpointFormatVersion)));
+    ar.write("sgdb_format_version",
+             c10::IValue(static_cast<std::int64_t>(kCheckpointFormatVersion)));
     ar.write("sgdb_meta", c10::IValue(metaJson(meta)));
     torch::serialize::OutputArchive model_ar;
     net->save(model_ar);
@@ -129,12 +131,13 @@ void saveCheckpoint(const fs::path& path, GridNet& net, torch::optim::Optimizer*
   } catch (const c10::Error& e) {
     std::error_code ec;
     fs::remove(tmp, ec);
-    throw Error(Code::kModel,
-                fmt::format("{}: cannot write checkpoint: {}", path.string(), e.what_without_backtrace()));
+    throw Error(Code::kModel, fmt::format("{}: cannot write checkpoint: {}", path.string(),
+                                          e.what_without_backtrace()));
   } catch (const fs::filesystem_error& e) {
     std::error_code ec;
     fs::remove(tmp, ec);
-    throw Error(Code::kModel, fmt::format("{}: cannot write checkpoint: {}", path.string(), e.what()));
+    throw Error(Code::kModel,
+                fmt::format("{}: cannot write checkpoint: {}", path.string(), e.what()));
   }
 }
 

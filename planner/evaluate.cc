@@ -91,7 +91,8 @@ std::vector<SampleOutcome> predictOutcomes(GridNet& net, const std::vector<Sampl
   return out;
 }
 
-EvalReport aggregate(const std::vector<Sample>& samples, const std::vector<SampleOutcome>& outcomes) {
+EvalReport aggregate(const std::vector<Sample>& samples,
+                     const std::vector<SampleOutcome>& outcomes) {
   Tally all;
   std::map<int, Tally> by_len;
   std::map<std::string, Tally> by_type;

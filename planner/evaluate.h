@@ -28,21 +28,21 @@ struct Accuracy {
 
 struct EvalReport {
   Accuracy all;
-  std::map<int, Accuracy> by_length;          // task length (number of subtasks)
-  std::map<std::string, Accuracy> by_type;    // task type
-  double seconds = 0;        // network time (featurisation excluded)
+  std::map<int, Accuracy> by_length;        // task length (number of subtasks)
+  std::map<std::string, Accuracy> by_type;  // task type
+  double seconds = 0;                       // network time (featurisation excluded)
   double featurize_seconds = 0;
-  double samples_per_s = 0;  // samples / seconds
-  std::string model;         // checkpoint path
-  std::string variant;       // the model's ablation variant
+  double samples_per_s = 0;    // samples / seconds
+  std::string model;           // checkpoint path
+  std::string variant;         // the model's ablation variant
   std::string toJson() const;  // {"samples","tasks","action_acc",...,"by_length","by_type",...}
   std::string toText() const;
 };
 
 struct EvalOptions {
-  std::string model;       // "" = SGDB_DEFAULT_MODEL (or the variant's file, see below)
-  std::string variant;     // "" = any; else the model must be this variant; with no model,
-                           // planner/models/grid-<variant>.pt next to the default model
+  std::string model;    // "" = SGDB_DEFAULT_MODEL (or the variant's file, see below)
+  std::string variant;  // "" = any; else the model must be this variant; with no model,
+                        // planner/models/grid-<variant>.pt next to the default model
   std::vector<std::filesystem::path> datasets;
   std::string encoder_path;  // override the encoder file recorded in the checkpoint
   int batch_size = 256;
@@ -62,7 +62,8 @@ std::vector<SampleOutcome> predictOutcomes(GridNet& net, const std::vector<Sampl
                                            int batch_size);
 
 // Aggregates outcomes of `samples` (parallel to `outcomes`).
-EvalReport aggregate(const std::vector<Sample>& samples, const std::vector<SampleOutcome>& outcomes);
+EvalReport aggregate(const std::vector<Sample>& samples,
+                     const std::vector<SampleOutcome>& outcomes);
 
 // Loads the model and the data sets and evaluates.  Throws engine::Error.
 EvalReport evaluate(const EvalOptions& opt);

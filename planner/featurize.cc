@@ -64,7 +64,8 @@ std::string ownWords(const Node& n) {
 std::string nodeSentence(const engine::SceneGraph& g, const Node& n) {
   if (n.blank()) return "empty";
   if (n.type == engine::node_type::kFloor) return "floor";
-  if (n.type == engine::node_type::kRoom) return words(n.type) + (n.label.empty() ? "" : " " + n.label);
+  if (n.type == engine::node_type::kRoom)
+    return words(n.type) + (n.label.empty() ? "" : " " + n.label);
   std::string out = idWords(n);
   // Containment: "in <container> in <room>" (stops at the room; guards cycles).
   auto cur = g.containerOf(n.id);

@@ -70,14 +70,14 @@ class EmbeddingCache {
 
 // One (world, instruction) as unbatched CPU tensors.  D = encoder dim.
 struct SampleFeatures {
-  torch::Tensor words;      // [L, D] instruction word tokens (L >= 1, L <= max_words)
-  torch::Tensor instr;      // [D] instruction sentence embedding
-  torch::Tensor robot;      // [4, D] robot slots robot/near/held/room
-  torch::Tensor scene;      // [N, D] scene nodes in graph order
-  torch::Tensor scene_adj;  // [N, N] bool: symmetric `in` edges + self loops
+  torch::Tensor words;                   // [L, D] instruction word tokens (L >= 1, L <= max_words)
+  torch::Tensor instr;                   // [D] instruction sentence embedding
+  torch::Tensor robot;                   // [4, D] robot slots robot/near/held/room
+  torch::Tensor scene;                   // [N, D] scene nodes in graph order
+  torch::Tensor scene_adj;               // [N, N] bool: symmetric `in` edges + self loops
   std::vector<engine::NodeId> node_ids;  // scene row -> node id
-  std::int64_t action = -1;  // target action index (-1 = unknown)
-  std::int64_t object = -1;  // target scene row (-1 = unknown)
+  std::int64_t action = -1;              // target action index (-1 = unknown)
+  std::int64_t object = -1;              // target scene row (-1 = unknown)
 };
 
 struct FeaturizeOptions {

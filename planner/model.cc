@@ -45,11 +45,12 @@ void ModelConfig::setVariant(std::string_view name) {
   }
 }
 
-#define SGDB_MODEL_CONFIG_FIELDS(X)                                                        \
-  X(text_dim) X(d_model) X(nhead) X(num_encoder_layers) X(num_decoder_layers)              \
-  X(dim_feedforward) X(dropout) X(enhancer_layers) X(enhancer_heads) X(gat_hidden)         \
-  X(gat_out) X(gat_heads) X(gat_dropout) X(num_robot_nodes) X(num_actions) X(use_gat)      \
-  X(use_enhancer) X(head_batchnorm) X(max_words)
+#define SGDB_MODEL_CONFIG_FIELDS(X)                                                             \
+  X(text_dim)                                                                                   \
+  X(d_model) X(nhead) X(num_encoder_layers) X(num_decoder_layers) X(dim_feedforward) X(dropout) \
+      X(enhancer_layers) X(enhancer_heads) X(gat_hidden) X(gat_out) X(gat_heads) X(gat_dropout) \
+          X(num_robot_nodes) X(num_actions) X(use_gat) X(use_enhancer) X(head_batchnorm)        \
+              X(max_words)
 
 std::string ModelConfig::toJson() const {
   json j;
@@ -72,10 +73,10 @@ ModelConfig ModelConfig::fromJson(std::string_view text) {
     const std::string& k = it.key();
     bool known = false;
     try {
-#define X(f)                                            \
-  if (k == #f) {                                        \
-    c.f = it.value().get<decltype(c.f)>();              \
-    known = true;                                       \
+#define X(f)                               \
+  if (k == #f) {                           \
+    c.f = it.value().get<decltype(c.f)>(); \
+    known = true;                          \
   }
       SGDB_MODEL_CONFIG_FIELDS(X)
 #undef X
@@ -83,18 +84,20 @@ ModelConfig ModelConfig::fromJson(std::string_view text) {
       throw Error(Code::kInvalidArgument,
                   fmt::format("model config: key '{}' has the wrong type: {}", k, e.what()));
     }
-    if (!known) throw Error(Code::kInvalidArgument, fmt::format("model config: unknown key '{}'", k));
+    if (!known)
+      throw Error(Code::kInvalidArgument, fmt::format("model config: unknown key '{}'", k));
   }
   c.validate();
   return c;
 }
 
 void ModelConfig::validate() const {
-  auto bad = [](const std::string& m) { throw Error(Code::kInvalidArgument, "model config: " + m); };
+  auto bad = [](const std::string& m) {
+    throw Error(Code::kInvalidArgument, "model config: " + m);
+  };
   if (text_dim <= 0 || d_model <= 0 || nhead <= 0 || dim_feedforward <= 0 || gat_hidden <= 0 ||
-      gat_out <= 0 || gat_heads <= 0 || num_actions <= 0 || max_words <= 0 ||
-      enhancer_heads <= 0 || enhancer_layers < 0 || num_encoder_layers < 0 ||
-      num_decoder_layers < 0)
+      gat_out <= 0 || gat_heads <= 0 || num_actions <= 0 || max_words <= 0 || enhancer_heads <= 0 ||
+      enhancer_layers < 0 || num_encoder_layers < 0 || num_decoder_layers < 0)
     bad("sizes must be positive");
   if (d_model % nhead) bad(fmt::format("d_model {} is not a multiple of nhead {}", d_model, nhead));
   if (use_enhancer && d_model % enhancer_heads)
@@ -111,9 +114,9 @@ void ModelConfig::validate() const {
 AttentionImpl::AttentionImpl(const AttentionOptions& o) : options(o) {
   const auto e = o.embed_dim();
   if (e % o.num_heads())
-    throw Error(Code::kInvalidArgument,
-                fmt::format("attention: embed_dim {} not a multiple of num_heads {}", e,
-                            o.num_heads()));
+    throw Error(
+        Code::kInvalidArgument,
+        fmt::format("attention: embed_dim {} not a multiple of num_heads {}", e, o.num_heads()));
   q_proj = register_module("q_proj", torch::nn::Linear(e, e));
   k_proj = register_module("k_proj", torch::nn::Linear(e, e));
   v_proj = register_module("v_proj", torch::nn::Linear(e, e));
@@ -129,9 +132,11 @@ torch::Tensor AttentionImpl::forward(const torch::Tensor& query, const torch::Te
   auto v = v_proj(value).view({b, s, h, dh}).transpose(1, 2);
   auto scores = torch::matmul(q, k.transpose(-2, -1)) * (1.0 / std::sqrt(static_cast<double>(dh)));
   if (key_pad.defined())
-    scores = scores.masked_fill(key_pad.view({b, 1, 1, s}), -std::numeric_limits<float>::infinity());
+    scores =
+        scores.masked_fill(key_pad.view({b, 1, 1, s}), -std::numeric_limits<float>::infinity());
   auto attn = torch::softmax(scores, -1);
-  if (options.dropout() > 0 && is_training()) attn = F::dropout(attn, F::DropoutFuncOptions().p(options.dropout()).training(true));
+  if (options.dropout() > 0 && is_training())
+    attn = F::dropout(attn, F::DropoutFuncOptions().p(options.dropout()).training(true));
   auto out = torch::matmul(attn, v).transpose(1, 2).reshape({b, t, options.embed_dim()});
   return out_proj(out);
 }
@@ -139,8 +144,8 @@ torch::Tensor AttentionImpl::forward(const torch::Tensor& query, const torch::Te
 // ---- GAT -----------------------------------------------------------------------------------
 
 GATLayerImpl::GATLayerImpl(const GATLayerOptions& o) : options(o) {
-  lin = register_module("lin", torch::nn::Linear(
-                                   torch::nn::LinearOptions(o.in(), o.heads() * o.out()).bias(false)));
+  lin = register_module(
+      "lin", torch::nn::Linear(torch::nn::LinearOptions(o.in(), o.heads() * o.out()).bias(false)));
   att_src = register_parameter("att_src", torch::empty({o.heads(), o.out()}));
   att_dst = register_parameter("att_dst", torch::empty({o.heads(), o.out()}));
   bias = register_parameter("bias", torch::zeros({outDim()}));
@@ -182,7 +187,8 @@ GraphEncoderImpl::GraphEncoderImpl(const GraphEncoderOptions& o) : options(o) {
 
 torch::Tensor GraphEncoderImpl::forward(const torch::Tensor& nodes, const torch::Tensor& instr,
                                         const torch::Tensor& adj) {
-  auto x = torch::cat({nodes, instr.unsqueeze(1).expand({nodes.size(0), nodes.size(1), instr.size(-1)})}, -1);
+  auto x = torch::cat(
+      {nodes, instr.unsqueeze(1).expand({nodes.size(0), nodes.size(1), instr.size(-1)})}, -1);
   auto drop = F::DropoutFuncOptions().p(options.dropout()).training(is_training());
   x = F::dropout(swish(conv1(x, adj)), drop);
   x = F::dropout(swish(conv2(x, adj)), drop);
@@ -192,10 +198,14 @@ torch::Tensor GraphEncoderImpl::forward(const torch::Tensor& nodes, const torch:
 // ---- Feature enhancer --------------------------------------------------------------------------
 
 BiCrossLayerImpl::BiCrossLayerImpl(const BiCrossLayerOptions& o) : options(o) {
-  graph_to_words = register_module("graph_to_words", Attention(AttentionOptions(o.dim(), o.heads())));
-  words_to_graph = register_module("words_to_graph", Attention(AttentionOptions(o.dim(), o.heads())));
-  norm_graph = register_module("norm_graph", torch::nn::LayerNorm(torch::nn::LayerNormOptions({o.dim()})));
-  norm_words = register_module("norm_words", torch::nn::LayerNorm(torch::nn::LayerNormOptions({o.dim()})));
+  graph_to_words =
+      register_module("graph_to_words", Attention(AttentionOptions(o.dim(), o.heads())));
+  words_to_graph =
+      register_module("words_to_graph", Attention(AttentionOptions(o.dim(), o.heads())));
+  norm_graph =
+      register_module("norm_graph", torch::nn::LayerNorm(torch::nn::LayerNormOptions({o.dim()})));
+  norm_words =
+      register_module("norm_words", torch::nn::LayerNorm(torch::nn::LayerNormOptions({o.dim()})));
   drop = register_module("drop", torch::nn::Dropout(o.dropout()));
 }
 
@@ -214,20 +224,21 @@ FeatureEnhancerImpl::FeatureEnhancerImpl(const FeatureEnhancerOptions& o) : opti
     layers->push_back(BiCrossLayer(BiCrossLayerOptions(o.dim(), o.heads()).dropout(o.dropout())));
 }
 
-std::pair<torch::Tensor, torch::Tensor> FeatureEnhancerImpl::forward(torch::Tensor graph,
-                                                                     torch::Tensor words,
-                                                                     const torch::Tensor& graph_pad,
-                                                                     const torch::Tensor& word_pad) {
+std::pair<torch::Tensor, torch::Tensor> FeatureEnhancerImpl::forward(
+    torch::Tensor graph, torch::Tensor words, const torch::Tensor& graph_pad,
+    const torch::Tensor& word_pad) {
   for (const auto& m : *layers)
     std::tie(graph, words) = m->as<BiCrossLayer>()->forward(graph, words, graph_pad, word_pad);
   return {graph, words};
 }
 
-// ---- Transformer ---------------------------------------------------------------------------------
+// ---- Transformer
+// ---------------------------------------------------------------------------------
 
 EncoderLayerImpl::EncoderLayerImpl(const FusionOptions& o) {
   const auto d = o.d_model();
-  self_attn = register_module("self_attn", Attention(AttentionOptions(d, o.nhead()).dropout(o.dropout())));
+  self_attn =
+      register_module("self_attn", Attention(AttentionOptions(d, o.nhead()).dropout(o.dropout())));
   ff1 = register_module("ff1", torch::nn::Linear(d, o.dim_feedforward()));
   ff2 = register_module("ff2", torch::nn::Linear(o.dim_feedforward(), d));
   norm1 = register_module("norm1", torch::nn::LayerNorm(torch::nn::LayerNormOptions({d})));
@@ -242,8 +253,10 @@ torch::Tensor EncoderLayerImpl::forward(const torch::Tensor& x, const torch::Ten
 
 DecoderLayerImpl::DecoderLayerImpl(const FusionOptions& o) {
   const auto d = o.d_model();
-  self_attn = register_module("self_attn", Attention(AttentionOptions(d, o.nhead()).dropout(o.dropout())));
-  cross_attn = register_module("cross_attn", Attention(AttentionOptions(d, o.nhead()).dropout(o.dropout())));
+  self_attn =
+      register_module("self_attn", Attention(AttentionOptions(d, o.nhead()).dropout(o.dropout())));
+  cross_attn =
+      register_module("cross_attn", Attention(AttentionOptions(d, o.nhead()).dropout(o.dropout())));
   ff1 = register_module("ff1", torch::nn::Linear(d, o.dim_feedforward()));
   ff2 = register_module("ff2", torch::nn::Linear(o.dim_feedforward(), d));
   norm1 = register_module("norm1", torch::nn::LayerNorm(torch::nn::LayerNormOptions({d})));
@@ -253,7 +266,8 @@ DecoderLayerImpl::DecoderLayerImpl(const FusionOptions& o) {
 }
 
 torch::Tensor DecoderLayerImpl::forward(const torch::Tensor& x, const torch::Tensor& memory,
-                                        const torch::Tensor& x_pad, const torch::Tensor& memory_pad) {
+                                        const torch::Tensor& x_pad,
+                                        const torch::Tensor& memory_pad) {
   auto y = norm1(x + drop(self_attn(x, x, x, x_pad)));
   y = norm2(y + drop(cross_attn(y, memory, memory, memory_pad)));
   return norm3(y + drop(ff2(drop(torch::relu(ff1(y))))));
@@ -264,8 +278,10 @@ FusionTransformerImpl::FusionTransformerImpl(const FusionOptions& o) : options(o
   decoder = register_module("decoder", torch::nn::ModuleList());
   for (std::int64_t i = 0; i < o.num_encoder_layers(); ++i) encoder->push_back(EncoderLayer(o));
   for (std::int64_t i = 0; i < o.num_decoder_layers(); ++i) decoder->push_back(DecoderLayer(o));
-  encoder_norm = register_module("encoder_norm", torch::nn::LayerNorm(torch::nn::LayerNormOptions({o.d_model()})));
-  decoder_norm = register_module("decoder_norm", torch::nn::LayerNorm(torch::nn::LayerNormOptions({o.d_model()})));
+  encoder_norm = register_module("encoder_norm",
+                                 torch::nn::LayerNorm(torch::nn::LayerNormOptions({o.d_model()})));
+  decoder_norm = register_module("decoder_norm",
+                                 torch::nn::LayerNorm(torch::nn::LayerNormOptions({o.d_model()})));
 }
 
 torch::Tensor FusionTransformerImpl::forward(const torch::Tensor& words, const torch::Tensor& graph,
@@ -280,7 +296,8 @@ torch::Tensor FusionTransformerImpl::forward(const torch::Tensor& words, const t
   return decoder_norm(out);
 }
 
-// ---- GridNet ------------------------------------------------------------------------------------------
+// ---- GridNet
+// ------------------------------------------------------------------------------------------
 
 GridNetImpl::GridNetImpl(const ModelConfig& cfg) : cfg_(cfg) {
   cfg.validate();
@@ -298,13 +315,15 @@ GridNetImpl::GridNetImpl(const ModelConfig& cfg) : cfg_(cfg) {
   instruct_projector = register_module("instruct_projector", torch::nn::Linear(t, d));
   if (cfg.use_enhancer)
     enhancer = register_module(
-        "enhancer", FeatureEnhancer(FeatureEnhancerOptions(d, cfg.enhancer_heads, cfg.enhancer_layers)
-                                        .dropout(cfg.dropout)));
-  fusion = register_module("fusion", FusionTransformer(FusionOptions(d, cfg.nhead)
-                                                           .num_encoder_layers(cfg.num_encoder_layers)
-                                                           .num_decoder_layers(cfg.num_decoder_layers)
-                                                           .dim_feedforward(cfg.dim_feedforward)
-                                                           .dropout(cfg.dropout)));
+        "enhancer",
+        FeatureEnhancer(FeatureEnhancerOptions(d, cfg.enhancer_heads, cfg.enhancer_layers)
+                            .dropout(cfg.dropout)));
+  fusion =
+      register_module("fusion", FusionTransformer(FusionOptions(d, cfg.nhead)
+                                                      .num_encoder_layers(cfg.num_encoder_layers)
+                                                      .num_decoder_layers(cfg.num_decoder_layers)
+                                                      .dim_feedforward(cfg.dim_feedforward)
+                                                      .dropout(cfg.dropout)));
   // Head widths as in the authors' code.
   const auto r = cfg.num_robot_nodes, a = cfg.num_actions;
   const auto action_hidden =
@@ -352,7 +371,8 @@ GridOutput GridNetImpl::forward(const Batch& batch) {
   auto flat = out.narrow(1, r, n).reshape({b * n, cfg_.d_model});
   auto valid = batch.scene_pad.logical_not().reshape({b * n}).nonzero().squeeze(1);
   auto scores = object_head->forward(flat.index_select(0, valid)).squeeze(1);
-  o.object = torch::full({b * n}, kMaskedLogit, scores.options()).index_put_({valid}, scores).view({b, n});
+  o.object =
+      torch::full({b * n}, kMaskedLogit, scores.options()).index_put_({valid}, scores).view({b, n});
   return o;
 }
 

@@ -5,9 +5,9 @@
 //   robot slots (+instr sentence) --robot GAT x2 + fc--+
 //   scene nodes (+instr sentence) --scene GAT x2 + fc--+-> concat --graph_projector--> G [B,4+N,d]
 //   (G, W) --feature enhancer: N x bi-directional cross-attention, residual + norm--> (G', W')
-//   W' --transformer encoder (4 layers)--> memory;  G' --transformer decoder (4 layers, memory)--> O
-//   action head: MLP over concat(O[:, 0..3]) -> 8 logits
-//   object head: per scene node MLP over O[:, 4..] -> 1 score; padding -> kMaskedLogit
+//   W' --transformer encoder (4 layers)--> memory;  G' --transformer decoder (4 layers, memory)-->
+//   O action head: MLP over concat(O[:, 0..3]) -> 8 logits object head: per scene node MLP over
+//   O[:, 4..] -> 1 score; padding -> kMaskedLogit
 //
 // All tensors are batch-first.  Masks are key-padding masks (true = padding).
 // Defaults are the authors' configuration (hparams.cfg of their code).
@@ -43,9 +43,9 @@ struct ModelConfig {
   double gat_dropout = 0.2;
   std::int64_t num_robot_nodes = 4;
   std::int64_t num_actions = 8;
-  bool use_gat = true;       // false: node tokens go straight to the projector (ablation)
-  bool use_enhancer = true;  // false: no bi-directional cross-attention (ablation)
-  bool head_batchnorm = true;  // BatchNorm1d in the heads, as the authors' batched model
+  bool use_gat = true;          // false: node tokens go straight to the projector (ablation)
+  bool use_enhancer = true;     // false: no bi-directional cross-attention (ablation)
+  bool head_batchnorm = true;   // BatchNorm1d in the heads, as the authors' batched model
   std::int64_t max_words = 40;  // instruction tokens kept
 
   // The paper's ablation variant name: "full", "no-gat", "no-enhancer", "no-gat-no-enhancer".

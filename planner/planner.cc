@@ -101,7 +101,8 @@ std::vector<Prediction> Planner::predictBatch(
         if (po[r] > po[best]) best = r;
       }
       const auto a = static_cast<engine::Action>(
-          std::max_element(p.action_scores.begin(), p.action_scores.end()) - p.action_scores.begin());
+          std::max_element(p.action_scores.begin(), p.action_scores.end()) -
+          p.action_scores.begin());
       const engine::NodeId id = a == engine::Action::kFinish ? engine::kFloorId : ids[best];
       if (queries[i].first->scene.hasNode(id))
         p.subtask = engine::makeSubtask(*queries[i].first, a, id);
@@ -128,7 +129,8 @@ std::optional<engine::Subtask> bestFeasible(const Prediction& p, const engine::W
   std::stable_sort(objs.begin(), objs.end(), [&](std::size_t a, std::size_t b) {
     return p.object_scores[a].second > p.object_scores[b].second;
   });
-  objs.resize(std::min<std::size_t>(objs.size(), static_cast<std::size_t>(std::max(0, top_objects))));
+  objs.resize(
+      std::min<std::size_t>(objs.size(), static_cast<std::size_t>(std::max(0, top_objects))));
 
   std::optional<engine::Subtask> best;
   float best_score = -std::numeric_limits<float>::infinity();
@@ -145,7 +147,8 @@ std::optional<engine::Subtask> bestFeasible(const Prediction& p, const engine::W
       consider(engine::kFloorId, p.action_scores[a]);
       continue;
     }
-    for (std::size_t r : objs) consider(p.object_scores[r].first, p.action_scores[a] + p.object_scores[r].second);
+    for (std::size_t r : objs)
+      consider(p.object_scores[r].first, p.action_scores[a] + p.object_scores[r].second);
   }
   return best;
 }
@@ -225,13 +228,16 @@ EvalSummary runEvaluation(const EvalRequest& req) {
     po.threads = 1;
     auto planner = Planner::load(po);
     auto samples = loadGridSamples(o.datasets);
-    const std::size_t k = std::min<std::size_t>(samples.size(), static_cast<std::size_t>(req.latency_steps));
-    for (std::size_t i = 0; i < k; ++i) planner->predict(samples[i].world, samples[i].instruction);  // warm caches
+    const std::size_t k =
+        std::min<std::size_t>(samples.size(), static_cast<std::size_t>(req.latency_steps));
+    for (std::size_t i = 0; i < k; ++i)
+      planner->predict(samples[i].world, samples[i].instruction);  // warm caches
     std::vector<double> ms;
     for (std::size_t i = 0; i < k; ++i) {
       auto t0 = std::chrono::steady_clock::now();
       planner->predict(samples[i].world, samples[i].instruction);
-      ms.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
+      ms.push_back(
+          std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
     }
     torch::set_num_threads(saved_threads);
     std::sort(ms.begin(), ms.end());
@@ -240,8 +246,9 @@ EvalSummary runEvaluation(const EvalRequest& req) {
       j["step_ms_p50"] = p50;
       j["step_ms_p95"] = p95;
       j["step_threads"] = 1;
-      s.text += fmt::format("one planning step (1 thread, caches warm, {} steps): p50 {:.2f} ms, p95 {:.2f} ms\n",
-                            ms.size(), p50, p95);
+      s.text += fmt::format(
+          "one planning step (1 thread, caches warm, {} steps): p50 {:.2f} ms, p95 {:.2f} ms\n",
+          ms.size(), p50, p95);
     }
   }
   s.json = j.dump();

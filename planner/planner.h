@@ -45,9 +45,9 @@ struct Prediction {
 
 struct ModelInfo {
   std::string path;
-  std::string variant;     // "full", "no-gat", "no-enhancer", "no-gat-no-enhancer"
-  std::string encoder_id;  // text encoder the model was trained with
-  std::string config_json; // the model's hyperparameters
+  std::string variant;      // "full", "no-gat", "no-enhancer", "no-gat-no-enhancer"
+  std::string encoder_id;   // text encoder the model was trained with
+  std::string config_json;  // the model's hyperparameters
   std::int64_t epochs = 0;
   double val_subtask_acc = -1;
 };

@@ -22,10 +22,11 @@ using engine::Error;
 using json = nlohmann::ordered_json;
 namespace fs = std::filesystem;
 
-#define SGDB_TRAIN_CONFIG_FIELDS(X)                                                          \
-  X(epochs) X(batch_size) X(max_lr) X(div_factor) X(final_div_factor) X(pct_start)           \
-  X(adamw_weight_decay) X(action_loss_scale) X(object_loss_scale) X(reg_scale) X(l1) X(l2)   \
-  X(val_fraction) X(seed) X(threads)
+#define SGDB_TRAIN_CONFIG_FIELDS(X)                                                              \
+  X(epochs)                                                                                      \
+  X(batch_size) X(max_lr) X(div_factor) X(final_div_factor) X(pct_start) X(adamw_weight_decay)   \
+      X(action_loss_scale) X(object_loss_scale) X(reg_scale) X(l1) X(l2) X(val_fraction) X(seed) \
+          X(threads)
 
 double cosAnneal(double start, double end, double pct) {
   return end + (start - end) / 2.0 * (std::cos(M_PI * pct) + 1);
@@ -75,7 +76,8 @@ std::string TrainConfig::toJson() const {
 #define X(f) j[#f] = f;
   SGDB_TRAIN_CONFIG_FIELDS(X)
 #undef X
-  j["encoder"] = {{"kind", encoder.kind}, {"path", encoder.path}, {"hashing_dim", encoder.hashing_dim}};
+  j["encoder"] = {
+      {"kind", encoder.kind}, {"path", encoder.path}, {"hashing_dim", encoder.hashing_dim}};
   j["model"] = json::parse(model.toJson());
   return j.dump(2);
 }
@@ -93,10 +95,10 @@ TrainConfig TrainConfig::fromJson(std::string_view text) {
     const std::string& k = it.key();
     bool known = false;
     try {
-#define X(f)                                 \
-  if (k == #f) {                             \
-    c.f = it.value().get<decltype(c.f)>();   \
-    known = true;                            \
+#define X(f)                               \
+  if (k == #f) {                           \
+    c.f = it.value().get<decltype(c.f)>(); \
+    known = true;                          \
   }
       SGDB_TRAIN_CONFIG_FIELDS(X)
 #undef X
@@ -105,9 +107,12 @@ TrainConfig TrainConfig::fromJson(std::string_view text) {
         known = true;
       } else if (k == "encoder") {
         for (auto e = it.value().begin(); e != it.value().end(); ++e) {
-          if (e.key() == "kind") c.encoder.kind = e.value().get<std::string>();
-          else if (e.key() == "path") c.encoder.path = e.value().get<std::string>();
-          else if (e.key() == "hashing_dim") c.encoder.hashing_dim = e.value().get<int>();
+          if (e.key() == "kind")
+            c.encoder.kind = e.value().get<std::string>();
+          else if (e.key() == "path")
+            c.encoder.path = e.value().get<std::string>();
+          else if (e.key() == "hashing_dim")
+            c.encoder.hashing_dim = e.value().get<int>();
           else
             throw Error(Code::kInvalidArgument,
                         fmt::format("train config: unknown key 'encoder.{}'", e.key()));
@@ -118,24 +123,29 @@ TrainConfig TrainConfig::fromJson(std::string_view text) {
       throw Error(Code::kInvalidArgument,
                   fmt::format("train config: key '{}' has the wrong type: {}", k, e.what()));
     }
-    if (!known) throw Error(Code::kInvalidArgument, fmt::format("train config: unknown key '{}'", k));
+    if (!known)
+      throw Error(Code::kInvalidArgument, fmt::format("train config: unknown key '{}'", k));
   }
   c.validate();
   return c;
 }
 
 void TrainConfig::validate() const {
-  auto bad = [](const std::string& m) { throw Error(Code::kInvalidArgument, "train config: " + m); };
+  auto bad = [](const std::string& m) {
+    throw Error(Code::kInvalidArgument, "train config: " + m);
+  };
   if (epochs <= 0) bad("epochs must be > 0");
   if (batch_size < 2) bad("batch_size must be >= 2 (BatchNorm in the heads)");
-  if (!(max_lr > 0) || !(div_factor > 0) || !(final_div_factor > 0)) bad("learning rates must be > 0");
+  if (!(max_lr > 0) || !(div_factor > 0) || !(final_div_factor > 0))
+    bad("learning rates must be > 0");
   if (!(pct_start > 0 && pct_start < 1)) bad("pct_start must be in (0, 1)");
   if (val_fraction < 0 || val_fraction >= 1) bad("val_fraction must be in [0, 1)");
   if (threads < 1) bad("threads must be >= 1");
   model.validate();
 }
 
-// ---- helpers ---------------------------------------------------------------------------------------
+// ---- helpers
+// ---------------------------------------------------------------------------------------
 
 std::vector<std::size_t> seededPermutation(std::size_t n, std::uint64_t seed) {
   std::vector<std::size_t> p(n);
@@ -180,7 +190,8 @@ std::unique_ptr<TextEncoder> makeEncoderFor(EncoderInfo& info) {
   return enc;
 }
 
-// ---- train -------------------------------------------------------------------------------------------
+// ---- train
+// -------------------------------------------------------------------------------------------
 
 TrainResult train(const TrainOptions& opt) {
   std::ostream& log = opt.log ? *opt.log : std::cerr;
@@ -245,23 +256,26 @@ TrainResult train(const TrainOptions& opt) {
   result.val_samples = static_cast<std::int64_t>(val_f.size());
   result.train_tasks = static_cast<std::int64_t>(train_keys.size());
   result.val_tasks = static_cast<std::int64_t>(val_keys.size());
-  bar.line(fmt::format("train: {} samples ({} tasks), validation: {} samples ({} tasks), {} skipped "
-                       "(target not in scene); encoder {} ({} distinct texts); {:.1f} s",
-                       train_f.size(), train_keys.size(), val_f.size(), val_keys.size(), skipped,
-                       cfg.encoder.id, cache.size(),
-                       std::chrono::duration<double>(std::chrono::steady_clock::now() - t_load).count()));
+  bar.line(fmt::format(
+      "train: {} samples ({} tasks), validation: {} samples ({} tasks), {} skipped "
+      "(target not in scene); encoder {} ({} distinct texts); {:.1f} s",
+      train_f.size(), train_keys.size(), val_f.size(), val_keys.size(), skipped, cfg.encoder.id,
+      cache.size(),
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - t_load).count()));
 
   // Model + optimizer.
   torch::manual_seed(cfg.seed);
   GridNet net(cfg.model);
-  torch::optim::AdamW optimizer(net->parameters(), torch::optim::AdamWOptions(cfg.max_lr / cfg.div_factor)
-                                                       .weight_decay(cfg.adamw_weight_decay));
+  torch::optim::AdamW optimizer(
+      net->parameters(),
+      torch::optim::AdamWOptions(cfg.max_lr / cfg.div_factor).weight_decay(cfg.adamw_weight_decay));
   std::int64_t start_epoch = 0, step = 0;
   if (!opt.resume.empty()) {
     loadCheckpointInto(opt.resume, net, &optimizer, nullptr);
     start_epoch = resumed.epoch;
     step = resumed.step;
-    bar.line(fmt::format("resumed {} at epoch {} (step {})", opt.resume.string(), start_epoch, step));
+    bar.line(
+        fmt::format("resumed {} at epoch {} (step {})", opt.resume.string(), start_epoch, step));
   }
 
   const auto bs = static_cast<std::size_t>(cfg.batch_size);
@@ -282,11 +296,13 @@ TrainResult train(const TrainOptions& opt) {
   meta.created_by = opt.created_by;
 
   try {
-    const std::int64_t last_epoch = opt.stop_after > 0 ? std::min(cfg.epochs, opt.stop_after) : cfg.epochs;
+    const std::int64_t last_epoch =
+        opt.stop_after > 0 ? std::min(cfg.epochs, opt.stop_after) : cfg.epochs;
     for (std::int64_t epoch = start_epoch; epoch < last_epoch; ++epoch) {
       torch::manual_seed(cfg.seed * 1000003ULL + static_cast<std::uint64_t>(epoch) + 1);
       net->train();
-      auto perm = seededPermutation(train_f.size(), cfg.seed * 7919ULL + static_cast<std::uint64_t>(epoch));
+      auto perm =
+          seededPermutation(train_f.size(), cfg.seed * 7919ULL + static_cast<std::uint64_t>(epoch));
       auto t0 = std::chrono::steady_clock::now();
       double loss_sum = 0;
       std::int64_t seen = 0, correct = 0;
@@ -331,7 +347,8 @@ TrainResult train(const TrainOptions& opt) {
         const auto n = static_cast<std::int64_t>(end - begin);
         loss_sum += loss.item<double>() * n;
         seen += n;
-        const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+        const double secs =
+            std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
         bar.update(epoch + 1, cfg.epochs, seen, static_cast<std::int64_t>(train_f.size()),
                    loss_sum / seen, secs > 0 ? seen / secs : 0);
       }
@@ -353,13 +370,16 @@ TrainResult train(const TrainOptions& opt) {
       meta.step = step;
       meta.val_subtask_acc = st.val_subtask_acc;
       saveCheckpoint(opt.out, net, &optimizer, meta);
-      std::string val = val_f.empty() ? std::string("no validation")
-                                      : fmt::format("val action {:.1f}% object {:.1f}% subtask {:.1f}% task {:.1f}%",
-                                                    100 * st.val_action_acc, 100 * st.val_object_acc,
-                                                    100 * st.val_subtask_acc, 100 * st.val_task_acc);
-      bar.line(fmt::format("epoch {}/{}: loss {:.4f}, train subtask {:.1f}%, {}; {:.1f} s, {:.0f} samples/s",
-                           epoch + 1, cfg.epochs, st.loss, 100 * st.train_subtask_acc, val, st.seconds,
-                           st.samples_per_s));
+      std::string val =
+          val_f.empty()
+              ? std::string("no validation")
+              : fmt::format("val action {:.1f}% object {:.1f}% subtask {:.1f}% task {:.1f}%",
+                            100 * st.val_action_acc, 100 * st.val_object_acc,
+                            100 * st.val_subtask_acc, 100 * st.val_task_acc);
+      bar.line(fmt::format(
+          "epoch {}/{}: loss {:.4f}, train subtask {:.1f}%, {}; {:.1f} s, {:.0f} samples/s",
+          epoch + 1, cfg.epochs, st.loss, 100 * st.train_subtask_acc, val, st.seconds,
+          st.samples_per_s));
     }
   } catch (const c10::Error& e) {
     throw Error(Code::kModel, fmt::format("training failed: {}", e.what_without_backtrace()));

@@ -44,7 +44,7 @@ struct TrainConfig {
   double l2 = 0.8;
   double val_fraction = 0.2;  // of the tasks
   std::uint64_t seed = 0;
-  int threads = 2;  // torch intra-op threads
+  int threads = 2;      // torch intra-op threads
   EncoderInfo encoder;  // kind/path/hashing_dim used (id/dim filled in by train())
   ModelConfig model;
 

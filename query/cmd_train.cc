@@ -4,8 +4,8 @@
 #include <memory>
 #include <sstream>
 
-#include <CLI/CLI.hpp>
 #include <fmt/format.h>
+#include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
 
 #include "engine/error.h"
@@ -68,8 +68,9 @@ void run(const Options& o) {
 void setup(CLI::App& app) {
   auto o = std::make_shared<Options>();
   auto* sub = app.add_subcommand(
-      "train", "train the GRID planner on GRID-layout directories (split by task into training and "
-               "validation sets; a checkpoint is written after every epoch)");
+      "train",
+      "train the GRID planner on GRID-layout directories (split by task into training and "
+      "validation sets; a checkpoint is written after every epoch)");
   sub->add_option("--data", o->data, "GRID-layout directories (comma-separated)")
       ->required()
       ->delimiter(',');

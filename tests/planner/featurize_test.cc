@@ -63,12 +63,14 @@ TEST_CASE("featurize: shapes, adjacency, targets, cache reuse") {
   CHECK(f.scene.sizes() == torch::IntArrayRef({n, 16}));
   CHECK(f.robot.sizes() == torch::IntArrayRef({4, 16}));
   CHECK(f.instr.sizes() == torch::IntArrayRef({16}));
-  CHECK(f.words.size(0) == static_cast<std::int64_t>(tokenize("Put the red apple on the table in the bedroom.").size()));
+  CHECK(f.words.size(0) == static_cast<std::int64_t>(
+                               tokenize("Put the red apple on the table in the bedroom.").size()));
   CHECK(f.node_ids.size() == static_cast<std::size_t>(n));
   // Symmetric, self loops, one edge per `in` edge.
   CHECK(torch::equal(f.scene_adj, f.scene_adj.t()));
   CHECK(f.scene_adj.diagonal().all().item<bool>());
-  CHECK(f.scene_adj.sum().item<std::int64_t>() == n + 2 * static_cast<std::int64_t>(w.scene.edges().size()));
+  CHECK(f.scene_adj.sum().item<std::int64_t>() ==
+        n + 2 * static_cast<std::int64_t>(w.scene.edges().size()));
   CHECK(f.scene_adj[2][6].item<bool>());
   CHECK_FALSE(f.scene_adj[2][10].item<bool>());
   // The embedding of a node equals the encoder's sentence embedding.

@@ -136,7 +136,8 @@ TEST_CASE("FeatureEnhancer and FusionTransformer: shapes and padding") {
   CHECK(close(g3[1].narrow(0, 0, 5), g1[1].narrow(0, 0, 5)));
   CHECK(close(w3[1].narrow(0, 0, 3), w1[1].narrow(0, 0, 3)));
 
-  FusionTransformer ft(FusionOptions(16, 4).num_encoder_layers(2).num_decoder_layers(3).dim_feedforward(32));
+  FusionTransformer ft(
+      FusionOptions(16, 4).num_encoder_layers(2).num_decoder_layers(3).dim_feedforward(32));
   ft->eval();
   CHECK(ft->encoder->size() == 2);
   CHECK(ft->decoder->size() == 3);
@@ -195,7 +196,8 @@ TEST_CASE("GridNet: every trainable part receives gradient and learns a tiny bat
   auto cfg = smallConfig();
   GridNet net(cfg);
   std::vector<SampleFeatures> data;
-  for (int i = 0; i < 6; ++i) data.push_back(randomSample(5 + i % 3, 3 + i % 2, cfg.text_dim, i % 8, i % 5));
+  for (int i = 0; i < 6; ++i)
+    data.push_back(randomSample(5 + i % 3, 3 + i % 2, cfg.text_dim, i % 8, i % 5));
   std::vector<const SampleFeatures*> ptrs;
   for (auto& d : data) ptrs.push_back(&d);
   Batch b = collate(ptrs);
@@ -203,7 +205,8 @@ TEST_CASE("GridNet: every trainable part receives gradient and learns a tiny bat
   auto parts = trainableParts(*net);
   CHECK(parts.size() == 8);
   std::map<std::string, torch::Tensor> before;
-  for (const auto& item : net->named_parameters()) before[item.key()] = item.value().detach().clone();
+  for (const auto& item : net->named_parameters())
+    before[item.key()] = item.value().detach().clone();
 
   torch::optim::Adam opt(net->parameters(), torch::optim::AdamOptions(3e-3));
   auto lossOf = [&] {

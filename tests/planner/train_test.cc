@@ -1,0 +1,247 @@
+// Training, evaluation and the Planner facade, end to end on a small generated
+// GRID-layout dataset (seconds): split by task, schedule, reproducibility,
+// resume, accuracy well above chance, metrics, planning with masking.
+#include <doctest/doctest.h>
+
+#include <torch/torch.h>
+
+#include <fmt/format.h>
+#include <nlohmann/json.hpp>
+#include <set>
+#include <sstream>
+
+#include "engine/error.h"
+#include "planner/checkpoint.h"
+#include "planner/evaluate.h"
+#include "planner/planner.h"
+#include "planner/train.h"
+#include "tests/fixtures.h"
+#include "tests/test_util.h"
+
+namespace sgdb::planner {
+namespace {
+
+using testing::mkTask;
+
+// 30 "go to X" tasks (6 targets x 5 phrasings) and 10 "pick up X" tasks over the tiny scene.
+std::vector<engine::Task> generatedTasks() {
+  struct Target {
+    const char* words;
+    const char* label;
+    int id;
+  };
+  const Target go[] = {{"white table in the kitchen", "table", 2},
+                       {"brown cabinet", "cabinet", 3},
+                       {"white table in the bedroom", "table", 8},
+                       {"black drawer", "drawer", 9},
+                       {"red apple", "apple", 5},
+                       {"yellow mug", "mug", 6}};
+  const char* go_t[] = {"Go to the {}.", "Please walk over to the {}.", "Move to the {} now.",
+                        "Can you approach the {}?", "Head to the {}."};
+  const Target pick[] = {{"red apple", "apple", 5}, {"yellow mug", "mug", 6}};
+  const char* pick_t[] = {"Pick up the {}.", "Grab the {}.", "Please take the {}.",
+                          "Could you get the {}?", "Fetch the {}."};
+  std::vector<engine::Task> tasks;
+  std::int64_t id = 0;
+  for (const auto& t : go)
+    for (const char* tmpl : go_t)
+      tasks.push_back(mkTask(id++, "move_finish", fmt::format(fmt::runtime(tmpl), t.words),
+                             {fmt::format("move {} {}", t.label, t.id), "finish floor 0"}));
+  for (const auto& t : pick)
+    for (const char* tmpl : pick_t)
+      tasks.push_back(mkTask(id++, "move_pick_finish", fmt::format(fmt::runtime(tmpl), t.words),
+                             {fmt::format("move {} {}", t.label, t.id),
+                              fmt::format("pick {} {}", t.label, t.id), "finish floor 0"}));
+  return tasks;
+}
+
+// A small network and a fast schedule for the generated data.
+void smallSetup(TrainConfig& c) {
+  c.encoder.kind = "hashing";
+  c.encoder.hashing_dim = 100;
+  c.model.d_model = 32;
+  c.model.nhead = 4;
+  c.model.num_encoder_layers = 2;
+  c.model.num_decoder_layers = 2;
+  c.model.dim_feedforward = 64;
+  c.model.enhancer_layers = 2;
+  c.model.enhancer_heads = 4;
+  c.model.gat_hidden = 64;
+  c.model.gat_out = 32;
+  c.epochs = 80;
+  c.batch_size = 8;
+  c.max_lr = 5e-3;
+  c.reg_scale = 0;
+  c.threads = 1;
+}
+
+TrainOptions options(const testing::TempDir& tmp, const std::string& out) {
+  TrainOptions o;
+  o.data = {tmp / "data"};
+  o.out = tmp / out;
+  o.progress = false;
+  static std::ostringstream sink;
+  o.log = &sink;
+  o.adjust = smallSetup;
+  return o;
+}
+
+TEST_CASE("seededPermutation, splitTasks, oneCycleLr") {
+  auto p = seededPermutation(50, 7);
+  CHECK(p == seededPermutation(50, 7));
+  CHECK(p != seededPermutation(50, 8));
+  CHECK(std::set<std::size_t>(p.begin(), p.end()).size() == 50);
+
+  std::vector<std::int64_t> keys;
+  for (int t = 0; t < 100; ++t)
+    for (int s = 0; s < 1 + t % 4; ++s) keys.push_back(t);  // several stages per task
+  auto [tr, va] = splitTasks(keys, 0.2, 3);
+  CHECK(va.size() == 20);
+  CHECK(tr.size() == 80);
+  std::set<std::int64_t> all(tr.begin(), tr.end());
+  for (auto k : va) CHECK(all.insert(k).second);  // disjoint
+  CHECK(all.size() == 100);
+  CHECK(splitTasks(keys, 0.2, 3).second == va);
+  CHECK(splitTasks(keys, 0.2, 4).second != va);
+  CHECK(splitTasks({1, 2}, 0.01, 0).second.size() == 1);
+
+  TrainConfig c;
+  const std::int64_t total = 1000;
+  CHECK(oneCycleLr(c, 0, total) == doctest::Approx(c.max_lr / c.div_factor));
+  CHECK(oneCycleLr(c, 299, total) == doctest::Approx(c.max_lr));
+  CHECK(oneCycleLr(c, 999, total) == doctest::Approx(c.max_lr / c.div_factor / c.final_div_factor));
+  CHECK(oneCycleLr(c, 150, total) < c.max_lr);
+  CHECK(oneCycleLr(c, 600, total) < oneCycleLr(c, 400, total));
+
+  auto j = TrainConfig::fromJson(
+      R"({"epochs": 3, "model": {"use_gat": false}, "encoder": {"kind": "hashing"}})");
+  CHECK(j.epochs == 3);
+  CHECK(j.model.variant() == "no-gat");
+  CHECK(TrainConfig::fromJson(j.toJson()).toJson() == j.toJson());
+  CHECK_THROWS_AS(TrainConfig::fromJson(R"({"epoch": 3})"), engine::Error);
+  CHECK_THROWS_AS(TrainConfig::fromJson(R"({"batch_size": 1})"), engine::Error);
+}
+
+TEST_CASE("train + evaluate + plan end to end on generated data") {
+  testing::TempDir tmp;
+  auto tasks = generatedTasks();
+  testing::writeTinyDataset(tmp / "data", 1, tasks);
+
+  auto o = options(tmp, "m.pt");
+  TrainResult r = train(o);
+  CHECK(r.train_tasks + r.val_tasks == static_cast<std::int64_t>(tasks.size()));
+  CHECK(r.val_tasks == 8);
+  CHECK(r.train_samples + r.val_samples == 30 * 2 + 10 * 3);
+  REQUIRE(r.epochs.size() == 80);
+  CHECK(r.epochs.back().loss < 0.5 * r.epochs.front().loss);
+  // Always answering the most common subtask scores at most 40/90 here; chance
+  // over (action, object) far less.  The model must be clearly better on the
+  // held-out tasks.
+  CHECK(r.epochs.back().val_subtask_acc >= 0.75);
+  CHECK(r.epochs.back().val_object_acc >= 0.6);
+
+  // Evaluate: metrics consistent with per-sample outcomes.
+  EvalOptions eo;
+  eo.model = (tmp / "m.pt").string();
+  eo.datasets = {tmp / "data"};
+  eo.threads = 1;
+  EvalReport rep = evaluate(eo);
+  CHECK(rep.all.samples == 90);
+  CHECK(rep.all.tasks == 40);
+  CHECK(rep.all.subtask_acc <= rep.all.action_acc);
+  CHECK(rep.all.task_acc <= rep.all.subtask_acc + 1e-9);
+  CHECK(rep.all.subtask_acc > 0.75);
+  CHECK(rep.by_length.size() == 2);
+  CHECK(rep.by_length.at(2).tasks == 30);
+  CHECK(rep.by_type.at("move_pick_finish").tasks == 10);
+  auto j = nlohmann::json::parse(rep.toJson());
+  for (const char* k : {"samples", "tasks", "action_acc", "object_acc", "subtask_acc", "task_acc",
+                        "by_length", "by_type"})
+    CHECK(j.contains(k));
+  eo.variant = "no-gat";
+  CHECK_THROWS_AS(evaluate(eo), engine::Error);
+
+  // The facade: scores, argmax, feasible choice.
+  PlannerOptions po;
+  po.model = (tmp / "m.pt").string();
+  auto planner = Planner::load(po);
+  CHECK(planner->info().variant == "full");
+  auto w = testing::tinyWorld();
+  Prediction p = planner->predict(w, "Grab the yellow mug.");
+  CHECK(p.object_scores.size() == w.scene.nodes().size());
+  double total = 0;
+  for (auto& [id, s] : p.object_scores) total += std::exp(s);
+  CHECK(total == doctest::Approx(1.0).epsilon(1e-3));
+  double atotal = 0;
+  for (float s : p.action_scores) atotal += std::exp(s);
+  CHECK(atotal == doctest::Approx(1.0).epsilon(1e-3));
+  CHECK(p.subtask.str() == "move mug 6");
+  const auto& prof = engine::profile("grid");
+  auto best = bestFeasible(p, w, prof);
+  REQUIRE(best.has_value());
+  CHECK(prof.violations(w, *best).empty());
+  auto batch =
+      planner->predictBatch({{&w, "Grab the yellow mug."}, {&w, "Go to the black drawer."}});
+  REQUIRE(batch.size() == 2);
+  CHECK(batch[0].subtask == p.subtask);
+  CHECK(batch[0].action_scores[0] == doctest::Approx(p.action_scores[0]).epsilon(1e-4));
+  CHECK(batch[1].subtask.str() == "move drawer 9");
+
+  PlannerOptions missing;
+  missing.model = (tmp / "nope.pt").string();
+  try {
+    Planner::load(missing);
+    FAIL("no throw");
+  } catch (const engine::Error& e) {
+    CHECK(e.code() == engine::Code::kNotFound);
+    CHECK(std::string(e.what()).find("nope.pt") != std::string::npos);
+  }
+}
+
+TEST_CASE("train: reproducible with a seed, resume continues exactly") {
+  testing::TempDir tmp;
+  testing::writeTinyDataset(tmp / "data", 1, generatedTasks());
+  auto shortRun = [](TrainConfig& c) {
+    smallSetup(c);
+    c.epochs = 3;
+    c.model.gat_hidden = 16;
+    c.model.gat_out = 16;
+  };
+  auto a = options(tmp, "a.pt");
+  a.adjust = shortRun;
+  auto b = options(tmp, "b.pt");
+  b.adjust = shortRun;
+  auto ra = train(a);
+  auto rb = train(b);
+  CHECK(ra.epochs.back().loss == rb.epochs.back().loss);
+
+  // Interrupted after 2 of 3 epochs, then resumed.
+  auto c = options(tmp, "c.pt");
+  c.adjust = shortRun;
+  c.stop_after = 2;
+  train(c);
+  CHECK(readCheckpointMeta(tmp / "c.pt").epoch == 2);
+  auto d = options(tmp, "c.pt");
+  d.adjust = nullptr;
+  d.resume = tmp / "c.pt";
+  auto rd = train(d);
+  REQUIRE(rd.epochs.size() == 1);
+  CHECK(rd.epochs.back().epoch == 3);
+
+  GridNet na = loadCheckpoint(tmp / "a.pt"), nc = loadCheckpoint(tmp / "c.pt");
+  auto pa = na->named_parameters(), pc = nc->named_parameters();
+  REQUIRE(pa.size() == pc.size());
+  for (const auto& item : pa) {
+    CAPTURE(item.key());
+    CHECK(torch::allclose(item.value(), pc[item.key()], 1e-6, 1e-6));
+  }
+
+  // A different seed gives a different model.
+  auto e = options(tmp, "e.pt");
+  e.adjust = shortRun;
+  e.seed = 5;
+  CHECK(train(e).epochs.back().loss != ra.epochs.back().loss);
+}
+
+}  // namespace
+}  // namespace sgdb::planner
