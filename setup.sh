@@ -83,15 +83,24 @@ demo() {
   local db="$ROOT/data/demo.db"
   mkdir -p "$ROOT/data"
   rm -f "$db" "$db-wal" "$db-shm"
-  if "$sgdb" plan --help >/dev/null 2>&1 && [[ -x examples/demo.sh ]]; then
+  if [[ -s "$ROOT/planner/models/grid-default.pt" ]] && "$sgdb" plan --help >/dev/null 2>&1; then
     examples/demo.sh "$sgdb" "$db"
     return
   fi
-  local scene="$ROOT/examples/data/home"
-  log "importing the bundled home scene ($scene)"
-  "$sgdb" import --db "$db" "$scene"
-  "$sgdb" check-effects "$scene"
-  "$sgdb" show --db "$db" --episode 1 --stage 0
+  # No shipped planner model yet: run the teacup task of the paper's demo
+  # through the updater by hand, then read the recorded history back.
+  log "demo: the teacup task on the bundled home scene (subtasks applied by the updater)"
+  "$sgdb" add-scene --db "$db" --name home examples/data/home/scene.1.scene_graph.json
+  local ep
+  ep=$("$sgdb" new-episode --db "$db" --scene home --near 20 \
+        --instruction "Please help me take the teacup from the dining table to the kitchen table")
+  for st in "move teacup 3" "pick teacup 3" "move kitchen table 10" "place_to kitchen table 10" \
+            "finish floor 0"; do
+    echo "  $st"
+    "$sgdb" apply --db "$db" --episode "$ep" "$st"
+  done
+  "$sgdb" sql --db "$db" "SELECT stage, cause, subtask FROM stage WHERE episode_id = $ep ORDER BY stage"
+  "$sgdb" sql --db "$db" "SELECT * FROM history($ep, 3)"
 }
 
 install_packages
