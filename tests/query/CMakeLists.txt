@@ -9,3 +9,13 @@ target_compile_definitions(test_query PRIVATE
   SGDB_SQLITE_EXTENSION="$<TARGET_FILE:sgdb_sqlite>"
   SGDB_CLI="$<TARGET_FILE:sgdb>")
 add_dependencies(test_query sgdb_sqlite sgdb)
+# A sanitized libsgdb_sqlite.so loads into the (unsanitized) sqlite3 shell only
+# with the sanitizer runtimes preloaded.
+if(SGDB_SANITIZE)
+  execute_process(COMMAND ${CMAKE_CXX_COMPILER} -print-file-name=libasan.so
+                  OUTPUT_VARIABLE SGDB_ASAN_RT OUTPUT_STRIP_TRAILING_WHITESPACE)
+  execute_process(COMMAND ${CMAKE_CXX_COMPILER} -print-file-name=libubsan.so
+                  OUTPUT_VARIABLE SGDB_UBSAN_RT OUTPUT_STRIP_TRAILING_WHITESPACE)
+  target_compile_definitions(test_query PRIVATE
+    SGDB_SQLITE_PRELOAD="ASAN_OPTIONS=detect_leaks=0 LD_PRELOAD=${SGDB_ASAN_RT}:${SGDB_UBSAN_RT} ")
+endif()

@@ -19,6 +19,10 @@
 #include "storage/sqlite.h"
 #include "tests/query/query_fixture.h"
 
+#ifndef SGDB_SQLITE_PRELOAD
+#define SGDB_SQLITE_PRELOAD ""  // sanitizer builds preload their runtimes (CMakeLists.txt)
+#endif
+
 using namespace sgdb;
 namespace fs = std::filesystem;
 using testing::rowsOf;
@@ -297,9 +301,10 @@ TEST_CASE("the extension loads in the stock sqlite3 shell and answers like the l
       "SELECT room_of(3, NULL, 10), path(1, 0, 5, 10), latest_stage(3);"
       "SELECT * FROM robot_at(2, 2);"
       "SELECT episode_id, stages FROM v_episodes;";
-  auto r = testing::runCommand(
-      "/usr/bin/sqlite3 -bail -list " + testing::shellQuote(testing::tinyDbPath()) + " " +
-      testing::shellQuote(".load " + stem) + " " + testing::shellQuote(queries) + " 2>&1");
+  auto r = testing::runCommand(std::string(SGDB_SQLITE_PRELOAD) + "/usr/bin/sqlite3 -bail -list " +
+                               testing::shellQuote(testing::tinyDbPath()) + " " +
+                               testing::shellQuote(".load " + stem) + " " +
+                               testing::shellQuote(queries) + " 2>&1");
   CHECK_MESSAGE(r.status == 0, r.output);
   // The same queries in-process.
   testing::SqlDb db(testing::tinyDbPath());
@@ -325,16 +330,18 @@ TEST_CASE("the extension loads in the stock sqlite3 shell and answers like the l
   CHECK(r.output.find("kitchen") != std::string::npos);
 
   // Errors come through the shell as SQL errors.
-  auto bad = testing::runCommand("/usr/bin/sqlite3 " + testing::shellQuote(testing::tinyDbPath()) +
-                                 " " + testing::shellQuote(".load " + stem) +
+  auto bad = testing::runCommand(std::string(SGDB_SQLITE_PRELOAD) + "/usr/bin/sqlite3 " +
+                                 testing::shellQuote(testing::tinyDbPath()) + " " +
+                                 testing::shellQuote(".load " + stem) +
                                  " 'SELECT * FROM scene_at(42, 0);' 2>&1");
   CHECK(bad.status != 0);
   CHECK(bad.output.find("scene_at: no episode 42 (episodes are 1..3)") != std::string::npos);
   // A database without the sgdb tables: a clear error, no crash.
   testing::TempDir d;
-  auto plain = testing::runCommand(
-      "/usr/bin/sqlite3 " + testing::shellQuote((d / "plain.db").string()) + " " +
-      testing::shellQuote(".load " + stem) + " 'SELECT * FROM scene_at(1, 0);' 2>&1");
+  auto plain = testing::runCommand(std::string(SGDB_SQLITE_PRELOAD) + "/usr/bin/sqlite3 " +
+                                   testing::shellQuote((d / "plain.db").string()) + " " +
+                                   testing::shellQuote(".load " + stem) +
+                                   " 'SELECT * FROM scene_at(1, 0);' 2>&1");
   CHECK(plain.status != 0);
   CHECK(plain.output.find("is this an sgdb database?") != std::string::npos);
 }
