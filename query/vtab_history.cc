@@ -467,12 +467,9 @@ class History {
         put(slot_events_[k].stage, k | kSlotTag);
     }
 
-    struct Open {
-      StageIndex from;
-      Placement p;
-    };
-    std::vector<Open> open;
+    // The open rows are `cur`, all since `open_from` (a change closes them all).
     std::vector<Placement> cur;
+    StageIndex open_from = 0;
     bool first = true;
     bool seen = false;
     auto emit = [&](StageIndex from, std::optional<StageIndex> to, const Placement& p) {
@@ -542,30 +539,39 @@ class History {
       if (relevant) {
         // A held object's room comes from the room slot: make sure it is
         // current even when the object became held at this stage.
-        std::vector<Placement> now;
         if (structural) {
-          now = place();
+          std::vector<Placement> now = place();
+          if (now.size() != 1 || now[0].place != "absent") seen = true;
+          if (first || now != cur) {
+            if (!first)
+              for (const auto& p : cur) emit(open_from, s, p);
+            cur = std::move(now);
+            open_from = s;
+          }
         } else {
-          now = cur;
-          for (auto& p : now) {
+          // Only carriers' own attributes changed: patch in place.
+          bool changed = false;
+          for (const auto& p : cur) {
             if (p.place != "scene") continue;
             const Lite& l = nodes_.at(*p.node);
-            p.label = l.label;
-            p.color = l.color;
-            p.state = l.state;
+            changed = changed || p.label != l.label || p.color != l.color || p.state != l.state;
           }
-        }
-        if (now.size() != 1 || now[0].place != "absent") seen = true;
-        if (first || now != cur) {
-          for (auto& o : open) emit(o.from, s, o.p);
-          open.clear();
-          for (auto& p : now) open.push_back({s, p});
-          cur = std::move(now);
+          if (changed) {
+            for (const auto& p : cur) emit(open_from, s, p);
+            for (auto& p : cur) {
+              if (p.place != "scene") continue;
+              const Lite& l = nodes_.at(*p.node);
+              p.label = l.label;
+              p.color = l.color;
+              p.state = l.state;
+            }
+            open_from = s;
+          }
         }
       }
       first = false;
     }
-    for (auto& o : open) emit(o.from, std::nullopt, o.p);
+    for (const auto& p : cur) emit(open_from, std::nullopt, p);
     // An uid never seen in the episode: no rows (not one long 'absent').
     if (!seen) out.reset(kColumns);
   }
