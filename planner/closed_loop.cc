@@ -1,0 +1,262 @@
+#include "planner/closed_loop.h"
+
+#include <chrono>
+#include <map>
+#include <set>
+#include <unordered_map>
+
+#include <fmt/format.h>
+#include <nlohmann/json.hpp>
+
+#include "engine/error.h"
+#include "engine/grid_json.h"
+#include "engine/replay.h"
+
+namespace sgdb::planner {
+
+using engine::Code;
+using engine::Error;
+using engine::World;
+using Clock = std::chrono::steady_clock;
+
+namespace {
+
+double ms(Clock::time_point a, Clock::time_point b) {
+  return std::chrono::duration<double, std::milli>(b - a).count();
+}
+
+// A canonical text of a world (normalised: what the comparison counts).
+std::string worldKey(const World& w) {
+  std::string k;
+  auto node = [&](const engine::Node& n) {
+    std::vector<std::string> ops;
+    for (const auto& o : n.operations)
+      if (!o.empty()) ops.push_back(o);
+    std::sort(ops.begin(), ops.end());
+    k += fmt::format("{}|{}|{}|{}|{}|{};", n.id, n.type, n.color, n.label, n.state,
+                     fmt::join(ops, ","));
+  };
+  for (const auto& s : w.robot.slots) node(s);
+  k += "#";
+  for (const auto& n : w.scene.nodes()) node(n);
+  std::vector<std::tuple<engine::NodeId, std::string, engine::NodeId>> edges;
+  for (const auto& e : w.scene.edges()) edges.emplace_back(e.source, e.type, e.target);
+  std::sort(edges.begin(), edges.end());
+  for (const auto& [s, t, d] : edges) k += fmt::format("{}{}{};", s, t, d);
+  return k;
+}
+
+}  // namespace
+
+std::string_view stopReasonName(StopReason r) {
+  switch (r) {
+    case StopReason::kFinished: return "finished";
+    case StopReason::kStepLimit: return "step limit";
+    case StopReason::kLoop: return "loop detected";
+    case StopReason::kNoFeasible: return "no feasible subtask";
+    case StopReason::kRefused: return "subtask refused";
+  }
+  return "?";
+}
+
+std::string LoopResult::json() const {
+  nlohmann::ordered_json j;
+  auto& subs = j["subtasks"] = nlohmann::ordered_json::array();
+  for (const auto& s : steps) subs.push_back(s.subtask.str());
+  j["finished"] = finished;
+  j["stages"] = final_stage + 1;
+  j["stop"] = std::string(stopReasonName(reason));
+  if (!detail.empty()) j["detail"] = detail;
+  j["masked"] = masked;
+  j["total_ms"] = total_ms;
+  return j.dump();
+}
+
+LoopResult runLoop(storage::Store& store, storage::EpisodeId ep, const Planner& planner,
+                   std::string_view instruction, const LoopOptions& opt) {
+  auto t_start = Clock::now();
+  LoopResult r;
+  storage::EpisodeInfo info = store.episode(ep);
+  if (info.finished)
+    throw Error(Code::kInvalidArgument,
+                fmt::format("episode {} is already finished; start a new episode", ep));
+  const engine::EffectProfile& profile = engine::profile(info.profile);
+  World w = store.current(ep);
+  std::set<std::string> seen{worldKey(w)};
+  r.final_stage = info.latest;
+  for (int step = 0;; ++step) {
+    if (step >= opt.max_steps) {
+      r.reason = StopReason::kStepLimit;
+      r.detail = fmt::format("no finish after {} subtasks", opt.max_steps);
+      break;
+    }
+    auto t0 = Clock::now();
+    Prediction p = planner.predict(w, instruction);
+    auto t1 = Clock::now();
+    LoopStep ls;
+    ls.stage = r.final_stage;
+    ls.network_choice = p.subtask;
+    ls.predict_ms = ms(t0, t1);
+    if (opt.mask_infeasible) {
+      auto best = bestFeasible(p, w, profile, engine::kActionCount, opt.top_objects);
+      if (!best) {
+        r.reason = StopReason::kNoFeasible;
+        r.detail = fmt::format("no executable subtask among the network's top choices at stage {}",
+                               r.final_stage);
+        break;
+      }
+      ls.subtask = *best;
+    } else {
+      ls.subtask = p.subtask;
+    }
+    ls.masked = !(ls.subtask == ls.network_choice);
+    try {
+      auto ar = store.applySubtask(ep, ls.subtask);
+      ls.step_ms = ms(t0, Clock::now());
+      r.masked += ls.masked ? 1 : 0;
+      r.steps.push_back(ls);
+      if (opt.on_step) opt.on_step(r.steps.back());
+      if (ar.finished) {
+        r.finished = true;
+        r.reason = StopReason::kFinished;
+        break;
+      }
+      r.final_stage = ar.stage;
+    } catch (const Error& e) {
+      if (e.code() != Code::kPrecondition) throw;
+      r.reason = StopReason::kRefused;
+      r.detail = e.what();
+      break;
+    }
+    w = store.current(ep);
+    if (opt.detect_loops && !seen.insert(worldKey(w)).second) {
+      r.reason = StopReason::kLoop;
+      r.detail = fmt::format("stage {} repeats an earlier world state", r.final_stage);
+      break;
+    }
+  }
+  r.total_ms = ms(t_start, Clock::now());
+  return r;
+}
+
+bool sameGoalState(const World& got, const World& want, std::string* why) {
+  // uid -> (container uid, state) for every object.
+  auto placements = [](const World& w) {
+    std::map<engine::ObjectUid, std::pair<engine::ObjectUid, std::string>> m;
+    for (const auto& n : w.scene.nodes()) {
+      if (n.blank() || n.uid == 0) continue;
+      auto c = w.scene.containerOf(n.id);
+      engine::ObjectUid cu = 0;
+      if (c) {
+        const engine::Node* cn = w.scene.findNode(*c);
+        cu = cn ? cn->uid : 0;
+      }
+      m[n.uid] = {cu, n.state};
+    }
+    return m;
+  };
+  auto a = placements(got), b = placements(want);
+  auto fail = [&](std::string msg) {
+    if (why) *why = std::move(msg);
+    return false;
+  };
+  const auto& ha = got.robot.slot(engine::Slot::kHeld);
+  const auto& hb = want.robot.slot(engine::Slot::kHeld);
+  if (ha.blank() != hb.blank() || (!ha.blank() && ha.uid != hb.uid))
+    return fail(fmt::format("robot holds '{}' instead of '{}'", ha.label, hb.label));
+  for (const auto& [uid, pl] : b) {
+    auto it = a.find(uid);
+    if (it == a.end()) {
+      // In hand in `got` but placed in `want`, or the other way round.
+      return fail(fmt::format("object {} is not in the scene", uid));
+    }
+    if (it->second.first != pl.first)
+      return fail(fmt::format("object {} is in {} instead of {}", uid, it->second.first, pl.first));
+    if (it->second.second != pl.second)
+      return fail(fmt::format("object {} is '{}' instead of '{}'", uid, it->second.second,
+                              pl.second));
+  }
+  for (const auto& [uid, pl] : a)
+    if (!b.count(uid)) return fail(fmt::format("object {} should not be in the scene", uid));
+  return true;
+}
+
+std::string runClosedLoopEvaluation(const Planner& planner, const ClosedLoopRequest& req) {
+  struct Item {
+    std::string dir;
+    int scene;
+    engine::Task task;
+  };
+  std::vector<Item> items;
+  for (const auto& d : req.datasets)
+    for (int sc : engine::grid::listScenes(d))
+      for (auto& t : engine::grid::readTasks(engine::grid::tasksPath(d, sc)))
+        items.push_back({d, sc, std::move(t)});
+  if (req.max_tasks && items.size() > req.max_tasks) items.resize(req.max_tasks);
+
+  struct Acc {
+    std::int64_t n = 0, ok = 0;
+  };
+  std::map<std::size_t, Acc> by_len;
+  std::map<std::string, Acc> by_type;
+  std::int64_t success = 0, finished = 0, masked = 0, steps = 0;
+  double total_ms = 0;
+  auto store = storage::Store::open(":memory:");
+  std::map<std::pair<std::string, int>, storage::SceneId> scenes;
+  std::size_t done = 0;
+  for (const auto& it : items) {
+    auto key = std::make_pair(it.dir, it.scene);
+    if (!scenes.count(key)) {
+      auto bp = engine::grid::readSceneGraph(engine::grid::blueprintPath(it.dir, it.scene));
+      scenes[key] = store->createScene(fmt::format("{}#{}", it.dir, it.scene), bp);
+    }
+    const engine::SceneGraph& bp = store->blueprint(scenes[key]);
+    World w0;
+    w0.scene = engine::grid::readSceneGraph(engine::grid::stagePath(it.dir, it.scene, it.task.id, 0, false));
+    w0.robot = engine::grid::readRobotGraph(engine::grid::stagePath(it.dir, it.scene, it.task.id, 0, true));
+    engine::assignStageUids(w0, bp);
+    // The goal: the state the ground-truth subtasks reach.
+    World goal = w0;
+    for (const auto& s : it.task.subtasks)
+      engine::apply(goal, s, engine::profile("grid"), {.check_preconditions = false});
+    storage::NewEpisode ne;
+    ne.scene = scenes[key];
+    ne.instruction = it.task.instruction;
+    ne.origin = "plan";
+    auto ep = store->createEpisode(ne, w0);
+    LoopResult r = runLoop(*store, ep, planner, it.task.instruction, req.loop);
+    bool ok = r.finished && sameGoalState(store->current(ep), goal);
+    success += ok;
+    finished += r.finished;
+    masked += r.masked;
+    steps += static_cast<std::int64_t>(r.steps.size());
+    total_ms += r.total_ms;
+    auto& l = by_len[it.task.subtasks.size()];
+    l.n++;
+    l.ok += ok;
+    auto& ty = by_type[it.task.type];
+    ty.n++;
+    ty.ok += ok;
+    ++done;
+    if (req.progress) req.progress(done, items.size());
+  }
+  nlohmann::ordered_json j;
+  const double n = static_cast<double>(items.size());
+  j["tasks"] = items.size();
+  j["success"] = success;
+  j["success_rate"] = n ? success / n : 0.0;
+  j["finished"] = finished;
+  j["steps"] = steps;
+  j["masked_steps"] = masked;
+  j["masked_rate"] = steps ? static_cast<double>(masked) / static_cast<double>(steps) : 0.0;
+  j["mean_task_ms"] = n ? total_ms / n : 0.0;
+  auto& bl = j["by_length"] = nlohmann::ordered_json::object();
+  for (const auto& [len, a] : by_len)
+    bl[std::to_string(len)] = {{"tasks", a.n}, {"success_rate", a.n ? double(a.ok) / a.n : 0.0}};
+  auto& bt = j["by_type"] = nlohmann::ordered_json::object();
+  for (const auto& [t, a] : by_type)
+    bt[t] = {{"tasks", a.n}, {"success_rate", a.n ? double(a.ok) / a.n : 0.0}};
+  return j.dump();
+}
+
+}  // namespace sgdb::planner

@@ -1,0 +1,122 @@
+// Closed-loop planning commands:
+//   sgdb plan --db F --episode E "INSTRUCTION"            plan on a stored episode
+//   sgdb plan --db F --scene NAME [--near ID] "INSTRUCTION"  new episode on a stored scene
+//   sgdb plan --scene-graph SG.json --robot RG.json [--json] "INSTRUCTION"
+#include <filesystem>
+#include <iostream>
+#include <memory>
+#include <optional>
+
+#include <CLI/CLI.hpp>
+#include <fmt/format.h>
+
+#include "engine/effects.h"
+#include "engine/error.h"
+#include "engine/grid_json.h"
+#include "planner/closed_loop.h"
+#include "planner/planner.h"
+#include "query/cli.h"
+#include "storage/store.h"
+
+namespace sgdb::query {
+namespace {
+
+namespace fs = std::filesystem;
+using engine::Code;
+using engine::Error;
+
+void setupPlan(CLI::App& app) {
+  struct O {
+    std::string db, scene, scene_graph, robot, instruction, model, profile = "grid";
+    std::optional<std::int64_t> episode, near, holding;
+    bool json = false, quiet = false, no_mask = false;
+    int max_steps = 40;
+  };
+  auto o = std::make_shared<O>();
+  auto* sub = app.add_subcommand(
+      "plan", "run the planning loop (predict, apply, record) until finish");
+  sub->add_option("INSTRUCTION", o->instruction, "what the robot should do")->required();
+  sub->add_option("--db", o->db, "database file (default: a temporary in-memory one)");
+  sub->add_option("--episode", o->episode, "continue this episode");
+  sub->add_option("--scene", o->scene, "start a new episode on this stored scene (name or id)");
+  sub->add_option("--near", o->near, "with --scene: node the robot starts near");
+  sub->add_option("--holding", o->holding, "with --scene: node the robot starts holding");
+  sub->add_option("--scene-graph", o->scene_graph, "scene graph JSON (no database needed)");
+  sub->add_option("--robot", o->robot, "robot graph JSON for --scene-graph");
+  sub->add_option("--model", o->model, "planner checkpoint (default: the shipped model)");
+  sub->add_option("--profile", o->profile, "effect profile for a new episode")->capture_default_str();
+  sub->add_option("--max-steps", o->max_steps, "step limit")->capture_default_str();
+  sub->add_flag("--no-mask", o->no_mask, "execute the network's raw choice (no safe decoding)");
+  sub->add_flag("--json", o->json, "print one JSON object");
+  sub->add_flag("--quiet", o->quiet, "do not print each step");
+  sub->callback([o] {
+    planner::PlannerOptions po;
+    po.model = o->model;
+    po.threads = 1;
+    auto planner = planner::Planner::load(po);
+    std::unique_ptr<storage::Store> store = storage::Store::open(o->db.empty() ? ":memory:" : o->db);
+    storage::EpisodeId ep = 0;
+    if (o->episode) {
+      ep = *o->episode;
+      store->episode(ep);  // throws kNotFound
+    } else {
+      storage::NewEpisode ne;
+      ne.instruction = o->instruction;
+      ne.origin = "plan";
+      ne.profile = o->profile;
+      engine::World w0;
+      if (!o->scene_graph.empty()) {
+        w0.scene = engine::grid::readSceneGraph(o->scene_graph);
+        if (!o->robot.empty()) w0.robot = engine::grid::readRobotGraph(o->robot);
+        std::string name = fs::path(o->scene_graph).stem().string();
+        for (int i = 2; store->findScene(name); ++i)
+          name = fmt::format("{}-{}", fs::path(o->scene_graph).stem().string(), i);
+        // The given scene graph is this episode's blueprint (its stage 0).
+        ne.scene = store->createScene(name, w0.scene);
+        w0.scene = store->blueprint(ne.scene);
+      } else if (!o->scene.empty()) {
+        auto sc = store->findScene(o->scene);
+        if (!sc && o->scene.find_first_not_of("0123456789") == std::string::npos &&
+            store->hasScene(std::stoll(o->scene)))
+          sc = std::stoll(o->scene);
+        if (!sc) throw Error(Code::kNotFound, fmt::format("no scene '{}'", o->scene));
+        ne.scene = *sc;
+        w0 = engine::startWorld(store->blueprint(*sc), o->near, o->holding);
+      } else {
+        throw Error(Code::kInvalidArgument,
+                    "say where to plan: --episode E, --scene NAME, or --scene-graph SG.json");
+      }
+      ep = store->createEpisode(ne, w0);
+    }
+    planner::LoopOptions lo;
+    lo.max_steps = o->max_steps;
+    lo.mask_infeasible = !o->no_mask;
+    if (!o->json && !o->quiet)
+      lo.on_step = [](const planner::LoopStep& s) {
+        fmt::print("  stage {:>2}: {:<32}{}  ({:.1f} ms)\n", s.stage, s.subtask.str(),
+                   s.masked ? fmt::format(" [network said: {}]", s.network_choice.str()) : "",
+                   s.step_ms);
+      };
+    if (!o->json) fmt::print("episode {}: \"{}\"\n", ep, o->instruction);
+    auto r = planner::runLoop(*store, ep, *planner, o->instruction, lo);
+    if (o->json) {
+      std::cout << r.json() << "\n";
+    } else {
+      fmt::print("{} after {} subtask(s), {} stage(s), {:.1f} ms{}{}\n",
+                 r.finished ? "finished" : "stopped", r.steps.size(), r.final_stage + 1,
+                 r.total_ms,
+                 r.masked ? fmt::format("; masking changed {} choice(s)", r.masked) : "",
+                 r.detail.empty() ? "" : "; " + r.detail);
+    }
+    if (!r.finished) cli::setExitCode(1);
+  });
+}
+
+void setupAll(CLI::App& app) {
+  setupPlan(app);
+}
+
+}  // namespace
+}  // namespace sgdb::query
+
+SGDB_COMMAND(plan, sgdb::query::setupAll)
