@@ -45,7 +45,7 @@ struct EvalOptions {
                         // planner/models/grid-<variant>.pt next to the default model
   std::vector<std::filesystem::path> datasets;
   std::string encoder_path;  // override the encoder file recorded in the checkpoint
-  int batch_size = 256;
+  int batch_size = 32;       // measured fastest on 2 cores (256 thrashes the cache)
   int threads = 2;
 };
 

@@ -115,7 +115,7 @@ struct EvalRequest {
   std::string variant;  // "" = any; else required variant ("full", "no-gat", ...)
   std::string encoder_path;
   std::vector<std::string> datasets;
-  int batch_size = 256;
+  int batch_size = 32;  // measured fastest on 2 cores (256 thrashes the cache)
   int threads = 2;
   int latency_steps = 0;  // > 0: also time this many single planning steps (1 thread)
 };

@@ -359,7 +359,7 @@ TrainResult train(const TrainOptions& opt) {
       st.train_subtask_acc = static_cast<double>(correct) / std::max<std::int64_t>(1, seen);
       st.samples_per_s = st.seconds > 0 ? seen / st.seconds : 0;
       if (!val_f.empty()) {
-        auto rep = aggregate(val_s, predictOutcomes(net, val_f, 256));
+        auto rep = aggregate(val_s, predictOutcomes(net, val_f, 32));
         st.val_action_acc = rep.all.action_acc;
         st.val_object_acc = rep.all.object_acc;
         st.val_subtask_acc = rep.all.subtask_acc;

@@ -18,7 +18,7 @@ namespace {
 struct Options {
   std::string model, variant, encoder_path;
   std::vector<std::string> datasets;
-  int batch_size = 256, threads = 2, latency = 0;
+  int batch_size = 32, threads = 2, latency = 0;
   bool json = false;
 };
 
