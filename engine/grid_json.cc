@@ -28,6 +28,8 @@ json parseJson(std::string_view text, std::string_view where) {
     return json::parse(text.begin(), text.end());
   } catch (const json::parse_error& e) {
     bad(where, fmt::format("malformed JSON at byte {}: {}", e.byte, e.what()));
+  } catch (const json::exception& e) {  // e.g. out_of_range 406: a number too large
+    bad(where, fmt::format("malformed JSON: {}", e.what()));
   }
 }
 
@@ -121,14 +123,24 @@ ojson dumpEdge(const Edge& e) {
 
 std::string dumpText(const ojson& j) {
   // Python's json.dump(indent=4): ASCII only, 4 spaces, no trailing newline.
-  return j.dump(4, ' ', /*ensure_ascii=*/true);
+  try {
+    return j.dump(4, ' ', /*ensure_ascii=*/true);
+  } catch (const ojson::exception& e) {  // type_error 316: a string that is not UTF-8
+    throw Error(Code::kBadInput, fmt::format("cannot write GRID JSON: {}", e.what()));
+  }
 }
 
 }  // namespace
 
 void validateSceneGraph(const SceneGraph& g, std::string_view where) {
+  // place_to numbers new nodes and edges max + 1: ids need headroom.
+  for (const auto& n : g.nodes())
+    if (n.id < 0 || n.id > kMaxGraphId)
+      bad(where, fmt::format("node id {} is out of range (0..{})", n.id, kMaxGraphId));
   std::unordered_set<EdgeId> edge_ids;
   for (const auto& e : g.edges()) {
+    if (e.id < 0 || e.id > kMaxGraphId)
+      bad(where, fmt::format("edge id {} is out of range (0..{})", e.id, kMaxGraphId));
     if (!edge_ids.insert(e.id).second) bad(where, fmt::format("duplicate edge id {}", e.id));
     if (!g.hasNode(e.source))
       bad(where, fmt::format("edge {} has source {}, which is not a node", e.id, e.source));

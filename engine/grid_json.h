@@ -51,9 +51,12 @@ fs::path stagePath(const fs::path& dir, int scene, std::int64_t task, int stage,
 // Throws Error(kNotFound) if dir does not exist, Error(kBadInput) if it holds no scene.
 std::vector<int> listScenes(const fs::path& dir);
 
+// Largest node or edge id accepted (2^53 - 1, exact in JSON doubles too).
+inline constexpr std::int64_t kMaxGraphId = (std::int64_t{1} << 53) - 1;
+
 // Structural checks shared by readers and the store.
-// Throws Error(kBadInput) "<where>: ..." on duplicate node ids or edges whose
-// source/target is not a node.
+// Throws Error(kBadInput) "<where>: ..." on duplicate node ids, edges whose
+// source/target is not a node, or node/edge ids outside 0..kMaxGraphId.
 void validateSceneGraph(const SceneGraph& g, std::string_view where);
 
 }  // namespace sgdb::engine::grid
