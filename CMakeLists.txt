@@ -16,6 +16,7 @@ option(SGDB_WERROR "Treat warnings as errors" OFF)
 
 include(GNUInstallDirs)
 include(cmake/SgdbWarnings.cmake)
+include(cmake/SgdbFuzz.cmake)
 
 find_package(SQLite3 REQUIRED)
 find_package(Boost 1.74 REQUIRED COMPONENTS graph)

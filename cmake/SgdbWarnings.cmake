@@ -9,4 +9,9 @@ endfunction()
 if(SGDB_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
   add_link_options(-fsanitize=address,undefined)
+  # GCC 12 + ASan reports -Wmaybe-uninitialized false positives inside
+  # libstdc++'s <regex> and <functional>; they are not in sgdb code.
+  if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+    add_compile_options(-Wno-maybe-uninitialized)
+  endif()
 endif()

@@ -1,0 +1,70 @@
+#!/usr/bin/env bash
+# Sanitizer CI: the non-planner unit tests under AddressSanitizer +
+# UndefinedBehaviorSanitizer (gcc), then every libFuzzer target for a short,
+# bounded time (clang).  Any test failure, sanitizer report or fuzz crash
+# fails the script.
+#
+#   tests/ci_sanitize.sh          both parts
+#   tests/ci_sanitize.sh asan     only the ASan+UBSan unit tests  (build-asan)
+#   tests/ci_sanitize.sh fuzz     only the fuzz targets           (build-fuzz)
+#
+# Environment:
+#   JOBS                   parallel jobs (default: nproc)
+#   ASAN_BUILD_DIR         default build-asan
+#   FUZZ_BUILD_DIR         default build-fuzz
+#   FUZZ_SECONDS           seconds per fuzz target (default 15)
+#   SANITIZE_OPT           optimisation flags of both builds (default "-O1 -g1":
+#                          half the compile time of -O2 -g, full stack traces)
+#   SGDB_CRASH_ITERATIONS  kills in the crash test (default here: 30; the
+#                          normal suite runs 100)
+#   SGDB_GRID_MINI         the shared scene (default: ../shared/datasets/grid-mini)
+set -euo pipefail
+cd "$(dirname "$0")/.."
+MODE=${1:-all}
+JOBS=${JOBS:-$(nproc)}
+ASAN_DIR=${ASAN_BUILD_DIR:-build-asan}
+FUZZ_DIR=${FUZZ_BUILD_DIR:-build-fuzz}
+FUZZ_SECONDS=${FUZZ_SECONDS:-15}
+OPT=${SANITIZE_OPT:-"-O1 -g1"}
+export SGDB_CRASH_ITERATIONS=${SGDB_CRASH_ITERATIONS:-30}
+GRID_ARGS=()
+[[ -n "${SGDB_GRID_MINI:-}" ]] && GRID_ARGS=(-DSGDB_GRID_MINI="$SGDB_GRID_MINI")
+
+log() { printf '\033[1m==> %s\033[0m\n' "$*" >&2; }
+START=$SECONDS
+
+run_asan() {
+  log "ASan+UBSan build ($ASAN_DIR)"
+  cmake -S . -B "$ASAN_DIR" -DCMAKE_BUILD_TYPE=RelWithDebInfo -DSGDB_SANITIZE=ON \
+    -DSGDB_WITH_PLANNER=OFF -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="$OPT -DNDEBUG" \
+    -DCMAKE_C_FLAGS_RELWITHDEBINFO="$OPT -DNDEBUG" "${GRID_ARGS[@]}" >/dev/null
+  cmake --build "$ASAN_DIR" -j "$JOBS"
+  log "unit tests under ASan+UBSan (crash test: $SGDB_CRASH_ITERATIONS kills)"
+  # install: a nested build of examples/, not a unit test.
+  ASAN_OPTIONS=${ASAN_OPTIONS:-detect_leaks=1:abort_on_error=1:detect_stack_use_after_return=1} \
+  UBSAN_OPTIONS=${UBSAN_OPTIONS:-print_stacktrace=1:halt_on_error=1} \
+    ctest --test-dir "$ASAN_DIR" --output-on-failure -j "$JOBS" --timeout 900 -LE '^(fuzz|install)$'
+}
+
+run_fuzz() {
+  if ! command -v clang++ >/dev/null 2>&1; then
+    log "clang++ not found: skipping the fuzz targets (apt-get install clang libclang-rt-14-dev)"
+    return 0
+  fi
+  log "libFuzzer build ($FUZZ_DIR, clang)"
+  CC=clang CXX=clang++ cmake -S . -B "$FUZZ_DIR" -DCMAKE_BUILD_TYPE=RelWithDebInfo -DSGDB_FUZZ=ON \
+    -DSGDB_WITH_PLANNER=OFF -DSGDB_FUZZ_SECONDS="$FUZZ_SECONDS" \
+    -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="$OPT -DNDEBUG" -DCMAKE_C_FLAGS_RELWITHDEBINFO="$OPT -DNDEBUG" \
+    "${GRID_ARGS[@]}" >/dev/null
+  cmake --build "$FUZZ_DIR" -j "$JOBS" --target sgdb_fuzzers
+  log "fuzzing each target for ${FUZZ_SECONDS}s"
+  ctest --test-dir "$FUZZ_DIR" --output-on-failure -j "$JOBS" -L '^fuzz$'
+}
+
+case "$MODE" in
+  asan) run_asan ;;
+  fuzz) run_fuzz ;;
+  all) run_asan; run_fuzz ;;
+  *) echo "usage: $0 [asan|fuzz|all]" >&2; exit 64 ;;
+esac
+log "ci_sanitize $MODE passed in $((SECONDS - START)) s"
