@@ -156,9 +156,20 @@ struct Store::Impl {
 // ---- write scope: BEGIN IMMEDIATE at the outermost level, SAVEPOINT inside ----
 
 namespace {
+// SQLite may roll a whole transaction back after an I/O error or a full disk
+// (sqlite3_get_autocommit tells): a batch (WriteTxn) whose transaction is gone
+// must refuse further writes instead of committing each one on its own.
+void checkBatchAlive(const Store::Impl& impl) {
+  if (impl.txn_depth > 0 && !impl.conn->inTransaction())
+    throw Error(Code::kStorage,
+                "the batch's transaction was rolled back by an earlier error; nothing of the "
+                "batch is kept (end it and start a new batch)");
+}
+
 class WriteScope {
  public:
-  explicit WriteScope(Connection& c) : c_(c), outer_(!c.inTransaction()) {
+  explicit WriteScope(const Store::Impl& impl) : c_(*impl.conn), outer_(!c_.inTransaction()) {
+    checkBatchAlive(impl);
     c_.exec(outer_ ? "BEGIN IMMEDIATE" : "SAVEPOINT sgdb_write", "begin write");
   }
   ~WriteScope() {
@@ -198,6 +209,7 @@ class ReadScope {
 }  // namespace
 
 Store::WriteTxn::WriteTxn(Store& s) : s_(&s), outer_(!s.impl_->conn->inTransaction()) {
+  checkBatchAlive(*s_->impl_);
   s_->impl_->conn->exec(outer_ ? "BEGIN IMMEDIATE" : "SAVEPOINT sgdb_batch", "begin batch");
   ++s_->impl_->txn_depth;
 }
@@ -212,6 +224,7 @@ Store::WriteTxn::~WriteTxn() {
   s_->impl_->blueprints.clear();
 }
 void Store::WriteTxn::commit() {
+  checkBatchAlive(*s_->impl_);
   s_->impl_->conn->exec(outer_ ? "COMMIT" : "RELEASE sgdb_batch", "commit batch");
   --s_->impl_->txn_depth;
   done_ = true;
@@ -262,7 +275,7 @@ SceneId Store::createScene(std::string_view name, const SceneGraph& bp,
   if (grid_number && findGridScene(*grid_number))
     throw Error(Code::kInvalidArgument,
                 fmt::format("GRID scene {} is already in this database", *grid_number));
-  WriteScope w(*impl_->conn);
+  WriteScope w(*impl_);
   Statement& ins = impl_->stmt("INSERT INTO scene(name, grid_number, sg_version) VALUES(?1,?2,?3)");
   ins.bind(1, name);
   if (grid_number) ins.bind(2, static_cast<std::int64_t>(*grid_number));
@@ -372,7 +385,7 @@ TaskId Store::addTask(SceneId scene, const engine::Task& t) {
   if (!hasScene(scene)) throw Error(Code::kNotFound, fmt::format("no scene {}", scene));
   if (t.subtasks.empty())
     throw Error(Code::kInvalidArgument, fmt::format("task {} has no subtasks", t.id));
-  WriteScope w(*impl_->conn);
+  WriteScope w(*impl_);
   Statement& ord = impl_->stmt("SELECT coalesce(max(ord)+1, 0) FROM task WHERE scene_id = ?1");
   ord.bind(1, scene);
   ord.step();
@@ -550,7 +563,7 @@ EpisodeId Store::createEpisode(const NewEpisode& e, const World& stage0) {
   engine::profile(e.profile);                 // throws for an unknown profile
   engine::grid::validateSceneGraph(stage0.scene, "stage 0");
   if (e.task) task(*e.task);  // throws kNotFound
-  WriteScope w(*impl_->conn);
+  WriteScope w(*impl_);
   Statement& ins = impl_->stmt(
       "INSERT INTO episode(scene_id, task_id, instruction, origin, profile) VALUES(?1,?2,?3,?4,?5)");
   ins.bind(1, e.scene).bind(2, e.task).bind(3, e.instruction).bind(4, e.origin).bind(5, e.profile);
@@ -739,7 +752,7 @@ World Store::snapshot(EpisodeId id, StageIndex stage) const {
 StageIndex Store::appendStage(EpisodeId id, const World& prev, const World& next,
                               StageCause cause, const std::optional<engine::Subtask>& executed) {
   engine::grid::validateSceneGraph(next.scene, fmt::format("episode {} new stage", id));
-  WriteScope w(*impl_->conn);
+  WriteScope w(*impl_);
   StageIndex p = impl_->latest(id);
   StageIndex q = p + 1;
   if (executed) {
@@ -759,7 +772,7 @@ StageIndex Store::appendStage(EpisodeId id, const World& prev, const World& next
 }
 
 void Store::recordSubtask(EpisodeId id, const engine::Subtask& s, bool finished) {
-  WriteScope w(*impl_->conn);
+  WriteScope w(*impl_);
   StageIndex p = impl_->latest(id);
   Statement& up = impl_->stmt("UPDATE stage SET subtask = ?3 WHERE episode_id = ?1 AND stage = ?2");
   up.bind(1, id).bind(2, static_cast<std::int64_t>(p)).bind(3, s.str());
@@ -773,7 +786,7 @@ void Store::recordSubtask(EpisodeId id, const engine::Subtask& s, bool finished)
 }
 
 ApplyResult Store::applySubtask(EpisodeId id, const engine::Subtask& s, engine::ApplyOptions opt) {
-  WriteScope w(*impl_->conn);  // the read and the write see one snapshot
+  WriteScope w(*impl_);  // the read and the write see one snapshot
   EpisodeInfo info = episode(id);
   if (info.finished)
     throw Error(Code::kInvalidArgument,
@@ -794,7 +807,7 @@ ApplyResult Store::applySubtask(EpisodeId id, const engine::Subtask& s, engine::
 }
 
 StageIndex Store::observe(EpisodeId id, const World& observed) {
-  WriteScope w(*impl_->conn);
+  WriteScope w(*impl_);
   EpisodeInfo info = episode(id);
   World cur = snapshot(id, info.latest);
   // An observation from a sensor carries no uids: same node, same object.
