@@ -246,7 +246,7 @@ TEST_CASE("every write failure point of applySubtask: a typed error or a whole s
         ok = false;
         ++failures;
         CHECK(e.code() == m.code);
-        CHECK_MESSAGE(contains(e.what(), m.words), e.what());
+        CHECK_MESSAGE(contains(e.what(), m.words), std::string(e.what()));
       }
       vfs.clear();
       if (ok) {
@@ -455,7 +455,7 @@ TEST_CASE("a database file that cannot be written (read-only file system): kRead
   } catch (const engine::Error& e) {
     // Refusing to open is acceptable too, as long as it says why.
     CHECK(e.code() == Code::kReadOnly);
-    MESSAGE("open refused: " << e.what());
+    MESSAGE("open refused: " << std::string(e.what()));
   }
   if (db) {
     h.checkIntact(db.get());
@@ -496,4 +496,57 @@ TEST_CASE("chmod 0444 database file: kReadOnly on write (skipped as root)") {
   ::chmod(h.path.c_str(), 0644);
   h.db = storage::Store::open(h.path.string());
   h.checkIntact();
+}
+
+TEST_CASE("an I/O error that rolls a batch back: the rest of the batch is refused, nothing kept") {
+  // SQLite may roll the whole transaction back after an I/O error (it does
+  // when a page cache spill fails).  The store must then refuse the batch's
+  // later writes rather than commit each of them on its own.
+  reliability::FaultVfs vfs;
+  History h(3);
+  const std::string before = dumpAll(*h.db);
+  h.db->connection().exec("PRAGMA cache_size = 2");  // spill to the WAL mid-batch
+  std::optional<engine::Error> first;
+  int accepted_after = 0, refused_after = 0;
+  {
+    auto txn = h.db->beginWrite();
+    engine::World w = h.world;
+    for (int i = 0; i < 60; ++i) {
+      if (i == 20) vfs.failWritesAfter(0, SQLITE_IOERR_WRITE);
+      auto s = reliability::randomSubtask(w, h.rng);
+      try {
+        h.db->applySubtask(h.ep, s);
+        engine::apply(w, s, engine::profile("grid"));
+        if (first) ++accepted_after;
+      } catch (const engine::Error& e) {
+        vfs.clear();
+        if (!first) {
+          first = e;
+          CHECK(e.code() == Code::kStorage);
+          CHECK(contains(e.what(), "I/O error"));
+        } else {
+          ++refused_after;
+          CHECK(e.code() == Code::kStorage);
+          CHECK_MESSAGE(contains(e.what(), "batch"), std::string(e.what()));
+        }
+      }
+    }
+    if (first && !h.db->connection().inTransaction()) {
+      auto e = expectError([&] { txn.commit(); });
+      CHECK(e.code() == Code::kStorage);
+      CHECK(contains(e.what(), "rolled back"));
+    }
+  }
+  vfs.clear();
+  REQUIRE(first.has_value());
+  MESSAGE("first failure: " << std::string(first->what()) << "; later: " << accepted_after
+                            << " accepted, " << refused_after << " refused");
+  // Either SQLite kept the transaction (then the batch went on and was
+  // rolled back when dropped), or it did not (then the store refused the rest).
+  CHECK((accepted_after == 0 || refused_after == 0));
+  CHECK(dumpAll(*h.db) == before);
+  h.checkIntact();
+  h.db.reset();
+  auto again = storage::Store::open(h.path.string());
+  h.checkIntact(again.get());
 }
