@@ -344,7 +344,13 @@ std::vector<int> listScenes(const fs::path& dir) {
   for (const auto& ent : fs::directory_iterator(dir)) {
     std::smatch m;
     std::string name = ent.path().filename().string();
-    if (std::regex_match(name, m, kRe)) out.push_back(std::stoi(m[1].str()));
+    if (!std::regex_match(name, m, kRe)) continue;
+    int n = 0;
+    std::string digits = m[1].str();
+    auto [end, ec] = std::from_chars(digits.data(), digits.data() + digits.size(), n);
+    if (ec != std::errc() || end != digits.data() + digits.size())
+      bad(dir.string(), fmt::format("{}: scene number {} is out of range", name, digits));
+    out.push_back(n);
   }
   std::sort(out.begin(), out.end());
   if (out.empty())

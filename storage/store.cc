@@ -23,7 +23,7 @@ using engine::World;
 
 namespace {
 
-constexpr std::int64_t kOpen = 2147483647;  // stage_to of a version still valid
+[[maybe_unused]] constexpr std::int64_t kOpen = 2147483647;  // stage_to of a version still valid
 
 std::string encodeOps(const std::vector<std::string>& ops) {
   return nlohmann::json(ops).dump();

@@ -169,6 +169,13 @@ std::vector<Row> catalogue(Sandbox& w) {
        w.import(w.dir / "empty");
      },
      Code::kBadInput, {"no scene.N.scene_graph.json found"});
+  ds("a scene number that does not fit an int", [&] {
+       fs::path p = w.dir / "bignum";
+       fs::create_directories(p);
+       grid::writeFile(p / "scene.99999999999.scene_graph.json", "{}");
+       grid::listScenes(p);
+     },
+     Code::kBadInput, {"scene.99999999999.scene_graph.json", "out of range"});
   ds("stage file missing",
      [&] {
        w.import(w.dataset(
