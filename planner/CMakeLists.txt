@@ -19,3 +19,4 @@ target_compile_definitions(sgdb_planner PRIVATE
   SGDB_DEFAULT_MODEL="${PROJECT_SOURCE_DIR}/planner/models/grid-default.pt")
 set_target_properties(sgdb_planner PROPERTIES EXPORT_NAME planner OUTPUT_NAME sgdb_planner)
 sgdb_target_defaults(sgdb_planner)
+target_link_libraries(sgdb_planner PRIVATE ${CMAKE_DL_LIBS})

@@ -1,4 +1,5 @@
 #include "planner/evaluate.h"
+#include "planner/runtime.h"
 
 #include <fmt/format.h>
 
@@ -102,6 +103,20 @@ EvalReport aggregate(const std::vector<Sample>& samples,
     by_type[samples[i].task_type].add(samples[i], outcomes[i]);
   }
   EvalReport r;
+  for (std::size_t i = 0; i < samples.size() && i < outcomes.size(); ++i) {
+    const auto& s = samples[i];
+    const auto& o = outcomes[i];
+    if (o.subtask_ok) continue;
+    const auto& nodes = s.world.scene.nodes();
+    std::string predicted = std::string(engine::actionName(o.predicted_action));
+    if (o.predicted_row >= 0 && o.predicted_row < static_cast<std::int64_t>(nodes.size())) {
+      const auto& n = nodes[o.predicted_row];
+      predicted += fmt::format(" {} {}", n.label.empty() ? n.type : n.label, n.id);
+    }
+    r.mistakes.push_back(fmt::format("{} scene {} task {} stage {}: predicted '{}', expected '{}'",
+                                     s.dataset, s.scene, s.task, s.stage, predicted,
+                                     s.target.str()));
+  }
   r.all = all.result();
   for (auto& [k, t] : by_len) r.by_length[k] = t.result();
   for (auto& [k, t] : by_type) r.by_type[k] = t.result();
@@ -115,6 +130,9 @@ std::string EvalReport::toJson() const {
   j["samples_per_s"] = samples_per_s;
   j["seconds"] = seconds;
   j["featurize_seconds"] = featurize_seconds;
+  json m = json::array();
+  for (std::size_t i = 0; i < mistakes.size() && i < 100; ++i) m.push_back(mistakes[i]);
+  j["mistakes"] = m;
   json bl = json::object(), bt = json::object();
   for (auto& [k, a] : by_length) bl[std::to_string(k)] = accJson(a);
   for (auto& [k, a] : by_type) bt[k] = accJson(a);
@@ -149,7 +167,7 @@ std::filesystem::path resolveModelPath(const std::string& model, const std::stri
 
 EvalReport evaluate(const EvalOptions& opt) {
   if (opt.datasets.empty()) throw Error(Code::kInvalidArgument, "eval: no dataset directory given");
-  if (opt.threads > 0) torch::set_num_threads(opt.threads);
+  tuneRuntime(opt.threads);
   const auto path = resolveModelPath(opt.model, opt.variant);
   CheckpointMeta meta;
   GridNet net = loadCheckpoint(path, &meta);
@@ -174,6 +192,8 @@ EvalReport evaluate(const EvalOptions& opt) {
   std::vector<SampleFeatures> feats;
   FeaturizeOptions fo;
   fo.max_words = static_cast<int>(meta.model.max_words);
+  fo.node_fields = static_cast<int>(meta.model.node_fields);
+  fo.mention_profiles = meta.model.mention_profiles;
   for (auto& s : samples) {
     auto f = featurize(s.world, s.instruction, cache, fo);
     if (!setTarget(f, s.target)) {

@@ -35,6 +35,9 @@ struct EvalReport {
   double samples_per_s = 0;    // samples / seconds
   std::string model;           // checkpoint path
   std::string variant;         // the model's ablation variant
+  // Wrong stages, in data order: "DATASET scene S task K stage I: predicted
+  // 'move sofa 8', expected 'move box 26'" (JSON "mistakes": the first 100).
+  std::vector<std::string> mistakes;
   std::string toJson() const;  // {"samples","tasks","action_acc",...,"by_length","by_type",...}
   std::string toText() const;
 };

@@ -98,6 +98,56 @@ std::string slotSentence(const engine::RobotGraph& r, engine::Slot s) {
   return "";
 }
 
+namespace {
+// Color and label: "yellow mug".
+std::string identity(const Node& n) {
+  std::string s(n.color);
+  append(s, n.label);
+  return s;
+}
+// Type, operations and state: "small object can pick state revolute close".
+std::string status(const Node& n) {
+  std::string s = words(n.type);
+  append(s, tailWords(n));
+  return s;
+}
+}  // namespace
+
+FieldSentences nodeFields(const engine::SceneGraph& g, const Node& n) {
+  if (n.blank()) return {"", "", "empty"};
+  if (n.type == engine::node_type::kFloor) return {"floor", "", "floor"};
+  if (n.type == engine::node_type::kRoom) return {n.label.empty() ? "room" : n.label, "", "room"};
+  std::string place;
+  auto cur = g.containerOf(n.id);
+  for (std::size_t guard = 0; cur && guard < 8; ++guard) {
+    const Node* c = g.findNode(*cur);
+    if (!c || c->blank() || c->type == engine::node_type::kFloor) break;
+    append(place, "in");
+    if (c->type != engine::node_type::kRoom) append(place, c->color);
+    append(place, c->label);
+    if (c->type == engine::node_type::kRoom) break;
+    cur = g.containerOf(*cur);
+  }
+  return {identity(n), place, status(n)};
+}
+
+FieldSentences slotFields(const engine::RobotGraph& r, engine::Slot s) {
+  const Node& n = r.slot(s);
+  switch (s) {
+    case engine::Slot::kRobot:
+      return {"robot", "robot", ""};
+    case engine::Slot::kNear:
+      return n.blank() ? FieldSentences{"nothing", "near", ""}
+                       : FieldSentences{identity(n), "near", status(n)};
+    case engine::Slot::kHeld:
+      return n.blank() ? FieldSentences{"nothing", "holding", ""}
+                       : FieldSentences{identity(n), "holding", status(n)};
+    case engine::Slot::kRoom:
+      return {n.blank() ? "no room" : (n.label.empty() ? "room" : n.label), "in room", ""};
+  }
+  return {"", "", ""};
+}
+
 // ---- EmbeddingCache -----------------------------------------------------------
 
 namespace {
@@ -144,9 +194,28 @@ std::pair<torch::Tensor, torch::Tensor> EmbeddingCache::instruction(const std::s
   return instructions_.emplace(text, std::make_pair(w, s)).first->second;
 }
 
+torch::Tensor EmbeddingCache::unitWords(const std::string& text) {
+  {
+    std::lock_guard<std::mutex> lock(mu_);
+    auto it = unit_words_.find(text);
+    if (it != unit_words_.end()) {
+      ++hits_;
+      return it->second;
+    }
+  }
+  TextEncoding e = enc_.encode(text);
+  const std::int64_t d = enc_.dim();
+  const std::int64_t rows = static_cast<std::int64_t>(e.words.size()) / std::max<std::int64_t>(d, 1);
+  torch::Tensor w = rows > 0 ? fromVector(e.words, rows, d) : torch::zeros({0, d});
+  if (rows > 0) w = w / w.norm(2, 1, true).clamp_min(1e-6);
+  std::lock_guard<std::mutex> lock(mu_);
+  ++misses_;
+  return unit_words_.emplace(text, w).first->second;
+}
+
 std::size_t EmbeddingCache::size() const {
   std::lock_guard<std::mutex> lock(mu_);
-  return sentences_.size() + instructions_.size();
+  return sentences_.size() + instructions_.size() + unit_words_.size();
 }
 
 // ---- featurize ------------------------------------------------------------------
@@ -172,11 +241,48 @@ SampleFeatures featurize(const engine::World& w, std::string_view instruction,
   f.words = words_t.size(0) > opt.max_words ? words_t.narrow(0, 0, opt.max_words) : words_t;
   f.instr = sent;
 
+  if (opt.node_fields != 1 && opt.node_fields != 3)
+    throw Error(Code::kInvalidArgument,
+                fmt::format("featurize: node_fields must be 1 or 3, not {}", opt.node_fields));
+  const bool fields = opt.node_fields == 3;
+  auto token = [&](const FieldSentences& fs) {
+    return torch::cat({cache.sentence(fs[0]), cache.sentence(fs[1]), cache.sentence(fs[2])});
+  };
   std::vector<torch::Tensor> rows;
   rows.reserve(engine::kSlotCount);
-  for (int i = 0; i < engine::kSlotCount; ++i)
-    rows.push_back(cache.sentence(slotSentence(w.robot, static_cast<engine::Slot>(i))));
+  for (int i = 0; i < engine::kSlotCount; ++i) {
+    const auto slot = static_cast<engine::Slot>(i);
+    rows.push_back(fields ? token(slotFields(w.robot, slot))
+                          : cache.sentence(slotSentence(w.robot, slot)));
+  }
   f.robot = torch::stack(rows);
+
+  // Mention profiles (see FeaturizeOptions::mention_profiles).
+  torch::Tensor unit_instr;
+  if (opt.mention_profiles) {
+    unit_instr = f.words / f.words.norm(2, 1, true).clamp_min(1e-6);  // [L, D]
+  }
+  const std::int64_t l = f.words.size(0);
+  auto profile = [&](const std::string& text) {
+    auto out = torch::zeros({opt.max_words});
+    auto tok = cache.unitWords(text);
+    if (tok.size(0) > 0)
+      out.narrow(0, 0, l).copy_(std::get<0>(torch::matmul(tok, unit_instr.t()).max(0)));
+    return out;
+  };
+  auto profiles = [&](const Node& node) {
+    if (node.blank()) return torch::zeros({2 * opt.max_words});
+    return torch::cat({profile(node.label), profile(node.color)});
+  };
+  if (opt.mention_profiles) {
+    std::vector<torch::Tensor> prof;
+    for (int i = 0; i < engine::kSlotCount; ++i) {
+      const auto slot = static_cast<engine::Slot>(i);
+      prof.push_back(slot == engine::Slot::kRobot ? torch::zeros({2 * opt.max_words})
+                                                  : profiles(w.robot.slot(slot)));
+    }
+    f.robot = torch::cat({f.robot, torch::stack(prof)}, 1);
+  }
 
   const auto n = static_cast<std::int64_t>(nodes.size());
   rows.clear();
@@ -184,7 +290,9 @@ SampleFeatures featurize(const engine::World& w, std::string_view instruction,
   std::unordered_map<engine::NodeId, std::int64_t> row_of;
   f.node_ids.reserve(n);
   for (std::int64_t i = 0; i < n; ++i) {
-    rows.push_back(cache.sentence(nodeSentence(w.scene, nodes[i])));
+    auto t = fields ? token(nodeFields(w.scene, nodes[i]))
+                    : cache.sentence(nodeSentence(w.scene, nodes[i]));
+    rows.push_back(opt.mention_profiles ? torch::cat({t, profiles(nodes[i])}) : t);
     f.node_ids.push_back(nodes[i].id);
     row_of[nodes[i].id] = i;
   }
@@ -215,10 +323,10 @@ bool setTarget(SampleFeatures& s, const engine::Subtask& target) {
 Batch collate(const std::vector<const SampleFeatures*>& samples) {
   if (samples.empty()) throw Error(Code::kInvalidArgument, "collate: empty batch");
   const auto b = static_cast<std::int64_t>(samples.size());
-  const std::int64_t d = samples[0]->instr.size(0);
+  const std::int64_t d = samples[0]->instr.size(0), nw = samples[0]->scene.size(1);
   std::int64_t max_l = 1, max_n = 1;
   for (auto* s : samples) {
-    if (s->instr.size(0) != d || s->scene.size(1) != d)
+    if (s->instr.size(0) != d || s->scene.size(1) != nw || s->robot.size(1) != nw)
       throw Error(Code::kInvalidArgument, "collate: samples have different embedding widths");
     max_l = std::max(max_l, s->words.size(0));
     max_n = std::max(max_n, s->scene.size(0));
@@ -226,7 +334,7 @@ Batch collate(const std::vector<const SampleFeatures*>& samples) {
   Batch out;
   out.words = torch::zeros({b, max_l, d});
   out.word_pad = torch::ones({b, max_l}, torch::kBool);
-  out.scene = torch::zeros({b, max_n, d});
+  out.scene = torch::zeros({b, max_n, nw});
   out.scene_pad = torch::ones({b, max_n}, torch::kBool);
   out.scene_adj = torch::eye(max_n, torch::kBool).unsqueeze(0).repeat({b, 1, 1});
   out.action = torch::empty({b}, torch::kInt64);

@@ -19,6 +19,7 @@
 // planning step encodes only the nodes whose sentence changed.
 #pragma once
 
+#include <array>
 #include <cstdint>
 #include <filesystem>
 #include <memory>
@@ -40,6 +41,18 @@ std::string nodeSentence(const engine::SceneGraph& g, const engine::Node& n);
 // Attribute sentence of robot slot `s`.
 std::string slotSentence(const engine::RobotGraph& r, engine::Slot s);
 
+// The three field sentences of a node token when ModelConfig::node_fields is 3:
+// identity, place and status.
+//   small object   {"yellow mug", "in dining table in dining room", "small object can pick"}
+//   room           {"dining room", "", "room"};  floor {"floor", "", "floor"}
+//   blank node     {"", "", "empty"}
+//   robot slots    {"robot", "robot", ""}, {<identity>, "near", <status>},
+//                  {<identity>, "holding", <status>}, {<room label>, "in room", ""};
+//                  an empty slot has identity "nothing" ("no room").
+using FieldSentences = std::array<std::string, 3>;
+FieldSentences nodeFields(const engine::SceneGraph& g, const engine::Node& n);
+FieldSentences slotFields(const engine::RobotGraph& r, engine::Slot s);
+
 // Memoising front of a TextEncoder.  Thread-safe.  Not copyable.
 class EmbeddingCache {
  public:
@@ -56,6 +69,10 @@ class EmbeddingCache {
   // instruction (at least one token row: an empty text gives one zero row).
   std::pair<torch::Tensor, torch::Tensor> instruction(const std::string& text);
 
+  // Word-token embeddings of `text` scaled to unit length, [T, dim] (T = 0 for a
+  // text without tokens).
+  torch::Tensor unitWords(const std::string& text);
+
   std::int64_t hits() const { return hits_; }
   std::int64_t misses() const { return misses_; }
   std::size_t size() const;
@@ -65,6 +82,7 @@ class EmbeddingCache {
   mutable std::mutex mu_;
   std::unordered_map<std::string, torch::Tensor> sentences_;
   std::unordered_map<std::string, std::pair<torch::Tensor, torch::Tensor>> instructions_;
+  std::unordered_map<std::string, torch::Tensor> unit_words_;
   std::int64_t hits_ = 0, misses_ = 0;
 };
 
@@ -72,8 +90,8 @@ class EmbeddingCache {
 struct SampleFeatures {
   torch::Tensor words;                   // [L, D] instruction word tokens (L >= 1, L <= max_words)
   torch::Tensor instr;                   // [D] instruction sentence embedding
-  torch::Tensor robot;                   // [4, D] robot slots robot/near/held/room
-  torch::Tensor scene;                   // [N, D] scene nodes in graph order
+  torch::Tensor robot;                   // [4, F*D] robot slots robot/near/held/room
+  torch::Tensor scene;                   // [N, F*D] scene nodes in graph order (F = node_fields)
   torch::Tensor scene_adj;               // [N, N] bool: symmetric `in` edges + self loops
   std::vector<engine::NodeId> node_ids;  // scene row -> node id
   std::int64_t action = -1;              // target action index (-1 = unknown)
@@ -82,6 +100,11 @@ struct SampleFeatures {
 
 struct FeaturizeOptions {
   int max_words = 40;  // instruction tokens kept (the authors' max_sequence_length)
+  int node_fields = 1;  // 1: one attribute sentence per node; 3: nodeFields/slotFields
+  // Append two mention profiles of max_words floats to every node token: for each
+  // instruction word position p, the largest cosine similarity between word p and
+  // a word of the node's label (first profile) or color (second); 0 past the end.
+  bool mention_profiles = false;
 };
 
 // REQUIRES: w.scene has at least one node.  Throws engine::Error(kInvalidArgument)
@@ -99,9 +122,9 @@ struct Batch {
   torch::Tensor words;      // [B, L, D]
   torch::Tensor word_pad;   // [B, L] bool
   torch::Tensor instr;      // [B, D]
-  torch::Tensor robot;      // [B, 4, D]
+  torch::Tensor robot;      // [B, 4, F*D]
   torch::Tensor robot_adj;  // [B, 4, 4] bool (the fixed robot-graph edges, symmetric, self loops)
-  torch::Tensor scene;      // [B, N, D]
+  torch::Tensor scene;      // [B, N, F*D]
   torch::Tensor scene_pad;  // [B, N] bool
   torch::Tensor scene_adj;  // [B, N, N] bool (padding rows: self loop only)
   torch::Tensor action;     // [B] int64 targets (-1 unknown)

@@ -50,7 +50,7 @@ void ModelConfig::setVariant(std::string_view name) {
   X(d_model) X(nhead) X(num_encoder_layers) X(num_decoder_layers) X(dim_feedforward) X(dropout) \
       X(enhancer_layers) X(enhancer_heads) X(gat_hidden) X(gat_out) X(gat_heads) X(gat_dropout) \
           X(num_robot_nodes) X(num_actions) X(use_gat) X(use_enhancer) X(head_batchnorm)        \
-              X(max_words)
+              X(max_words) X(node_fields) X(word_positions) X(mention_profiles) X(gat_skip)
 
 std::string ModelConfig::toJson() const {
   json j;
@@ -99,6 +99,8 @@ void ModelConfig::validate() const {
       gat_out <= 0 || gat_heads <= 0 || num_actions <= 0 || max_words <= 0 || enhancer_heads <= 0 ||
       enhancer_layers < 0 || num_encoder_layers < 0 || num_decoder_layers < 0)
     bad("sizes must be positive");
+  if (node_fields != 1 && node_fields != 3)
+    bad(fmt::format("node_fields must be 1 or 3, not {}", node_fields));
   if (d_model % nhead) bad(fmt::format("d_model {} is not a multiple of nhead {}", d_model, nhead));
   if (use_enhancer && d_model % enhancer_heads)
     bad(fmt::format("d_model {} is not a multiple of enhancer_heads {}", d_model, enhancer_heads));
@@ -302,17 +304,30 @@ torch::Tensor FusionTransformerImpl::forward(const torch::Tensor& words, const t
 GridNetImpl::GridNetImpl(const ModelConfig& cfg) : cfg_(cfg) {
   cfg.validate();
   const auto d = cfg.d_model, t = cfg.text_dim;
-  std::int64_t graph_width = 2 * t;
+  const auto nw = cfg.nodeWidth();  // node token width
+  std::int64_t graph_width = nw + t;
   if (cfg.use_gat) {
-    auto go = GraphEncoderOptions(2 * t, cfg.gat_hidden, cfg.gat_out)
+    auto go = GraphEncoderOptions(nw + t, cfg.gat_hidden, cfg.gat_out)
                   .heads(cfg.gat_heads)
                   .dropout(cfg.gat_dropout);
     robot_encoder = register_module("robot_encoder", GraphEncoder(go));
     scene_encoder = register_module("scene_encoder", GraphEncoder(go));
-    graph_width = cfg.gat_out;
+    graph_width = cfg.gat_out + (cfg.gat_skip ? nw + t : 0);
   }
   graph_projector = register_module("graph_projector", torch::nn::Linear(graph_width, d));
   instruct_projector = register_module("instruct_projector", torch::nn::Linear(t, d));
+  if (cfg.word_positions) {
+    // PE[p, 2i] = sin(p / 10000^(2i/d)), PE[p, 2i+1] = cos(...) (Vaswani et al.).
+    auto pos = torch::arange(cfg.max_words, torch::kFloat32).unsqueeze(1);
+    auto freq = torch::exp(torch::arange(0, d, 2, torch::kFloat32) *
+                           (-std::log(10000.0) / static_cast<double>(d)));
+    auto pe = torch::zeros({cfg.max_words, d});
+    pe.index_put_({torch::indexing::Slice(), torch::indexing::Slice(0, torch::indexing::None, 2)},
+                  torch::sin(pos * freq));
+    pe.index_put_({torch::indexing::Slice(), torch::indexing::Slice(1, torch::indexing::None, 2)},
+                  torch::cos(pos * freq).narrow(1, 0, d / 2));
+    word_pe = register_buffer("word_pe", pe);
+  }
   if (cfg.use_enhancer)
     enhancer = register_module(
         "enhancer",
@@ -345,23 +360,41 @@ GridNetImpl::GridNetImpl(const ModelConfig& cfg) : cfg_(cfg) {
 
 GridOutput GridNetImpl::forward(const Batch& batch) {
   const auto b = batch.words.size(0), n = batch.scene.size(1), r = cfg_.num_robot_nodes;
-  if (batch.words.size(-1) != cfg_.text_dim || batch.scene.size(-1) != cfg_.text_dim ||
-      batch.robot.size(1) != r)
+  const auto nw = cfg_.nodeWidth();
+  if (batch.words.size(-1) != cfg_.text_dim || batch.scene.size(-1) != nw ||
+      batch.robot.size(-1) != nw || batch.robot.size(1) != r)
     throw Error(Code::kInvalidArgument,
-                fmt::format("GridNet: batch embeddings are {} wide with {} robot nodes; the model "
-                            "expects {} and {}",
-                            batch.words.size(-1), batch.robot.size(1), cfg_.text_dim, r));
+                fmt::format("GridNet: batch words are {} wide, node tokens {} wide, with {} robot "
+                            "nodes; the model expects {}, {} and {}",
+                            batch.words.size(-1), batch.scene.size(-1), batch.robot.size(1),
+                            cfg_.text_dim, nw, r));
   torch::Tensor robot, scene;
+  auto raw = [&](const torch::Tensor& nodes) {
+    return torch::cat(
+        {nodes, batch.instr.unsqueeze(1).expand({b, nodes.size(1), cfg_.text_dim})}, -1);
+  };
   if (cfg_.use_gat) {
     robot = robot_encoder(batch.robot, batch.instr, batch.robot_adj);
     scene = scene_encoder(batch.scene, batch.instr, batch.scene_adj);
+    if (cfg_.gat_skip) {
+      robot = torch::cat({robot, raw(batch.robot)}, -1);
+      scene = torch::cat({scene, raw(batch.scene)}, -1);
+    }
   } else {
-    robot = torch::cat({batch.robot, batch.instr.unsqueeze(1).expand({b, r, cfg_.text_dim})}, -1);
-    scene = torch::cat({batch.scene, batch.instr.unsqueeze(1).expand({b, n, cfg_.text_dim})}, -1);
+    robot = raw(batch.robot);
+    scene = raw(batch.scene);
   }
   auto graph = graph_projector(torch::cat({robot, scene}, 1));  // [B, 4+N, d]
   auto graph_pad = torch::cat({torch::zeros({b, r}, torch::kBool), batch.scene_pad}, 1);
   auto words = instruct_projector(batch.words);
+  if (cfg_.word_positions) {
+    const auto l = words.size(1);
+    if (l > cfg_.max_words)
+      throw Error(Code::kInvalidArgument,
+                  fmt::format("GridNet: {} instruction tokens; the model takes at most {}", l,
+                              cfg_.max_words));
+    words = words + word_pe.narrow(0, 0, l).unsqueeze(0);
+  }
   if (cfg_.use_enhancer) std::tie(graph, words) = enhancer(graph, words, graph_pad, batch.word_pad);
   auto out = fusion(words, graph, batch.word_pad, graph_pad);
 

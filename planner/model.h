@@ -47,6 +47,27 @@ struct ModelConfig {
   bool use_enhancer = true;     // false: no bi-directional cross-attention (ablation)
   bool head_batchnorm = true;   // BatchNorm1d in the heads, as the authors' batched model
   std::int64_t max_words = 40;  // instruction tokens kept
+  // How a node becomes a token: 1 = one attribute sentence (the paper); 3 = three
+  // sentences concatenated, identity ("red washstand"), place ("in bathroom") and
+  // status ("large object can place to"), so an averaging encoder does not dilute
+  // the label.  Node tokens are node_fields * text_dim wide.
+  std::int64_t node_fields = 1;
+  // Add sinusoidal position encodings to the projected instruction words.  The
+  // paper's INSTRUCTOR tokens are contextual (they carry word order); GloVe and
+  // hashing tokens are not, and without positions the network cannot tell which
+  // object the instruction names first.
+  bool word_positions = true;
+  // Feed each node's own token (with the instruction sentence) to the graph
+  // projector beside its GAT output, so neighbour averaging cannot wash out a
+  // node's identity (a container with many objects in it).
+  bool gat_skip = false;
+  // Node tokens carry two mention profiles (FeaturizeOptions::mention_profiles).
+  bool mention_profiles = false;
+
+  // Width of a node token: node_fields * text_dim (+ 2 * max_words with profiles).
+  std::int64_t nodeWidth() const {
+    return node_fields * text_dim + (mention_profiles ? 2 * max_words : 0);
+  }
 
   // The paper's ablation variant name: "full", "no-gat", "no-enhancer", "no-gat-no-enhancer".
   std::string variant() const;
@@ -250,6 +271,7 @@ class GridNetImpl : public torch::nn::Module {
   FeatureEnhancer enhancer{nullptr};
   FusionTransformer fusion{nullptr};
   torch::nn::Sequential action_head{nullptr}, object_head{nullptr};
+  torch::Tensor word_pe;  // [max_words, d_model] buffer (undefined without word_positions)
 
  private:
   ModelConfig cfg_;

@@ -11,6 +11,7 @@
 #include "planner/checkpoint.h"
 #include "planner/evaluate.h"
 #include "planner/featurize.h"
+#include "planner/runtime.h"
 #include "planner/model.h"
 #include "planner/train.h"
 
@@ -35,7 +36,7 @@ Planner::~Planner() = default;
 std::unique_ptr<Planner> Planner::load(const PlannerOptions& opts) {
   auto impl = std::make_unique<Impl>();
   const auto path = resolveModelPath(opts.model, "");
-  if (opts.threads > 0) torch::set_num_threads(opts.threads);
+  tuneRuntime(opts.threads);
   try {
     impl->net = loadCheckpoint(path, &impl->meta);
   } catch (const c10::Error& e) {
@@ -53,6 +54,8 @@ std::unique_ptr<Planner> Planner::load(const PlannerOptions& opts) {
                                           path.string(), impl->meta.model.text_dim, enc.dim));
   impl->cache = std::make_unique<EmbeddingCache>(*impl->encoder);
   impl->fo.max_words = static_cast<int>(impl->meta.model.max_words);
+  impl->fo.node_fields = static_cast<int>(impl->meta.model.node_fields);
+  impl->fo.mention_profiles = impl->meta.model.mention_profiles;
   impl->info.path = path.string();
   impl->info.variant = impl->meta.model.variant();
   impl->info.encoder_id = enc.id;

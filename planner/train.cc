@@ -1,4 +1,5 @@
 #include "planner/train.h"
+#include "planner/runtime.h"
 
 #include <fmt/format.h>
 
@@ -219,7 +220,7 @@ TrainResult train(const TrainOptions& opt) {
                                           opt.resume.string(), resumed.encoder.id, cfg.encoder.id));
   cfg.model.text_dim = cfg.encoder.dim;
   cfg.validate();
-  torch::set_num_threads(cfg.threads);
+  tuneRuntime(cfg.threads);
 
   TrainResult result;
   result.config = cfg;
@@ -230,6 +231,8 @@ TrainResult train(const TrainOptions& opt) {
   EmbeddingCache cache(*encoder);
   FeaturizeOptions fo;
   fo.max_words = static_cast<int>(cfg.model.max_words);
+  fo.node_fields = static_cast<int>(cfg.model.node_fields);
+  fo.mention_profiles = cfg.model.mention_profiles;
   std::vector<std::int64_t> keys;
   for (auto& s : all) keys.push_back(s.task_key);
   auto [train_keys, val_keys] = splitTasks(keys, cfg.val_fraction, cfg.seed);

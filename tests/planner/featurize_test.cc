@@ -106,6 +106,67 @@ TEST_CASE("featurize: shapes, adjacency, targets, cache reuse") {
   CHECK_THROWS_AS(featurize(none, "x", cache), engine::Error);
 }
 
+TEST_CASE("nodeFields / slotFields split identity, place and status") {
+  auto w = testing::tinyWorld();
+  const auto& g = w.scene;
+  CHECK(nodeFields(g, g.getNode(6)) ==
+        FieldSentences{"yellow mug", "in white table in kitchen", "small object can pick pour to"});
+  CHECK(nodeFields(g, g.getNode(1)) == FieldSentences{"kitchen", "", "room"});
+  CHECK(nodeFields(g, g.getNode(0)) == FieldSentences{"floor", "", "floor"});
+  CHECK(slotFields(w.robot, engine::Slot::kRobot) == FieldSentences{"robot", "robot", ""});
+  CHECK(slotFields(w.robot, engine::Slot::kNear) ==
+        FieldSentences{"white table", "near", "large object can place to"});
+  CHECK(slotFields(w.robot, engine::Slot::kHeld) == FieldSentences{"nothing", "holding", ""});
+  CHECK(slotFields(w.robot, engine::Slot::kRoom) == FieldSentences{"kitchen", "in room", ""});
+  const auto& p = engine::profile("grid");
+  engine::apply(w, engine::Subtask::parse("move apple 5"), p);
+  engine::apply(w, engine::Subtask::parse("pick apple 5"), p);
+  CHECK(nodeFields(w.scene, w.scene.getNode(5)) == FieldSentences{"", "", "empty"});
+  CHECK(slotFields(w.robot, engine::Slot::kHeld) ==
+        FieldSentences{"red apple", "holding", "small object can pick"});
+}
+
+TEST_CASE("featurize: three field sentences and mention profiles") {
+  auto enc = hashing(16);
+  EmbeddingCache cache(*enc);
+  auto w = testing::tinyWorld();
+  const std::string text = "Take the yellow mug to the brown cabinet.";
+  FeaturizeOptions fo;
+  fo.node_fields = 3;
+  fo.max_words = 12;
+  auto f = featurize(w, text, cache, fo);
+  const auto n = static_cast<std::int64_t>(w.scene.nodes().size());
+  CHECK(f.scene.sizes() == torch::IntArrayRef({n, 48}));
+  CHECK(f.robot.sizes() == torch::IntArrayRef({4, 48}));
+  auto sent = [&](const std::string& t) {
+    auto e = enc->encode(t).sentence;
+    return torch::from_blob(e.data(), {16}).clone();
+  };
+  CHECK(torch::allclose(f.scene[6].narrow(0, 0, 16), sent("yellow mug")));
+  CHECK(torch::allclose(f.scene[6].narrow(0, 16, 16), sent("in white table in kitchen")));
+  CHECK(torch::allclose(f.scene[6].narrow(0, 32, 16), sent("small object can pick pour to")));
+
+  fo.mention_profiles = true;
+  auto m = featurize(w, text, cache, fo);
+  CHECK(m.scene.sizes() == torch::IntArrayRef({n, 48 + 24}));
+  CHECK(m.robot.sizes() == torch::IntArrayRef({4, 48 + 24}));
+  CHECK(torch::equal(m.scene.narrow(1, 0, 48), f.scene));
+  // Tokens: take the yellow mug to the brown cabinet . -> "mug" is word 3, "yellow" word 2,
+  // "cabinet" word 7, "brown" word 6.  The hashing encoder gives equal words equal vectors.
+  auto label = m.scene[6].narrow(0, 48, 12), color = m.scene[6].narrow(0, 60, 12);
+  CHECK(label[3].item<float>() == doctest::Approx(1.0).epsilon(1e-4));
+  CHECK(color[2].item<float>() == doctest::Approx(1.0).epsilon(1e-4));
+  CHECK(label.argmax().item<std::int64_t>() == 3);
+  CHECK(m.scene[3].narrow(0, 48, 12).argmax().item<std::int64_t>() == 7);
+  CHECK(m.scene[3].narrow(0, 60, 12).argmax().item<std::int64_t>() == 6);
+  // Past the instruction's 9 tokens the profile is zero.
+  CHECK(label.narrow(0, 9, 3).abs().sum().item<float>() == 0.0f);
+  // The robot slot has no profile; the room slot's label is its room.
+  CHECK(m.robot[0].narrow(0, 48, 24).abs().sum().item<float>() == 0.0f);
+  fo.node_fields = 2;
+  CHECK_THROWS_AS(featurize(w, text, cache, fo), engine::Error);
+}
+
 TEST_CASE("collate: padding and masks") {
   auto enc = hashing(8);
   EmbeddingCache cache(*enc);

@@ -191,6 +191,43 @@ TEST_CASE("GridNet: ablation variants") {
   CHECK_THROWS_AS(c.setVariant("no-such"), engine::Error);
 }
 
+TEST_CASE("GridNet: field tokens, mention profiles, GAT skip and word positions") {
+  torch::manual_seed(8);
+  auto cfg = smallConfig();
+  cfg.node_fields = 3;
+  cfg.mention_profiles = true;
+  cfg.max_words = 6;
+  cfg.gat_skip = true;
+  const auto nw = cfg.nodeWidth();
+  CHECK(nw == 3 * cfg.text_dim + 12);
+  GridNet net(cfg);
+  net->eval();
+  CHECK(net->word_pe.sizes() == torch::IntArrayRef({6, cfg.d_model}));
+  CHECK(net->graph_projector->options.in_features() == cfg.gat_out + nw + cfg.text_dim);
+  auto s = randomSample(5, 4, cfg.text_dim, 0, 1);
+  s.robot = torch::randn({4, nw});
+  s.scene = torch::randn({5, nw});
+  auto out = net->forward(collate({&s}));
+  CHECK(out.object.sizes() == torch::IntArrayRef({1, 5}));
+  // Word positions make the model sensitive to word order.
+  auto r = s;
+  r.words = s.words.flip({0});
+  auto out_r = net->forward(collate({&r}));
+  CHECK_FALSE(close(out.object[0], out_r.object[0], 1e-5));
+  cfg.word_positions = false;
+  GridNet bag(cfg);
+  bag->eval();
+  CHECK(close(bag->forward(collate({&s})).object[0], bag->forward(collate({&r})).object[0], 1e-4));
+  // Too many words or the wrong token width are refused.
+  auto long_s = s;
+  long_s.words = torch::randn({7, cfg.text_dim});
+  CHECK_THROWS_AS(net->forward(collate({&long_s})), engine::Error);
+  auto narrow_s = randomSample(5, 4, cfg.text_dim, 0, 1);
+  CHECK_THROWS_AS(net->forward(collate({&narrow_s})), engine::Error);
+  cfg.node_fields = 2;
+  CHECK_THROWS_AS(cfg.validate(), engine::Error);
+}
+
 TEST_CASE("GridNet: every trainable part receives gradient and learns a tiny batch") {
   torch::manual_seed(7);
   auto cfg = smallConfig();

@@ -3,6 +3,8 @@
 // resume, accuracy well above chance, metrics, planning with masking.
 #include <doctest/doctest.h>
 
+#include <cstdlib>
+
 #include <torch/torch.h>
 
 #include <fmt/format.h>
@@ -73,6 +75,12 @@ void smallSetup(TrainConfig& c) {
   c.max_lr = 5e-3;
   c.reg_scale = 0;
   c.threads = 1;
+  // The shipped model's token layout (planner/models/grid-default.json).
+  c.model.node_fields = 3;
+  c.model.mention_profiles = true;
+  c.model.gat_skip = true;
+  // SGDB_TRAIN_TEST_SEED=N re-runs the training tests with another seed (robustness checks).
+  if (const char* seed = std::getenv("SGDB_TRAIN_TEST_SEED")) c.seed = std::strtoull(seed, nullptr, 10);
 }
 
 TrainOptions options(const testing::TempDir& tmp, const std::string& out) {
