@@ -24,6 +24,7 @@ struct Context {
   std::filesystem::path tmp;        // scratch directory, removed afterwards
   std::string model;                // planner model ("" = shipped default)
   int stages = 10000;               // long-episode length
+  int threads = 1;                  // torch threads of the batched planner benchmark
   bool list = false;
 };
 

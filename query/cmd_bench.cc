@@ -250,6 +250,7 @@ void setup(CLI::App& app) {
   sub->add_option("--scene-dir", o->ctx.scene_dir,
                   "GRID-layout directory to use (e.g. ../shared/datasets/grid-mini)");
   sub->add_option("--stages", o->ctx.stages, "stages of the long episode")->capture_default_str();
+  sub->add_option("--threads", o->ctx.threads, "torch threads of plan_batch")->capture_default_str();
   sub->add_option("--model", o->ctx.model, "planner model (default: the shipped one)");
   sub->add_flag("--json", o->json, "one JSON object per benchmark");
   sub->add_flag("--list", o->ctx.list, "list the benchmarks");

@@ -4,11 +4,14 @@
 #include <memory>
 
 #include <CLI/CLI.hpp>
+#include <fmt/format.h>
+#include <nlohmann/json.hpp>
 
 #include "engine/error.h"
 #include "query/cli.h"
 
 #ifdef SGDB_HAVE_PLANNER
+#include "planner/closed_loop.h"
 #include "planner/planner.h"
 #endif
 
@@ -20,10 +23,62 @@ struct Options {
   std::vector<std::string> datasets;
   int batch_size = 32, threads = 2, latency = 0;
   bool json = false;
+  std::string row;  // --markdown-row NAME
+  bool closed_loop = false, no_mask = false, quiet = false;
+  std::size_t max_tasks = 0;
+  int max_steps = 40;
 };
+
+#ifdef SGDB_HAVE_PLANNER
+// Closed loop: every task from its stage 0, planned and executed until finish,
+// scored by the goal state it reaches (planner::runClosedLoopEvaluation).
+void runClosedLoop(const Options& o) {
+  planner::PlannerOptions po;
+  po.model = o.model;
+  po.encoder_path = o.encoder_path;
+  po.threads = 1;
+  auto p = planner::Planner::load(po);
+  if (!o.variant.empty() && p->info().variant != o.variant)
+    throw engine::Error(engine::Code::kModel,
+                        fmt::format("{} is variant '{}', not '{}'", p->info().path,
+                                    p->info().variant, o.variant));
+  planner::ClosedLoopRequest r;
+  r.datasets = o.datasets;
+  r.max_tasks = o.max_tasks;
+  r.loop.max_steps = o.max_steps;
+  r.loop.mask_infeasible = !o.no_mask;
+  if (!o.quiet)
+    r.progress = [](std::size_t done, std::size_t total) {
+      if (done % 10 == 0 || done == total) fmt::print(stderr, "\rclosed loop: {}/{} tasks", done, total);
+      if (done == total) fmt::print(stderr, "\n");
+    };
+  auto j = nlohmann::ordered_json::parse(planner::runClosedLoopEvaluation(*p, r));
+  j["model"] = p->info().path;
+  if (o.json) {
+    std::cout << j.dump() << "\n";
+    return;
+  }
+  std::cout << fmt::format(
+      "model {}\nclosed loop: {} tasks, success {:.1f}% (finished {}), {} steps, masking changed "
+      "{} ({:.1f}%), {:.1f} ms per task\n",
+      p->info().path, j["tasks"].get<std::int64_t>(), 100 * j["success_rate"].get<double>(),
+      j["finished"].get<std::int64_t>(), j["steps"].get<std::int64_t>(),
+      j["masked_steps"].get<std::int64_t>(), 100 * j["masked_rate"].get<double>(),
+      j["mean_task_ms"].get<double>());
+  std::cout << "by task length:\n";
+  for (auto& [k, v] : j["by_length"].items())
+    std::cout << fmt::format("  {:>3} subtasks  {:>5} tasks  success {:5.1f}%\n", k,
+                             v["tasks"].get<std::int64_t>(), 100 * v["success_rate"].get<double>());
+  std::cout << "by task type:\n";
+  for (auto& [k, v] : j["by_type"].items())
+    std::cout << fmt::format("  {:<52} {:>5} tasks  success {:5.1f}%\n", k,
+                             v["tasks"].get<std::int64_t>(), 100 * v["success_rate"].get<double>());
+}
+#endif
 
 void run(const Options& o) {
 #ifdef SGDB_HAVE_PLANNER
+  if (o.closed_loop) return runClosedLoop(o);
   planner::EvalRequest r;
   r.model = o.model;
   r.variant = o.variant;
@@ -33,6 +88,15 @@ void run(const Options& o) {
   r.threads = o.threads;
   r.latency_steps = o.latency;
   auto s = planner::runEvaluation(r);
+  if (!o.row.empty()) {
+    auto j = nlohmann::json::parse(s.json);
+    auto pct = [&](const char* k) { return fmt::format("{:.1f}%", 100 * j[k].get<double>()); };
+    std::cout << fmt::format("| {} | {} | {} | {} | {} | {} | {} |\n", o.row,
+                             j["samples"].get<std::int64_t>(), j["tasks"].get<std::int64_t>(),
+                             pct("action_acc"), pct("object_acc"), pct("subtask_acc"),
+                             pct("task_acc"));
+    return;
+  }
   std::cout << (o.json ? s.json + "\n" : s.text);
 #else
   (void)o;
@@ -58,6 +122,18 @@ void setup(CLI::App& app) {
   sub->add_option("--latency", o->latency,
                   "also time N single planning steps (1 thread, caches warm)");
   sub->add_flag("--json", o->json, "print one JSON object");
+  sub->add_flag("--closed-loop", o->closed_loop,
+                "closed-loop success instead: run every task from stage 0 (predict, mask, apply) "
+                "until finish; a task succeeds when its final state meets the goal of its "
+                "ground-truth subtasks");
+  sub->add_option("--max-tasks", o->max_tasks, "closed loop: at most this many tasks (0 = all)");
+  sub->add_option("--max-steps", o->max_steps, "closed loop: step limit per task")
+      ->capture_default_str();
+  sub->add_flag("--no-mask", o->no_mask, "closed loop: execute the network's raw choices");
+  sub->add_flag("--quiet", o->quiet, "closed loop: no progress on stderr");
+  sub->add_option("--markdown-row", o->row,
+                  "print one Markdown table row: | NAME | samples | tasks | action | object | "
+                  "subtask | task |");
   sub->callback([o] { run(*o); });
 }
 

@@ -14,9 +14,11 @@
 
 #include "engine/error.h"
 #include "planner/checkpoint.h"
+#include "planner/closed_loop.h"
 #include "planner/evaluate.h"
 #include "planner/planner.h"
 #include "planner/train.h"
+#include "storage/store.h"
 #include "tests/fixtures.h"
 #include "tests/test_util.h"
 
@@ -194,6 +196,67 @@ TEST_CASE("train + evaluate + plan end to end on generated data") {
   CHECK(batch[0].subtask == p.subtask);
   CHECK(batch[0].action_scores[0] == doctest::Approx(p.action_scores[0]).epsilon(1e-4));
   CHECK(batch[1].subtask.str() == "move drawer 9");
+
+  // The closed loop: plan, apply, record, until finish; every stage stored.
+  {
+    auto store = storage::Store::open((tmp / "loop.db").string());
+    auto sc = store->createScene("tiny", testing::tinyBlueprint());
+    auto ep = store->createEpisode({.scene = sc, .instruction = "Grab the yellow mug."},
+                                   testing::tinyWorld());
+    std::vector<std::string> seen;
+    LoopOptions lo;
+    lo.on_step = [&](const LoopStep& st) { seen.push_back(st.subtask.str()); };
+    LoopResult lr = runLoop(*store, ep, *planner, "Grab the yellow mug.", lo);
+    CHECK(lr.finished);
+    CHECK(lr.reason == StopReason::kFinished);
+    REQUIRE(lr.steps.size() == 3);
+    CHECK(lr.steps[0].subtask.str() == "move mug 6");
+    CHECK(lr.steps[1].subtask.str() == "pick mug 6");
+    CHECK(lr.steps[2].subtask.action == engine::Action::kFinish);
+    CHECK(seen.size() == 3);
+    // Stages 0, 1, 2; the subtask executed at each is recorded with it (finish at 2).
+    CHECK(store->latestStage(ep) == 2);
+    CHECK(store->episode(ep).finished);
+    auto stages = store->stages(ep);
+    REQUIRE(stages.size() == 3);
+    CHECK(stages[0].subtask->str() == "move mug 6");
+    CHECK(stages[1].subtask->str() == "pick mug 6");
+    CHECK(stages[2].subtask->action == engine::Action::kFinish);
+    CHECK(store->current(ep).robot.slot(engine::Slot::kHeld).label == "mug");
+    auto lj = nlohmann::json::parse(lr.json());
+    CHECK(lj["finished"] == true);
+    CHECK(lj["subtasks"].size() == 3);
+    // Every emitted subtask is executable; a finished episode refuses another loop.
+    CHECK_THROWS_AS(runLoop(*store, ep, *planner, "Grab the yellow mug."), engine::Error);
+    // A step limit stops a plan with a clear reason.
+    auto ep2 = store->createEpisode({.scene = sc, .instruction = "Grab the yellow mug."},
+                                    testing::tinyWorld());
+    LoopOptions one;
+    one.max_steps = 1;
+    LoopResult cut = runLoop(*store, ep2, *planner, "Grab the yellow mug.", one);
+    CHECK_FALSE(cut.finished);
+    CHECK(cut.reason == StopReason::kStepLimit);
+    CHECK(cut.steps.size() == 1);
+    CHECK(store->latestStage(ep2) == 1);
+    // An observed change between steps: planning continues from the observation.
+    auto w = store->current(ep2);
+    engine::apply(w, engine::Subtask::parse("pick mug 6"), engine::profile("grid"),
+                  {.check_preconditions = false});
+    store->observe(ep2, w);
+    LoopResult after = runLoop(*store, ep2, *planner, "Grab the yellow mug.");
+    CHECK(after.finished);
+    REQUIRE_FALSE(after.steps.empty());
+    CHECK(after.steps.front().subtask.action == engine::Action::kFinish);
+
+    // Closed-loop evaluation over the data set: goal states, not subtask matches.
+    ClosedLoopRequest cr;
+    cr.datasets = {(tmp / "data").string()};
+    auto cj = nlohmann::json::parse(runClosedLoopEvaluation(*planner, cr));
+    CHECK(cj["tasks"] == 40);
+    CHECK(cj["success_rate"].get<double>() >= 0.75);
+    CHECK(cj["success"].get<std::int64_t>() <= cj["finished"].get<std::int64_t>());
+    CHECK(cj["by_length"].contains("3"));
+  }
 
   PlannerOptions missing;
   missing.model = (tmp / "nope.pt").string();

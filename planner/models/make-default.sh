@@ -1,0 +1,90 @@
+#!/usr/bin/env bash
+# Remakes the shipped planner model, planner/models/grid-default.pt, and its
+# evaluation report, planner/models/grid-default.eval.md.
+#
+#   planner/models/make-default.sh            # train + evaluate (about 20 min on 2 cores)
+#   planner/models/make-default.sh --eval     # evaluate the committed model only
+#   planner/models/make-default.sh --ablation # also train + evaluate the four ablation variants
+#
+# Data (all made by the project's own commands, seeds fixed below):
+#   * generated training scenes: 8 scenes x 60 tasks at each of 30, 50 and 70
+#     objects (sgdb generate, seeds 30, 50, 70);
+#   * the tasks of ../shared/datasets/grid-mini (the GRID authors' scene) minus a
+#     held-out 20% (sgdb dataset-split, seed 2024), when that directory exists.
+# Evaluation: the held-out grid-mini tasks, and generated scenes whose scene and
+# room layouts do not occur in the training set (--unseen-from), one of them with
+# object labels never seen in training (--unseen-vocabulary).
+# Training: planner/models/grid-default.json (seed 0, 1 torch thread: the same
+# data and config give the same weights).
+set -euo pipefail
+ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/../.." && pwd)"
+SGDB="${SGDB:-$ROOT/build/query/sgdb}"
+GRID_MINI="${GRID_MINI:-$ROOT/../shared/datasets/grid-mini}"
+WORK="${WORK:-$ROOT/build/model-data}"
+MODELS="$ROOT/planner/models"
+MODE="${1:-train}"
+[ -x "$SGDB" ] || { echo "make-default: $SGDB not built (./setup.sh build)" >&2; exit 2; }
+mkdir -p "$WORK"
+
+gen() {  # gen NAME OBJECTS SCENES TASKS SEED [extra...]
+  local name=$1 objects=$2 scenes=$3 tasks=$4 seed=$5
+  shift 5
+  "$SGDB" generate --out "$WORK/$name" --objects "$objects" --scenes "$scenes" \
+    --tasks-per-scene "$tasks" --seed "$seed" --force --quiet "$@"
+}
+
+TRAIN=()
+for n in 30 50 70; do
+  gen "gen-train-$n" "$n" 8 60 "$n"
+  TRAIN+=("$WORK/gen-train-$n")
+done
+TEST=()
+if [ -d "$GRID_MINI" ]; then
+  "$SGDB" dataset-split "$GRID_MINI" --out-a "$WORK/gm-train" --out-b "$WORK/gm-test" \
+    --fraction-b 0.2 --seed 2024 --force
+  TRAIN=("$WORK/gm-train" "${TRAIN[@]}")
+  TEST+=("$WORK/gm-test")
+else
+  echo "make-default: $GRID_MINI not found; training on generated scenes only" >&2
+fi
+gen gen-unseen-40 40 4 50 140 --unseen-from "$WORK/gen-train-70"
+gen gen-unseen-70 70 4 50 170 --unseen-from "$WORK/gen-train-70"
+gen gen-unseen-vocab 50 4 50 77 --unseen-vocabulary
+TEST+=("$WORK/gen-unseen-40" "$WORK/gen-unseen-70" "$WORK/gen-unseen-vocab")
+DATA="$(IFS=,; echo "${TRAIN[*]}")"
+
+train() {  # train OUT [extra...]
+  local out=$1
+  shift
+  "$SGDB" train --data "$DATA" --config "$MODELS/grid-default.json" --out "$out" --quiet "$@"
+}
+
+if [ "$MODE" != "--eval" ]; then
+  train "$MODELS/grid-default.pt" --json > "$WORK/grid-default.train.json"
+fi
+
+report() {  # report MODEL TITLE
+  local model=$1 title=$2
+  echo "### $title"
+  echo
+  echo "| data set | samples | tasks | action | object | subtask | task |"
+  echo "|---|---:|---:|---:|---:|---:|---:|"
+  for t in "${TEST[@]}"; do
+    "$SGDB" eval --model "$model" "$t" --threads 1 --markdown-row "$(basename "$t")"
+  done
+  echo
+}
+
+{
+  echo "# Shipped model: evaluation (made by planner/models/make-default.sh)"
+  echo
+  report "$MODELS/grid-default.pt" "grid-default.pt (variant full)"
+} > "$MODELS/grid-default.eval.md"
+
+if [ "$MODE" = "--ablation" ]; then
+  for v in no-gat no-enhancer no-gat-no-enhancer; do
+    train "$WORK/grid-$v.pt" --variant "$v" > /dev/null
+    report "$WORK/grid-$v.pt" "variant $v" >> "$MODELS/grid-default.eval.md"
+  done
+fi
+cat "$MODELS/grid-default.eval.md"

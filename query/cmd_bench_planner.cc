@@ -1,0 +1,173 @@
+// Planner benchmarks for `sgdb bench` (built only with the planner):
+//
+//   plan_step     one planning step (Planner::predict) on the benchmark scene with
+//                 the instruction embedding cached: p50 / p99, 1 torch thread
+//   plan_batch    batched prediction (Planner::predictBatch, 32 per batch,
+//                 featurisation included, caches warm): samples/s at --threads (1)
+//   closed_loop   a closed loop of 5 subtasks (predict, mask, apply, commit) on a
+//                 fresh episode of the benchmark scene: wall time per loop
+//   train         training throughput (samples/s) of the shipped model's
+//                 configuration on a generated 70-object scene (2 epochs)
+//   peak RSS      every planner benchmark reports the process's peak resident
+//                 memory so far (getrusage); run with --only NAME for one figure
+//
+// The model is --model or the shipped default (planner/models/grid-default.pt).
+#include <sys/resource.h>
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <chrono>
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include "engine/effects.h"
+#include "engine/error.h"
+#include "engine/generator.h"
+#include "planner/closed_loop.h"
+#include "planner/planner.h"
+#include "query/bench.h"
+#include "storage/store.h"
+
+namespace sgdb::query::bench {
+namespace {
+
+namespace fs = std::filesystem;
+using Clock = std::chrono::steady_clock;
+
+double peakRssMiB() {
+  rusage u{};
+  getrusage(RUSAGE_SELF, &u);
+  return static_cast<double>(u.ru_maxrss) / 1024.0;  // Linux: KiB
+}
+
+engine::World benchWorld(const engine::SceneGraph& bp) {
+  for (const auto& n : bp.nodes())
+    if (n.type == engine::node_type::kLarge) return engine::startWorld(bp, n.id);
+  return engine::startWorld(bp, std::nullopt);
+}
+
+// An instruction naming two objects of the scene (a large and a small one).
+std::string benchInstruction(const engine::SceneGraph& bp) {
+  std::string small, large;
+  for (const auto& n : bp.nodes()) {
+    if (small.empty() && n.type == engine::node_type::kSmall) small = n.color + " " + n.label;
+    if (n.type == engine::node_type::kLarge) large = n.color + " " + n.label;
+  }
+  return fmt::format("Please pick up the {} and put it on the {}.", small, large);
+}
+
+std::unique_ptr<planner::Planner> loadPlanner(const Context& ctx, int threads) {
+  planner::PlannerOptions po;
+  po.model = ctx.model;
+  po.threads = threads;
+  return planner::Planner::load(po);
+}
+
+void benchPlanStep(const Context& ctx, Reporter& out) {
+  auto p = loadPlanner(ctx, 1);
+  auto bp = benchBlueprint(ctx);
+  auto w = benchWorld(bp);
+  const auto text = benchInstruction(bp);
+  for (int i = 0; i < 20; ++i) p->predict(w, text);  // warm the caches
+  std::vector<double> us;
+  for (int i = 0; i < 300; ++i) {
+    auto t0 = Clock::now();
+    p->predict(w, text);
+    us.push_back(micros(t0, Clock::now()));
+  }
+  auto st = summarize(us);
+  out.report("plan_step",
+             {{"nodes", w.scene.nodes().size()},
+              {"model", p->info().path},
+              {"latency", toJson(st)},
+              {"peak_rss_mib", peakRssMiB()}},
+             fmt::format("planning step ({} nodes, 1 thread): p50 {:.2f} ms, p99 {:.2f} ms; peak "
+                         "RSS {:.0f} MiB",
+                         w.scene.nodes().size(), st.p50_us / 1e3, st.p99_us / 1e3, peakRssMiB()));
+}
+
+void benchPlanBatch(const Context& ctx, Reporter& out) {
+  auto p = loadPlanner(ctx, ctx.threads);
+  auto bp = benchBlueprint(ctx);
+  // 32 different worlds: the robot near each large object in turn.
+  std::vector<engine::World> worlds;
+  for (const auto& n : bp.nodes())
+    if (n.type == engine::node_type::kLarge && worlds.size() < 32)
+      worlds.push_back(engine::startWorld(bp, n.id));
+  while (worlds.size() < 32) worlds.push_back(worlds.empty() ? benchWorld(bp) : worlds[0]);
+  const auto text = benchInstruction(bp);
+  std::vector<std::pair<const engine::World*, std::string>> q;
+  for (const auto& w : worlds) q.emplace_back(&w, text);
+  p->predictBatch(q);  // warm
+  const int batches = 20;
+  auto t0 = Clock::now();
+  for (int i = 0; i < batches; ++i) p->predictBatch(q);
+  const double s = micros(t0, Clock::now()) / 1e6;
+  const double rate = batches * 32 / s;
+  out.report("plan_batch",
+             {{"batch", 32}, {"threads", ctx.threads}, {"samples_per_s", rate}, {"peak_rss_mib", peakRssMiB()}},
+             fmt::format("batched planning (32 per batch, {} thread(s), featurisation included): "
+                         "{:.0f} samples/s",
+                         ctx.threads, rate));
+}
+
+void benchClosedLoop(const Context& ctx, Reporter& out) {
+  auto p = loadPlanner(ctx, 1);
+  auto bp = benchBlueprint(ctx);
+  auto db = storage::Store::open((ctx.tmp / "loop.db").string());
+  auto sc = db->createScene("bench", bp);
+  const auto text = benchInstruction(bp);
+  planner::LoopOptions lo;
+  lo.max_steps = 5;
+  lo.detect_loops = false;
+  std::vector<double> us;
+  std::size_t steps = 0;
+  for (int i = 0; i < 21; ++i) {
+    auto ep = db->createEpisode({.scene = sc, .instruction = text}, benchWorld(bp));
+    auto t0 = Clock::now();
+    auto r = planner::runLoop(*db, ep, *p, text, lo);
+    if (i > 0) us.push_back(micros(t0, Clock::now()));  // the first run warms the caches
+    steps = std::max(steps, r.steps.size());
+  }
+  auto st = summarize(us);
+  out.report("closed_loop",
+             {{"max_steps", 5}, {"steps", steps}, {"latency", toJson(st)}, {"peak_rss_mib", peakRssMiB()}},
+             fmt::format("closed loop of up to 5 subtasks (predict + mask + apply + commit): p50 "
+                         "{:.1f} ms per loop ({} steps)",
+                         st.p50_us / 1e3, steps));
+}
+
+void benchTrain(const Context& ctx, Reporter& out) {
+  engine::GeneratorOptions g;
+  g.out = ctx.tmp / "train-data";
+  g.scene.objects = 70;
+  g.tasks_per_scene = 60;
+  g.seed = 11;
+  engine::generateDataset(g, {});
+  planner::TrainRequest r;
+  r.data = {g.out.string()};
+  r.out = (ctx.tmp / "train.pt").string();
+  const fs::path cfg = fs::path(SGDB_SOURCE_DIR) / "planner/models/grid-default.json";
+  if (fs::exists(cfg)) r.config = cfg.string();
+  r.epochs = 2;
+  r.progress = false;
+  auto j = nlohmann::json::parse(planner::runTraining(r));
+  double rate = 0;
+  for (const auto& e : j["epochs"]) rate = std::max(rate, e["samples_per_s"].get<double>());
+  out.report("train",
+             {{"config", r.config}, {"train_samples", j["train_samples"]}, {"samples_per_s", rate},
+              {"peak_rss_mib", peakRssMiB()}},
+             fmt::format("training ({}): {:.0f} samples/s; peak RSS {:.0f} MiB",
+                         r.config.empty() ? "default config" : "grid-default.json", rate,
+                         peakRssMiB()));
+}
+
+}  // namespace
+}  // namespace sgdb::query::bench
+
+SGDB_BENCH(plan_step, sgdb::query::bench::benchPlanStep)
+SGDB_BENCH(plan_batch, sgdb::query::bench::benchPlanBatch)
+SGDB_BENCH(closed_loop, sgdb::query::bench::benchClosedLoop)
+SGDB_BENCH(train, sgdb::query::bench::benchTrain)
