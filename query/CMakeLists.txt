@@ -1,7 +1,7 @@
 # The sgdb CLI: cli_main.cc plus every cmd_*.cc (each registers its commands).
 file(GLOB SGDB_CLI_COMMANDS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cmd_*.cc)
 # Commands that need the LibTorch planner.
-set(SGDB_PLANNER_COMMANDS glove train eval plan baseline bench_planner)
+set(SGDB_PLANNER_COMMANDS glove train eval plan bench_planner)
 if(NOT SGDB_WITH_PLANNER)
   foreach(c ${SGDB_PLANNER_COMMANDS})
     list(REMOVE_ITEM SGDB_CLI_COMMANDS ${CMAKE_CURRENT_SOURCE_DIR}/cmd_${c}.cc)
