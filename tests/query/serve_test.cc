@@ -1,0 +1,148 @@
+// `sgdb serve`: the JSON-lines robot bridge over stdio and loopback TCP, with a
+// reader and a writer connected at the same time.
+#include <doctest/doctest.h>
+
+#include <arpa/inet.h>
+#include <netinet/in.h>
+#include <sys/socket.h>
+#include <unistd.h>
+
+#include <nlohmann/json.hpp>
+
+#include <chrono>
+#include <csignal>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "tests/query/query_fixture.h"
+#include "tests/test_util.h"
+
+namespace sgdb::testing {
+namespace {
+
+namespace fs = std::filesystem;
+using json = nlohmann::json;
+
+std::vector<json> lines(const std::string& out) {
+  std::vector<json> v;
+  std::istringstream in(out);
+  for (std::string l; std::getline(in, l);) v.push_back(json::parse(l));
+  return v;
+}
+
+std::string homeDb(const TempDir& d) {
+  const std::string sgdb = SGDB_CLI;
+  const std::string db = (d / "w.db").string();
+  auto r = runCommand(sgdb + " add-scene --db " + shellQuote(db) + " --name home " +
+                      shellQuote(std::string(SGDB_SOURCE_DIR) +
+                                 "/examples/data/home/scene.1.scene_graph.json"));
+  REQUIRE(r.status == 0);
+  return db;
+}
+
+TEST_CASE("sgdb serve --stdio: one response per request, typed errors, read-only SQL") {
+  TempDir d;
+  const std::string db = homeDb(d);
+  std::ofstream req(d / "req.jsonl");
+  req << R"({"id": 1, "op": "ping"})" << "\n"
+      << R"({"id": 2, "op": "open_episode", "scene": "home", "near": 20, "instruction": "x"})"
+      << "\n"
+      << R"({"id": 3, "op": "apply", "episode": 1, "subtask": "move teacup 3"})" << "\n"
+      << R"({"id": 4, "op": "apply", "episode": 1, "subtask": "pick sofa 20"})" << "\n"
+      << R"({"id": 5, "op": "state", "episode": 1})" << "\n"
+      << R"({"id": 6, "op": "sql", "query": "SELECT stage, cause FROM stage WHERE episode_id = 1 ORDER BY stage"})"
+      << "\n"
+      << R"({"id": 7, "op": "sql", "query": "DELETE FROM stage"})" << "\n"
+      << "not json\n"
+      << R"({"id": 9, "op": "fly"})" << "\n"
+      << R"({"id": 10, "op": "observe", "episode": 1, "robot_graph": {"nodes": 3}})" << "\n";
+  req.close();
+  auto r = runCommand(std::string(SGDB_CLI) + " serve --db " + shellQuote(db) + " --stdio < " +
+                      shellQuote((d / "req.jsonl").string()));
+  REQUIRE(r.status == 0);
+  auto v = lines(r.output);
+  REQUIRE(v.size() == 10);
+  CHECK(v[0]["ok"] == true);
+  CHECK(v[1]["episode"] == 1);
+  CHECK(v[2]["stage"] == 1);
+  CHECK(v[3]["ok"] == false);
+  CHECK(v[3]["error"]["code"] == "precondition failed");
+  CHECK(v[4]["stage"] == 1);
+  CHECK(v[4]["robot_graph"]["nodes"].size() == 4);
+  CHECK(v[4]["scene_graph"]["nodes"].size() == 41);
+  CHECK(v[5]["rows"] == json::parse(R"([[0, "initial"], [1, "subtask"]])"));
+  CHECK(v[6]["error"]["code"] == "read-only");
+  CHECK(v[7]["id"].is_null());
+  CHECK(v[7]["error"]["code"] == "bad input");
+  CHECK(v[8]["error"]["message"].get<std::string>().find("unknown op 'fly'") != std::string::npos);
+  CHECK(v[9]["error"]["code"] == "bad input");
+  // The refused pick and the bad observation wrote nothing.
+  auto s = runCommand(std::string(SGDB_CLI) + " sql --db " + shellQuote(db) +
+                      " --mode csv \"SELECT count(*) FROM stage WHERE episode_id = 1\"");
+  CHECK(s.output.find("2") != std::string::npos);
+}
+
+int connectTo(int port) {
+  int fd = ::socket(AF_INET, SOCK_STREAM, 0);
+  sockaddr_in a{};
+  a.sin_family = AF_INET;
+  a.sin_port = htons(static_cast<uint16_t>(port));
+  inet_pton(AF_INET, "127.0.0.1", &a.sin_addr);
+  REQUIRE(::connect(fd, reinterpret_cast<sockaddr*>(&a), sizeof a) == 0);
+  return fd;
+}
+
+json ask(int fd, const std::string& request) {
+  std::string out = request + "\n";
+  REQUIRE(::write(fd, out.data(), out.size()) == static_cast<ssize_t>(out.size()));
+  std::string line;
+  char c;
+  while (::read(fd, &c, 1) == 1 && c != '\n') line += c;
+  return json::parse(line);
+}
+
+TEST_CASE("sgdb serve --port: loopback TCP, a reader and a writer at once") {
+  TempDir d;
+  const std::string db = homeDb(d);
+  const fs::path log = d / "serve.log", pid = d / "serve.pid";
+  REQUIRE(std::system((std::string(SGDB_CLI) + " serve --db " + shellQuote(db) + " --port 0 2> " +
+                       shellQuote(log.string()) + " & echo $! > " + shellQuote(pid.string()))
+                          .c_str()) == 0);
+  int port = 0;
+  for (int i = 0; i < 200 && port == 0; ++i) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(25));
+    std::ifstream in(log);
+    std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    auto at = text.find("127.0.0.1:");
+    if (at != std::string::npos) port = std::atoi(text.c_str() + at + 10);
+  }
+  REQUIRE(port > 0);
+  int writer = connectTo(port), reader = connectTo(port);
+  auto e = ask(writer, R"({"id": "a", "op": "open_episode", "scene": "home", "near": 20})");
+  REQUIRE(e["ok"] == true);
+  const auto ep = e["episode"].get<int>();
+  const std::string count = R"({"op": "sql", "query": "SELECT count(*) FROM stage WHERE episode_id = )" +
+                            std::to_string(ep) + "\"}";
+  CHECK(ask(reader, count)["rows"][0][0] == 1);
+  for (const char* s : {"move teacup 3", "pick teacup 3", "move kitchen table 10"}) {
+    auto a = ask(writer, json{{"op", "apply"}, {"episode", ep}, {"subtask", s}}.dump());
+    CHECK(a["ok"] == true);
+    // The reader sees every committed stage while the writer's connection stays open.
+    CHECK(ask(reader, count)["rows"][0][0] == a["stage"].get<int>() + 1);
+  }
+  CHECK(ask(reader, R"({"op": "state", "episode": )" + std::to_string(ep) + "}")["latest"] == 3);
+  ::close(writer);
+  ::close(reader);
+  std::ifstream pin(pid);
+  int server = 0;
+  pin >> server;
+  REQUIRE(server > 0);
+  ::kill(server, SIGTERM);
+}
+
+}  // namespace
+}  // namespace sgdb::testing
