@@ -263,11 +263,22 @@ SampleFeatures featurize(const engine::World& w, std::string_view instruction,
     unit_instr = f.words / f.words.norm(2, 1, true).clamp_min(1e-6);  // [L, D]
   }
   const std::int64_t l = f.words.size(0);
+  // Phrase-aligned: out[p] = mean over the k words of `text` of cos(text word j,
+  // instruction word p - k + 1 + j), so "dining table" scores 1 where the
+  // instruction says "dining table" and about 0.7 at "kitchen table".
   auto profile = [&](const std::string& text) {
     auto out = torch::zeros({opt.max_words});
     auto tok = cache.unitWords(text);
-    if (tok.size(0) > 0)
-      out.narrow(0, 0, l).copy_(std::get<0>(torch::matmul(tok, unit_instr.t()).max(0)));
+    const std::int64_t k = tok.size(0);
+    if (k == 0) return out;
+    auto sim = torch::matmul(tok, unit_instr.t());  // [k, L]
+    auto acc = out.narrow(0, 0, l);
+    for (std::int64_t j = 0; j < k; ++j) {
+      const std::int64_t shift = k - 1 - j;  // word j of the phrase sits `shift` before its end
+      if (shift >= l) continue;
+      acc.narrow(0, shift, l - shift).add_(sim[j].narrow(0, 0, l - shift));
+    }
+    acc.div_(static_cast<double>(k));
     return out;
   };
   auto profiles = [&](const Node& node) {

@@ -101,9 +101,10 @@ struct SampleFeatures {
 struct FeaturizeOptions {
   int max_words = 40;  // instruction tokens kept (the authors' max_sequence_length)
   int node_fields = 1;  // 1: one attribute sentence per node; 3: nodeFields/slotFields
-  // Append two mention profiles of max_words floats to every node token: for each
-  // instruction word position p, the largest cosine similarity between word p and
-  // a word of the node's label (first profile) or color (second); 0 past the end.
+  // Append two mention profiles of max_words floats to every node token, one for
+  // the node's label and one for its color: at instruction word p, the mean over
+  // the k words of the label of cos(label word j, instruction word p - k + 1 + j),
+  // i.e. how well the phrase ending at p says the label; 0 past the end.
   bool mention_profiles = false;
 };
 

@@ -4,7 +4,9 @@
 #
 #   planner/models/make-default.sh            # train + evaluate (about 20 min on 2 cores)
 #   planner/models/make-default.sh --eval     # evaluate the committed model only
-#   planner/models/make-default.sh --ablation # also train + evaluate the four ablation variants
+#   planner/models/make-default.sh --ablation # the paper's ablation: the four variants trained
+#                                             # for ABLATION_EPOCHS (6) epochs each on the same
+#                                             # data, evaluated -> planner/models/ablation.md
 #
 # Data (all made by the project's own commands, seeds fixed below):
 #   * generated training scenes: 8 scenes x 60 tasks at each of 30, 50 and 70
@@ -59,7 +61,7 @@ train() {  # train OUT [extra...]
   "$SGDB" train --data "$DATA" --config "$MODELS/grid-default.json" --out "$out" --quiet "$@"
 }
 
-if [ "$MODE" != "--eval" ]; then
+if [ "$MODE" = "train" ]; then
   train "$MODELS/grid-default.pt" --json > "$WORK/grid-default.train.json"
 fi
 
@@ -75,16 +77,26 @@ report() {  # report MODEL TITLE
   echo
 }
 
+if [ "$MODE" = "--ablation" ]; then
+  EPOCHS="${ABLATION_EPOCHS:-6}"
+  {
+    echo "# Ablation (made by planner/models/make-default.sh --ablation)"
+    echo
+    echo "Each variant: planner/models/grid-default.json with --variant V and --epochs $EPOCHS,"
+    echo "the same training data and seed as the shipped model."
+    echo
+  } > "$MODELS/ablation.md"
+  for v in full no-gat no-enhancer no-gat-no-enhancer; do
+    train "$WORK/grid-$v.pt" --variant "$v" --epochs "$EPOCHS" > /dev/null
+    report "$WORK/grid-$v.pt" "variant $v" >> "$MODELS/ablation.md"
+  done
+  cat "$MODELS/ablation.md"
+  exit 0
+fi
+
 {
   echo "# Shipped model: evaluation (made by planner/models/make-default.sh)"
   echo
   report "$MODELS/grid-default.pt" "grid-default.pt (variant full)"
 } > "$MODELS/grid-default.eval.md"
-
-if [ "$MODE" = "--ablation" ]; then
-  for v in no-gat no-enhancer no-gat-no-enhancer; do
-    train "$WORK/grid-$v.pt" --variant "$v" > /dev/null
-    report "$WORK/grid-$v.pt" "variant $v" >> "$MODELS/grid-default.eval.md"
-  done
-fi
 cat "$MODELS/grid-default.eval.md"
