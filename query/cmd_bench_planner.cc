@@ -8,6 +8,8 @@
 //                 fresh episode of the benchmark scene: wall time per loop
 //   train         training throughput (samples/s) of the shipped model's
 //                 configuration on a generated 70-object scene (2 epochs)
+//   scaling       scene size 30 / 70 / 150 / 300 / 500 objects (generated): snapshot of
+//                 stage 100, apply + commit, one planning step, closed loop of 5 subtasks
 //   peak RSS      every planner benchmark reports the process's peak resident
 //                 memory so far (getrusage); run with --only NAME for one figure
 //
@@ -25,6 +27,7 @@
 #include "engine/effects.h"
 #include "engine/error.h"
 #include "engine/generator.h"
+#include "engine/rng.h"
 #include "planner/closed_loop.h"
 #include "planner/planner.h"
 #include "query/bench.h"
@@ -164,6 +167,69 @@ void benchTrain(const Context& ctx, Reporter& out) {
                          peakRssMiB()));
 }
 
+void benchScaling(const Context& ctx, Reporter& out) {
+  auto p = loadPlanner(ctx, 1);
+  nlohmann::ordered_json rows = nlohmann::ordered_json::array();
+  std::string line = "p50 by scene size:";
+  for (int objects : {30, 70, 150, 300, 500}) {
+    engine::SceneOptions so;
+    so.objects = objects;
+    engine::Rng rng(static_cast<std::uint64_t>(objects));
+    auto bp = engine::generateScene(so, rng);
+    auto db = storage::Store::open((ctx.tmp / fmt::format("scale-{}.db", objects)).string());
+    auto sc = db->createScene("scale", bp);
+    auto ep = db->createEpisode({.scene = sc}, benchWorld(bp));
+    randomWalk(*db, ep, 100, 5, false);
+    std::vector<double> snap, step, loop, apply;
+    for (int i = 0; i < 50; ++i) {
+      auto t0 = Clock::now();
+      auto w = db->snapshot(ep, 100);
+      snap.push_back(micros(t0, Clock::now()));
+    }
+    auto w = db->current(ep);
+    const auto text = benchInstruction(bp);
+    for (int i = 0; i < 5; ++i) p->predict(w, text);
+    for (int i = 0; i < 50; ++i) {
+      auto t0 = Clock::now();
+      p->predict(w, text);
+      step.push_back(micros(t0, Clock::now()));
+    }
+    planner::LoopOptions lo;
+    lo.max_steps = 5;
+    lo.detect_loops = false;
+    for (int i = 0; i < 11; ++i) {
+      auto e2 = db->createEpisode({.scene = sc, .instruction = text}, benchWorld(bp));
+      auto t0 = Clock::now();
+      auto r = planner::runLoop(*db, e2, *p, text, lo);
+      if (i > 0) loop.push_back(micros(t0, Clock::now()) / std::max<std::size_t>(1, r.steps.size()));
+    }
+    // apply + commit: moves between large objects on a fresh episode.
+    auto e3 = db->createEpisode({.scene = sc}, benchWorld(bp));
+    std::vector<engine::NodeId> larges;
+    for (const auto& n : bp.nodes())
+      if (n.type == engine::node_type::kLarge) larges.push_back(n.id);
+    for (int i = 0; i < 100; ++i) {
+      auto cur = db->current(e3);
+      auto s = engine::makeSubtask(cur, engine::Action::kMove, larges[static_cast<std::size_t>(i) % larges.size()]);
+      auto t0 = Clock::now();
+      db->applySubtask(e3, s);
+      apply.push_back(micros(t0, Clock::now()));
+    }
+    auto sn = summarize(snap), st = summarize(step), lp = summarize(loop), ap = summarize(apply);
+    rows.push_back({{"objects", objects},
+                    {"nodes", bp.nodes().size()},
+                    {"snapshot_us", sn.p50_us},
+                    {"apply_commit_us", ap.p50_us},
+                    {"plan_step_ms", st.p50_us / 1e3},
+                    {"loop_step_ms", lp.p50_us / 1e3}});
+    line += fmt::format(" | {} obj ({} nodes): snapshot {:.0f} us, apply {:.0f} us, step {:.2f} ms, "
+                        "loop step {:.2f} ms",
+                        objects, bp.nodes().size(), sn.p50_us, ap.p50_us, st.p50_us / 1e3,
+                        lp.p50_us / 1e3);
+  }
+  out.report("scaling", {{"sizes", rows}, {"peak_rss_mib", peakRssMiB()}}, line);
+}
+
 }  // namespace
 }  // namespace sgdb::query::bench
 
@@ -171,3 +237,4 @@ SGDB_BENCH(plan_step, sgdb::query::bench::benchPlanStep)
 SGDB_BENCH(plan_batch, sgdb::query::bench::benchPlanBatch)
 SGDB_BENCH(closed_loop, sgdb::query::bench::benchClosedLoop)
 SGDB_BENCH(train, sgdb::query::bench::benchTrain)
+SGDB_BENCH(scaling, sgdb::query::bench::benchScaling)
