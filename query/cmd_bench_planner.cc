@@ -1,5 +1,7 @@
 // Planner benchmarks for `sgdb bench` (built only with the planner):
 //
+//   encode        text encoding of node sentences: cold (GloVe), memory-cached and
+//                 database-cached (a fresh CachedEncoder over the SQLite embedding table)
 //   plan_step     one planning step (Planner::predict) on the benchmark scene with
 //                 the instruction embedding cached: p50 / p99, 1 torch thread
 //   plan_batch    batched prediction (Planner::predictBatch, 32 per batch,
@@ -29,6 +31,9 @@
 #include "engine/generator.h"
 #include "engine/rng.h"
 #include "planner/closed_loop.h"
+#include "planner/embedding_cache.h"
+#include "planner/sqlite_embedding_store.h"
+#include "planner/text_encoder.h"
 #include "planner/planner.h"
 #include "query/bench.h"
 #include "storage/store.h"
@@ -66,6 +71,48 @@ std::unique_ptr<planner::Planner> loadPlanner(const Context& ctx, int threads) {
   po.model = ctx.model;
   po.threads = threads;
   return planner::Planner::load(po);
+}
+
+void benchEncode(const Context& ctx, Reporter& out) {
+  std::shared_ptr<const planner::TextEncoder> glove;
+  try {
+    glove = planner::makeEncoder({});
+  } catch (const engine::Error& e) {
+    out.skip("encode", e.what());
+    return;
+  }
+  auto bp = benchBlueprint(ctx);
+  std::vector<std::string> texts;
+  for (int rep = 0; rep < 10; ++rep)
+    for (const auto& n : bp.nodes())
+      texts.push_back(fmt::format("{} {} {} in room {} can {}", n.type, n.color, n.label, rep,
+                                  n.operations.empty() ? "nothing" : n.operations[0]));
+  auto time = [&](const planner::TextEncoder& enc) {
+    std::vector<double> us;
+    for (const auto& t : texts) {
+      auto t0 = Clock::now();
+      auto v = enc.encodeSentence(t);
+      us.push_back(micros(t0, Clock::now()));
+      if (v.empty()) throw engine::Error(engine::Code::kInternal, "empty encoding");
+    }
+    return summarize(us);
+  };
+  auto cold = time(*glove);
+  auto db = storage::Store::open((ctx.tmp / "emb.db").string());
+  auto table = std::make_shared<planner::SqliteEmbeddingStore>(*db);
+  planner::CachedEncoder warm(glove, {.max_entries = 4096, .store = table});
+  time(warm);               // fills memory and the table
+  auto mem = time(warm);    // memory hits
+  planner::CachedEncoder fresh(glove, {.max_entries = 4096, .store = table});
+  auto stored = time(fresh);  // table hits (a new process would see these)
+  out.report("encode",
+             {{"texts", texts.size()},
+              {"cold", toJson(cold)},
+              {"memory_cached", toJson(mem)},
+              {"db_cached", toJson(stored)}},
+             fmt::format("node-sentence encoding p50: GloVe {:.1f} us, memory-cached {:.2f} us, "
+                         "database-cached {:.1f} us ({} texts)",
+                         cold.p50_us, mem.p50_us, stored.p50_us, texts.size()));
 }
 
 void benchPlanStep(const Context& ctx, Reporter& out) {
@@ -233,6 +280,7 @@ void benchScaling(const Context& ctx, Reporter& out) {
 }  // namespace
 }  // namespace sgdb::query::bench
 
+SGDB_BENCH(encode, sgdb::query::bench::benchEncode)
 SGDB_BENCH(plan_step, sgdb::query::bench::benchPlanStep)
 SGDB_BENCH(plan_batch, sgdb::query::bench::benchPlanBatch)
 SGDB_BENCH(closed_loop, sgdb::query::bench::benchClosedLoop)
