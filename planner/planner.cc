@@ -10,6 +10,7 @@
 #include "engine/error.h"
 #include "planner/checkpoint.h"
 #include "planner/evaluate.h"
+#include "planner/embedding_cache.h"
 #include "planner/featurize.h"
 #include "planner/runtime.h"
 #include "planner/model.h"
@@ -24,7 +25,7 @@ using engine::Error;
 struct Planner::Impl {
   ModelInfo info;
   CheckpointMeta meta;
-  std::unique_ptr<TextEncoder> encoder;
+  std::shared_ptr<const TextEncoder> encoder;
   std::unique_ptr<EmbeddingCache> cache;
   mutable GridNet net{nullptr};
   FeaturizeOptions fo;
@@ -45,6 +46,9 @@ std::unique_ptr<Planner> Planner::load(const PlannerOptions& opts) {
   EncoderInfo enc = impl->meta.encoder;
   if (!opts.encoder_path.empty()) enc.path = opts.encoder_path;
   impl->encoder = makeEncoderFor(enc);
+  if (opts.embedding_store)
+    impl->encoder = std::make_shared<CachedEncoder>(
+        impl->encoder, CacheOptions{.max_entries = 0, .store = opts.embedding_store});
   if (!impl->meta.encoder.id.empty() && enc.id != impl->meta.encoder.id)
     throw Error(Code::kModel, fmt::format("{}: trained with text encoder '{}', but '{}' was loaded",
                                           path.string(), impl->meta.encoder.id, enc.id));

@@ -23,6 +23,8 @@
 
 namespace sgdb::planner {
 
+class EmbeddingStore;  // planner/embedding_cache.h
+
 struct PlannerOptions {
   // Checkpoint written by `sgdb train`; "" = the shipped default model
   // (SGDB_DEFAULT_MODEL, planner/models/grid-default.pt).
@@ -33,6 +35,11 @@ struct PlannerOptions {
   // torch intra-op threads; 0 = leave LibTorch's setting alone.  One planning
   // step is fastest with 1 thread on small scenes.
   int threads = 0;
+  // Persistent cache of text encodings, e.g. a SqliteEmbeddingStore over the
+  // episode's database: node sentences and instructions encoded once per encoder
+  // are read back in later runs (worth it for costly encoders such as a TorchScript
+  // INSTRUCTOR; GloVe encodes in ~2 us).  nullptr = memory cache only.
+  std::shared_ptr<EmbeddingStore> embedding_store;
 };
 
 struct Prediction {

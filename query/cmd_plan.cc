@@ -15,6 +15,7 @@
 #include "engine/grid_json.h"
 #include "planner/closed_loop.h"
 #include "planner/planner.h"
+#include "planner/sqlite_embedding_store.h"
 #include "query/cli.h"
 #include "storage/store.h"
 
@@ -50,11 +51,13 @@ void setupPlan(CLI::App& app) {
   sub->add_flag("--json", o->json, "print one JSON object");
   sub->add_flag("--quiet", o->quiet, "do not print each step");
   sub->callback([o] {
+    std::unique_ptr<storage::Store> store = storage::Store::open(o->db.empty() ? ":memory:" : o->db);
     planner::PlannerOptions po;
     po.model = o->model;
     po.threads = 1;
+    // Text encodings are kept in the database (keyed by encoder id + text hash).
+    if (!o->db.empty()) po.embedding_store = std::make_shared<planner::SqliteEmbeddingStore>(*store);
     auto planner = planner::Planner::load(po);
-    std::unique_ptr<storage::Store> store = storage::Store::open(o->db.empty() ? ":memory:" : o->db);
     storage::EpisodeId ep = 0;
     if (o->episode) {
       ep = *o->episode;

@@ -163,6 +163,17 @@ TEST_CASE("featurize: three field sentences and mention profiles") {
   CHECK(label.narrow(0, 9, 3).abs().sum().item<float>() == 0.0f);
   // The robot slot has no profile; the room slot's label is its room.
   CHECK(m.robot[0].narrow(0, 48, 24).abs().sum().item<float>() == 0.0f);
+  // A two-word label is matched as a phrase: "dining table" scores 1 where the
+  // instruction says "dining table", less where it says only "table".
+  auto w2 = w;
+  engine::Node dining = w2.scene.getNode(2);
+  dining.label = "dining table";
+  w2.scene.replaceNode(dining);
+  auto t2 = featurize(w2, "Go to the dining table, not the table.", cache, fo);
+  auto table = t2.scene[2].narrow(0, 48, 12);  // go to the dining table , not the table .
+  CHECK(table[4].item<float>() == doctest::Approx(1.0).epsilon(1e-4));
+  CHECK(table[8].item<float>() < 0.9f);
+  CHECK(table.argmax().item<std::int64_t>() == 4);
   fo.node_fields = 2;
   CHECK_THROWS_AS(featurize(w, text, cache, fo), engine::Error);
 }

@@ -15,6 +15,7 @@
 #include "engine/error.h"
 #include "planner/checkpoint.h"
 #include "planner/closed_loop.h"
+#include "planner/embedding_cache.h"
 #include "planner/evaluate.h"
 #include "planner/planner.h"
 #include "planner/train.h"
@@ -256,6 +257,21 @@ TEST_CASE("train + evaluate + plan end to end on generated data") {
     CHECK(cj["success_rate"].get<double>() >= 0.75);
     CHECK(cj["success"].get<std::int64_t>() <= cj["finished"].get<std::int64_t>());
     CHECK(cj["by_length"].contains("3"));
+  }
+
+  // With a persistent embedding store: the same predictions, and the store is filled.
+  {
+    auto mem = std::make_shared<MemoryEmbeddingStore>();
+    PlannerOptions pe = po;
+    pe.embedding_store = mem;
+    auto cached = Planner::load(pe);
+    auto q = cached->predict(w, "Grab the yellow mug.");
+    CHECK(q.subtask == p.subtask);
+    CHECK(q.action_scores[0] == doctest::Approx(p.action_scores[0]).epsilon(1e-5));
+    CHECK(mem->size() > w.scene.nodes().size());
+    const auto filled = mem->size();
+    Planner::load(pe)->predict(w, "Grab the yellow mug.");  // a second run reads the store
+    CHECK(mem->size() == filled);
   }
 
   PlannerOptions missing;
