@@ -213,6 +213,18 @@ torch::Tensor EmbeddingCache::unitWords(const std::string& text) {
   return unit_words_.emplace(text, w).first->second;
 }
 
+torch::Tensor EmbeddingCache::findToken(const std::string& key) {
+  std::lock_guard<std::mutex> lock(mu_);
+  auto it = tokens_.find(key);
+  return it == tokens_.end() ? torch::Tensor() : it->second;
+}
+
+void EmbeddingCache::putToken(const std::string& key, const torch::Tensor& token) {
+  std::lock_guard<std::mutex> lock(mu_);
+  if (tokens_.size() >= kMaxTokens) tokens_.clear();
+  tokens_.emplace(key, token);
+}
+
 std::size_t EmbeddingCache::size() const {
   std::lock_guard<std::mutex> lock(mu_);
   return sentences_.size() + instructions_.size() + unit_words_.size();
@@ -300,10 +312,32 @@ SampleFeatures featurize(const engine::World& w, std::string_view instruction,
   rows.reserve(n);
   std::unordered_map<engine::NodeId, std::int64_t> row_of;
   f.node_ids.reserve(n);
+  std::string key;
   for (std::int64_t i = 0; i < n; ++i) {
-    auto t = fields ? token(nodeFields(w.scene, nodes[i]))
-                    : cache.sentence(nodeSentence(w.scene, nodes[i]));
-    rows.push_back(opt.mention_profiles ? torch::cat({t, profiles(nodes[i])}) : t);
+    // The token depends only on the node's sentences (and, with profiles, its label,
+    // color and the instruction): memoised, so a planning step or the next stage of
+    // a task builds only the tokens of changed nodes.
+    FieldSentences fs;
+    if (fields) {
+      fs = nodeFields(w.scene, nodes[i]);
+      key = fs[0] + '\x1f' + fs[1] + '\x1f' + fs[2];
+    } else {
+      key = nodeSentence(w.scene, nodes[i]);
+    }
+    if (opt.mention_profiles) {
+      key += '\x1e';
+      key += nodes[i].blank() ? std::string("\x1d") : nodes[i].label + '\x1f' + nodes[i].color;
+      key += '\x1e';
+      key += instruction;
+      key += '\x1e' + std::to_string(opt.max_words);
+    }
+    torch::Tensor t = cache.findToken(key);
+    if (!t.defined()) {
+      t = fields ? token(fs) : cache.sentence(key.substr(0, key.find('\x1e')));
+      if (opt.mention_profiles) t = torch::cat({t, profiles(nodes[i])});
+      cache.putToken(key, t);
+    }
+    rows.push_back(t);
     f.node_ids.push_back(nodes[i].id);
     row_of[nodes[i].id] = i;
   }

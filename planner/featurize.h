@@ -73,6 +73,13 @@ class EmbeddingCache {
   // text without tokens).
   torch::Tensor unitWords(const std::string& text);
 
+  // Memo of whole node tokens for featurize(), keyed by the node's sentences and,
+  // with mention profiles, the instruction; at most kMaxTokens entries (the memo
+  // is emptied when full).  Returns an undefined tensor on a miss.
+  static constexpr std::size_t kMaxTokens = 200000;
+  torch::Tensor findToken(const std::string& key);
+  void putToken(const std::string& key, const torch::Tensor& token);
+
   std::int64_t hits() const { return hits_; }
   std::int64_t misses() const { return misses_; }
   std::size_t size() const;
@@ -83,6 +90,7 @@ class EmbeddingCache {
   std::unordered_map<std::string, torch::Tensor> sentences_;
   std::unordered_map<std::string, std::pair<torch::Tensor, torch::Tensor>> instructions_;
   std::unordered_map<std::string, torch::Tensor> unit_words_;
+  std::unordered_map<std::string, torch::Tensor> tokens_;
   std::int64_t hits_ = 0, misses_ = 0;
 };
 
