@@ -54,6 +54,13 @@ void runClosedLoop(const Options& o) {
     };
   auto j = nlohmann::ordered_json::parse(planner::runClosedLoopEvaluation(*p, r));
   j["model"] = p->info().path;
+  if (!o.row.empty()) {
+    std::cout << fmt::format("| {} | {} | {:.1f}% | {} | {} of {} |\n", o.row,
+                             j["tasks"].get<std::int64_t>(), 100 * j["success_rate"].get<double>(),
+                             j["finished"].get<std::int64_t>(), j["masked_steps"].get<std::int64_t>(),
+                             j["steps"].get<std::int64_t>());
+    return;
+  }
   if (o.json) {
     std::cout << j.dump() << "\n";
     return;

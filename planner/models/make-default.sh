@@ -52,7 +52,8 @@ fi
 gen gen-unseen-40 40 4 50 140 --unseen-from "$WORK/gen-train-70"
 gen gen-unseen-70 70 4 50 170 --unseen-from "$WORK/gen-train-70"
 gen gen-unseen-vocab 50 4 50 77 --unseen-vocabulary
-TEST+=("$WORK/gen-unseen-40" "$WORK/gen-unseen-70" "$WORK/gen-unseen-vocab")
+gen gen-long 70 2 40 303 --long-horizon --unseen-from "$WORK/gen-train-70"
+TEST+=("$WORK/gen-unseen-40" "$WORK/gen-unseen-70" "$WORK/gen-unseen-vocab" "$WORK/gen-long")
 DATA="$(IFS=,; echo "${TRAIN[*]}")"
 
 train() {  # train OUT [extra...]
@@ -97,6 +98,14 @@ fi
 {
   echo "# Shipped model: evaluation (made by planner/models/make-default.sh)"
   echo
-  report "$MODELS/grid-default.pt" "grid-default.pt (variant full)"
+  report "$MODELS/grid-default.pt" "grid-default.pt (variant full), teacher-forced"
+  echo "### closed loop (each task from stage 0 until finish; success = the goal state is reached)"
+  echo
+  echo "| data set | tasks | success | finished | masked steps |"
+  echo "|---|---:|---:|---:|---:|"
+  for t in "${TEST[@]}"; do
+    "$SGDB" eval --closed-loop --quiet --model "$MODELS/grid-default.pt" "$t" \
+      --markdown-row "$(basename "$t")"
+  done
 } > "$MODELS/grid-default.eval.md"
 cat "$MODELS/grid-default.eval.md"
