@@ -7,6 +7,7 @@
 
 #include "engine/error.h"
 #include "engine/grid_json.h"
+#include "storage/store.h"
 
 namespace sgdb::planner {
 namespace {
@@ -410,11 +411,52 @@ Batch collate(const std::vector<const SampleFeatures*>& samples) {
 
 // ---- Data sets --------------------------------------------------------------------
 
+namespace {
+// The samples of an sgdb database: every task with an imported episode
+// (origin "import"), stage by stage, worlds read back from the store.
+void loadStoreSamples(const std::filesystem::path& path, std::vector<Sample>& out,
+                      std::int64_t& key) {
+  storage::Options o;
+  o.read_only = true;
+  auto store = storage::Store::open(path.string(), o);
+  for (const auto& sc : store->scenes()) {
+    for (const auto& ep : store->episodes(sc.id)) {
+      if (!ep.task || ep.origin != "import") continue;
+      const auto t = store->task(*ep.task);
+      const int len = static_cast<int>(t.task.subtasks.size());
+      if (ep.latest + 1 < len)
+        throw Error(Code::kBadInput,
+                    fmt::format("{}: episode {} has {} stages, its task {} has {} subtasks",
+                                path.string(), ep.id, ep.latest + 1, t.task.id, len));
+      for (int stage = 0; stage < len; ++stage) {
+        Sample s;
+        s.dataset = path.string();
+        s.scene = sc.grid_number.value_or(static_cast<int>(sc.id));
+        s.task = t.task.id;
+        s.stage = stage;
+        s.task_type = t.task.type;
+        s.task_length = len;
+        s.instruction = t.task.instruction;
+        s.world = store->snapshot(ep.id, stage);
+        s.target = t.task.subtasks[stage];
+        s.task_key = key;
+        out.push_back(std::move(s));
+      }
+      ++key;
+    }
+  }
+}
+}  // namespace
+
 std::vector<Sample> loadGridSamples(const std::vector<std::filesystem::path>& dirs) {
   namespace grid = engine::grid;
   std::vector<Sample> out;
   std::int64_t key = 0;
   for (const auto& dir : dirs) {
+    if (std::filesystem::is_regular_file(dir)) {
+      loadStoreSamples(dir, out, key);
+      continue;
+    }
     for (int scene : grid::listScenes(dir)) {
       for (const auto& task : grid::readTasks(grid::tasksPath(dir, scene))) {
         const int len = static_cast<int>(task.subtasks.size());

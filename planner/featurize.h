@@ -165,8 +165,10 @@ struct Sample {
 };
 
 // Reads every (task, stage) of every scene of the GRID-layout directories.
-// Only tasks listed in scene.N.instr.json are read.  Throws engine::Error
-// (kNotFound / kBadInput) naming the file.
+// Only tasks listed in scene.N.instr.json are read.  An entry that is a file is
+// an sgdb database: its tasks with an imported episode (`sgdb import`) are read
+// stage by stage from the store.  Throws engine::Error (kNotFound / kBadInput /
+// kSchema) naming the file.
 std::vector<Sample> loadGridSamples(const std::vector<std::filesystem::path>& dirs);
 
 }  // namespace sgdb::planner

@@ -118,7 +118,7 @@ void setup(CLI::App& app) {
       "eval",
       "teacher-forced evaluation of a GRID model on GRID-layout directories (the tasks listed in "
       "scene.N.instr.json): action, object, subtask and task accuracy, by task length and type");
-  sub->add_option("DATASET_DIR", o->datasets, "GRID-layout directories")->required();
+  sub->add_option("DATASET_DIR", o->datasets, "GRID-layout directories or sgdb databases (imported tasks)")->required();
   sub->add_option("--model", o->model, "checkpoint (default: the shipped model)");
   sub->add_option("--variant", o->variant,
                   "ablation variant the model must be (full, no-gat, no-enhancer, "

@@ -71,7 +71,7 @@ void setup(CLI::App& app) {
       "train",
       "train the GRID planner on GRID-layout directories (split by task into training and "
       "validation sets; a checkpoint is written after every epoch)");
-  sub->add_option("--data", o->data, "GRID-layout directories (comma-separated)")
+  sub->add_option("--data", o->data, "GRID-layout directories or sgdb databases (comma-separated)")
       ->required()
       ->delimiter(',');
   sub->add_option("--out", o->out, "checkpoint to write (MODEL.pt)")->required();

@@ -8,6 +8,8 @@
 #include "engine/grid_json.h"
 #include "planner/featurize.h"
 #include "planner/text_encoder.h"
+#include "storage/grid_io.h"
+#include "storage/store.h"
 #include "tests/fixtures.h"
 #include "tests/test_util.h"
 
@@ -241,6 +243,40 @@ TEST_CASE("loadGridSamples + featurize on the shared GRID scene") {
   }
   // Every ground-truth object of the authors' data is a node of its stage.
   CHECK(with_target == (samples.size() + 6) / 7);
+}
+
+}  // namespace
+}  // namespace sgdb::planner
+
+namespace sgdb::planner {
+namespace {
+
+TEST_CASE("loadGridSamples reads a GRID directory and the same tasks from an sgdb database") {
+  testing::TempDir tmp;
+  testing::writeTinyDataset(tmp / "data", 1, testing::tinyTasks());
+  {
+    auto store = storage::Store::open((tmp / "t.db").string());
+    storage::importGrid(*store, tmp / "data");
+  }
+  auto from_dir = loadGridSamples({tmp / "data"});
+  auto from_db = loadGridSamples({tmp / "t.db"});
+  REQUIRE(from_dir.size() == 10);
+  REQUIRE(from_db.size() == from_dir.size());
+  for (std::size_t i = 0; i < from_dir.size(); ++i) {
+    CAPTURE(i);
+    const auto &a = from_dir[i], &b = from_db[i];
+    CHECK(a.task == b.task);
+    CHECK(a.stage == b.stage);
+    CHECK(a.instruction == b.instruction);
+    CHECK(a.task_type == b.task_type);
+    CHECK(a.target == b.target);
+    CHECK(engine::grid::dumpSceneGraph(a.world.scene) == engine::grid::dumpSceneGraph(b.world.scene));
+    CHECK(engine::grid::dumpRobotGraph(a.world.robot) == engine::grid::dumpRobotGraph(b.world.robot));
+  }
+  CHECK(from_db.front().task_key != from_db.back().task_key);
+  // Not a database: a typed error naming the file.
+  engine::grid::writeFile(tmp / "junk.db", "not sqlite");
+  CHECK_THROWS_AS(loadGridSamples({tmp / "junk.db"}), engine::Error);
 }
 
 }  // namespace
