@@ -319,7 +319,8 @@ TEST_CASE("the extension loads in the stock sqlite3 shell and answers like the l
       std::stringstream rs(row);
       bool first = true;
       for (std::string f; std::getline(rs, f, '|');) {
-        fixed += (first ? "" : "|") + (f == "NULL" ? std::string() : f);
+        if (!first) fixed += '|';
+        if (f != "NULL") fixed += f;
         first = false;
       }
       if (!row.empty() && row.back() == '|') fixed += "|";
