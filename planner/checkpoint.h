@@ -33,7 +33,7 @@ inline constexpr const char* kCheckpointFormat = "sgdb-grid-checkpoint";
 inline constexpr int kCheckpointFormatVersion = 1;
 
 struct EncoderInfo {
-  std::string kind = "hashing";  // makeEncoder kind
+  std::string kind = "glove";  // makeEncoder kind (GloVe: setup converts data/glove-100d.sgv)
   std::string id;                // TextEncoder::id() at training time
   int dim = 0;
   std::string path;  // as given at training time ("" = the kind's default)

@@ -102,7 +102,7 @@ struct TrainRequest {
   std::string out;                // checkpoint written after every epoch
   std::string config;             // JSON training config ("" = defaults, see planner/train.h)
   std::string resume;             // checkpoint to continue from ("" = fresh)
-  std::string encoder;            // encoder kind override ("" = config's, default "hashing")
+  std::string encoder;            // encoder kind override ("" = config's, default "glove")
   std::string encoder_path;       // encoder file override
   std::string variant;            // ablation variant override ("" = config's)
   std::int64_t epochs = -1;       // > 0 overrides the config

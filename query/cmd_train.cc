@@ -79,7 +79,7 @@ void setup(CLI::App& app) {
   sub->add_option("--epochs", o->epochs, "number of epochs (overrides the config)");
   sub->add_option("--seed", o->seed, "random seed (overrides the config)");
   sub->add_option("--resume", o->resume, "continue training from this checkpoint");
-  sub->add_option("--encoder", o->encoder, "text encoder kind: glove, hashing, torchscript");
+  sub->add_option("--encoder", o->encoder, "text encoder kind: glove (default), hashing, torchscript");
   sub->add_option("--encoder-path", o->encoder_path, "text encoder file");
   sub->add_option("--variant", o->variant,
                   "ablation variant: full, no-gat, no-enhancer, no-gat-no-enhancer");
