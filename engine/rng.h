@@ -11,6 +11,7 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <random>
 #include <utility>
 #include <vector>
 
@@ -100,5 +101,16 @@ class Rng {
   static std::uint64_t rotl(std::uint64_t x, int k) { return (x << k) | (x >> (64 - k)); }
   std::uint64_t s_[4];
 };
+
+// Deterministic permutation of 0..n-1: Fisher-Yates over std::mt19937_64
+// (identical on every platform, unlike std::shuffle).  Used to split data sets
+// (planner::splitTasks, sgdb dataset-split).
+inline std::vector<std::size_t> seededPermutation(std::size_t n, std::uint64_t seed) {
+  std::vector<std::size_t> p(n);
+  for (std::size_t i = 0; i < n; ++i) p[i] = i;
+  std::mt19937_64 rng(seed);
+  for (std::size_t i = n; i > 1; --i) std::swap(p[i - 1], p[rng() % i]);
+  return p;
+}
 
 }  // namespace sgdb::engine

@@ -1,6 +1,8 @@
 #include "planner/train.h"
 #include "planner/runtime.h"
 
+#include "engine/rng.h"
+
 #include <fmt/format.h>
 
 #include <chrono>
@@ -149,11 +151,7 @@ void TrainConfig::validate() const {
 // ---------------------------------------------------------------------------------------
 
 std::vector<std::size_t> seededPermutation(std::size_t n, std::uint64_t seed) {
-  std::vector<std::size_t> p(n);
-  for (std::size_t i = 0; i < n; ++i) p[i] = i;
-  std::mt19937_64 rng(seed);
-  for (std::size_t i = n; i > 1; --i) std::swap(p[i - 1], p[rng() % i]);
-  return p;
+  return engine::seededPermutation(n, seed);
 }
 
 std::pair<std::vector<std::int64_t>, std::vector<std::int64_t>> splitTasks(

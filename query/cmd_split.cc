@@ -16,12 +16,12 @@
 #include <cstdint>
 #include <filesystem>
 #include <memory>
-#include <random>
 #include <string>
 #include <vector>
 
 #include "engine/error.h"
 #include "engine/grid_json.h"
+#include "engine/rng.h"
 #include "query/cli.h"
 
 namespace sgdb::query {
@@ -38,15 +38,6 @@ struct SplitArgs {
   std::uint64_t seed = 0;
   bool force = false;
 };
-
-// Fisher-Yates over mt19937_64 (std::shuffle's algorithm is unspecified).
-std::vector<std::size_t> permutation(std::size_t n, std::uint64_t seed) {
-  std::vector<std::size_t> p(n);
-  for (std::size_t i = 0; i < n; ++i) p[i] = i;
-  std::mt19937_64 rng(seed);
-  for (std::size_t i = n; i > 1; --i) std::swap(p[i - 1], p[rng() % i]);
-  return p;
-}
 
 void prepare(const fs::path& out, bool force) {
   if (fs::exists(out) && !fs::is_empty(out)) {
@@ -78,7 +69,7 @@ void runSplit(const SplitArgs& a) {
     const int s = scenes[i];
     const auto& all = tasks[i];
     const auto k = static_cast<std::size_t>(std::llround(a.fraction_b * all.size()));
-    auto perm = permutation(all.size(), a.seed + static_cast<std::uint64_t>(s));
+    auto perm = engine::seededPermutation(all.size(), a.seed + static_cast<std::uint64_t>(s));
     std::vector<bool> to_b(all.size(), false);
     for (std::size_t j = 0; j < k; ++j) to_b[perm[j]] = true;
     std::vector<engine::Task> ta, tb;
