@@ -44,6 +44,8 @@ double micros(std::chrono::steady_clock::time_point a, std::chrono::steady_clock
 
 // The scene used by benchmarks: the first scene of --scene-dir, else the bundled home scene.
 engine::SceneGraph benchBlueprint(const Context& ctx);
+// A stage 0 for a benchmark scene: the robot near its first large object.
+engine::World startOf(const engine::SceneGraph& bp);
 // Appends up to n random executable subtasks to an episode in one batch;
 // grow = false leaves out pick and place_to (the scene keeps its node count).
 void randomWalk(storage::Store& db, std::int64_t episode, int n, std::uint64_t seed, bool grow);

@@ -45,12 +45,6 @@ namespace {
 
 using Clock = std::chrono::steady_clock;
 
-engine::World startOf(const engine::SceneGraph& bp) {
-  for (const auto& n : bp.nodes())
-    if (n.type == engine::node_type::kLarge) return engine::startWorld(bp, n.id);
-  return engine::startWorld(bp, std::nullopt);
-}
-
 struct Bench {
   std::unique_ptr<storage::Store> db;
   storage::SceneId scene = 0;

@@ -77,6 +77,12 @@ engine::SceneGraph benchBlueprint(const Context& ctx) {
 }
 
 // Appends `n` random executable subtasks to episode `ep` (one batch).
+engine::World startOf(const engine::SceneGraph& bp) {
+  for (const auto& n : bp.nodes())
+    if (n.type == engine::node_type::kLarge) return engine::startWorld(bp, n.id);
+  return engine::startWorld(bp, std::nullopt);
+}
+
 void randomWalk(storage::Store& db, storage::EpisodeId ep, int n, std::uint64_t seed,
                 bool grow) {
   std::mt19937_64 rng(seed);
@@ -102,12 +108,6 @@ void randomWalk(storage::Store& db, storage::EpisodeId ep, int n, std::uint64_t 
 }
 
 namespace {
-
-engine::World startOf(const engine::SceneGraph& bp) {
-  for (const auto& n : bp.nodes())
-    if (n.type == engine::node_type::kLarge) return engine::startWorld(bp, n.id);
-  return engine::startWorld(bp, std::nullopt);
-}
 
 void benchImport(const Context& ctx, Reporter& out) {
   fs::path dir = ctx.scene_dir;

@@ -50,12 +50,6 @@ double peakRssMiB() {
   return static_cast<double>(u.ru_maxrss) / 1024.0;  // Linux: KiB
 }
 
-engine::World benchWorld(const engine::SceneGraph& bp) {
-  for (const auto& n : bp.nodes())
-    if (n.type == engine::node_type::kLarge) return engine::startWorld(bp, n.id);
-  return engine::startWorld(bp, std::nullopt);
-}
-
 // An instruction naming two objects of the scene (a large and a small one).
 std::string benchInstruction(const engine::SceneGraph& bp) {
   std::string small, large;
@@ -118,7 +112,7 @@ void benchEncode(const Context& ctx, Reporter& out) {
 void benchPlanStep(const Context& ctx, Reporter& out) {
   auto p = loadPlanner(ctx, 1);
   auto bp = benchBlueprint(ctx);
-  auto w = benchWorld(bp);
+  auto w = startOf(bp);
   const auto text = benchInstruction(bp);
   for (int i = 0; i < 20; ++i) p->predict(w, text);  // warm the caches
   std::vector<double> us;
@@ -146,7 +140,7 @@ void benchPlanBatch(const Context& ctx, Reporter& out) {
   for (const auto& n : bp.nodes())
     if (n.type == engine::node_type::kLarge && worlds.size() < 32)
       worlds.push_back(engine::startWorld(bp, n.id));
-  while (worlds.size() < 32) worlds.push_back(worlds.empty() ? benchWorld(bp) : worlds[0]);
+  while (worlds.size() < 32) worlds.push_back(worlds.empty() ? startOf(bp) : worlds[0]);
   const auto text = benchInstruction(bp);
   std::vector<std::pair<const engine::World*, std::string>> q;
   for (const auto& w : worlds) q.emplace_back(&w, text);
@@ -175,7 +169,7 @@ void benchClosedLoop(const Context& ctx, Reporter& out) {
   std::vector<double> us;
   std::size_t steps = 0;
   for (int i = 0; i < 21; ++i) {
-    auto ep = db->createEpisode({.scene = sc, .instruction = text}, benchWorld(bp));
+    auto ep = db->createEpisode({.scene = sc, .instruction = text}, startOf(bp));
     auto t0 = Clock::now();
     auto r = planner::runLoop(*db, ep, *p, text, lo);
     if (i > 0) us.push_back(micros(t0, Clock::now()));  // the first run warms the caches
@@ -225,7 +219,7 @@ void benchScaling(const Context& ctx, Reporter& out) {
     auto bp = engine::generateScene(so, rng);
     auto db = storage::Store::open((ctx.tmp / fmt::format("scale-{}.db", objects)).string());
     auto sc = db->createScene("scale", bp);
-    auto ep = db->createEpisode({.scene = sc}, benchWorld(bp));
+    auto ep = db->createEpisode({.scene = sc}, startOf(bp));
     randomWalk(*db, ep, 100, 5, false);
     std::vector<double> snap, step, loop, apply;
     for (int i = 0; i < 50; ++i) {
@@ -245,13 +239,13 @@ void benchScaling(const Context& ctx, Reporter& out) {
     lo.max_steps = 5;
     lo.detect_loops = false;
     for (int i = 0; i < 11; ++i) {
-      auto e2 = db->createEpisode({.scene = sc, .instruction = text}, benchWorld(bp));
+      auto e2 = db->createEpisode({.scene = sc, .instruction = text}, startOf(bp));
       auto t0 = Clock::now();
       auto r = planner::runLoop(*db, e2, *p, text, lo);
       if (i > 0) loop.push_back(micros(t0, Clock::now()) / std::max<std::size_t>(1, r.steps.size()));
     }
     // apply + commit: moves between large objects on a fresh episode.
-    auto e3 = db->createEpisode({.scene = sc}, benchWorld(bp));
+    auto e3 = db->createEpisode({.scene = sc}, startOf(bp));
     std::vector<engine::NodeId> larges;
     for (const auto& n : bp.nodes())
       if (n.type == engine::node_type::kLarge) larges.push_back(n.id);
