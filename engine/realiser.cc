@@ -186,7 +186,8 @@ struct RawKind {
 };
 
 // Roles: O picked object, P second object, H held object, T place target,
-// U second place target, C container opened, D final destination.
+// U second place target, C container opened, D final destination, S where O lies
+// (only in kFromTemplates, bound by the realiser itself).
 const std::vector<RawKind>& rawKinds() {
   static const std::vector<RawKind> k = {
       {"move_place_to_finish",
@@ -432,9 +433,38 @@ const RawKind& containerKind(bool pick, bool then_move) {
   return then_move ? kPlaceMove : kPlace;
 }
 
-const char* const kImperativeFrames[] = {"%.",         "%.",        "%.",        "%.",
-                                         "Please %.",  "Please %.", "Please %.", "Kindly %.",
-                                         "Please, %.", "Now, %."};
+const char* const kImperativeFrames[] = {
+    "%.",        "%.",        "%.",         "%.",      "Please %.",         "Please %.",
+    "Please %.", "Kindly %.", "Please, %.", "Now, %.", "Please help me %.", "Help me %."};
+
+// Verb phrases that also name where the picked object lies ("take the teacup
+// from the dining table to the kitchen table"), role S: the object O rests on
+// or in at stage 0.  Used for a share of the tasks of these kinds whose O lies
+// on an object and where both can be named unambiguously without qualifiers
+// on O.
+struct RawFrom {
+  const char* kind;
+  std::vector<const char*> vp;
+};
+const RawFrom kFromTemplates[] = {
+    {"pick_move_place_to_finish",
+     {"{take|bring|carry|move|transfer|get} @O from @S {to|over to} @T",
+      "#pickup @O from @S and #carry it to @T{| and #putdown}",
+      "{take|move} @O off @S and #carry it to @T"}},
+    {"move_pick_place_to_finish",
+     {"{take|bring|carry|move|get} @O from @S {to|over to} @T",
+      "#goto @S, #pickup @O, and #carry it to @T",
+      "#goto @S, #pickup @O from it, and {put|place} it ~T @T"}},
+    {"pick_place_to_finish", {"#pickup @O from @S and #putit ~T @T"}},
+    {"move_pick_finish",
+     {"{get|fetch|grab|collect|pick up} @O from @S", "#goto @S and #pickup @O{| from it}"}},
+    {"pick_move_place_to_move_finish",
+     {"{take|bring|carry} @O from @S to @T, {place it there|leave it there|put it down}, "
+      "#then_goto @D"}},
+    {"lh_deliver",
+     {"{take|bring|carry|move} @O from @S to @T", "#goto @S, #pickup @O, and #carry it to @T"}},
+    {"lh_fetch", {"{fetch|grab|get|pick up} @O from @S"}},
+};
 const char* const kQuestionFrames[] = {"Could you %?",        "Could you %?",
                                        "Can you %?",          "Can you %?",
                                        "Can you %?",          "Would you %?",
@@ -465,6 +495,7 @@ struct Grammar {
   struct Kind {
     double p_full = 0;
     std::vector<GNode> vp, ger, full;
+    std::vector<GNode> from;  // verb phrases naming role S (kFromTemplates)
   };
   std::unordered_map<std::string, Kind> kinds;
   std::vector<GNode> imperative, question, declarative, gerund, preamble;
@@ -494,6 +525,13 @@ const Grammar& grammar() {
       } else {
         g.kinds.emplace(kind, parseKind(r));
       }
+    }
+    for (const auto& f : kFromTemplates) {
+      auto it = g.kinds.find(f.kind);
+      if (it == g.kinds.end())
+        throw Error(Code::kInternal,
+                    fmt::format("realiser: from-templates for unknown kind {}", f.kind));
+      for (auto* s : f.vp) it->second.from.push_back(Parser(s).parse());
     }
     for (auto* s : kImperativeFrames) g.imperative.push_back(Parser(s).parse());
     for (auto* s : kQuestionFrames) g.question.push_back(Parser(s).parse());
@@ -789,6 +827,7 @@ std::optional<Realisation> Realiser::realise(const std::vector<Clause>& clauses,
     std::unordered_map<char, std::string> text;
     std::unordered_map<char, NodeId> node;
     std::string held;
+    bool from = false;  // use the kind's from-templates (role S bound)
   };
   std::vector<Bound> bound;
   for (const auto& c : clauses) {
@@ -798,20 +837,53 @@ std::optional<Realisation> Realiser::realise(const std::vector<Clause>& clauses,
     Bound b;
     b.kind = &it->second;
     b.held = heldPhrase(rng);
+    bool names_container = false;
+    const RoleBinding* picked = nullptr;
+    for (const auto& rb : c.roles) {
+      names_container = names_container || rb.role == 'C' || rb.role == 'S';
+      if (rb.role == 'O') picked = &rb;
+    }
+    // Role S ("from the table"): what O lies on at stage 0, for a share of the tasks.
+    bool source = false;
+    RoleBinding src{'S', 0, 0};
+    if (!b.kind->from.empty() && picked && !names_container && rng.chance(opt_.from_source)) {
+      const World& w0 = stages.front();
+      const Node* o = w0.scene.findNode(picked->node);
+      auto sup = w0.scene.containerOf(picked->node);
+      const Node* sn = sup ? w0.scene.findNode(*sup) : nullptr;
+      if (o && o->type == node_type::kSmall && sn && isObject(*sn)) {
+        source = true;
+        src = RoleBinding{'S', sn->id, picked->use_stage};
+      }
+    }
+    std::vector<Reference> refs;
     for (const auto& rb : c.roles) {
       b.node[rb.role] = rb.node;
       if (rb.role == 'H') continue;
-      bool names_container = false;
-      for (const auto& other : c.roles) names_container = names_container || other.role == 'C';
-      auto ref =
-          describer.describe(rb.role, rb.node, rb.use_stage, names_container && rb.role == 'O');
+      auto ref = describer.describe(rb.role, rb.node, rb.use_stage,
+                                    (names_container || source) && rb.role == 'O');
       if (!ref) return std::nullopt;
+      // O must read well after "from @S": no qualifier of its own.
+      if (source && rb.role == 'O' && (!ref->room.empty() || !ref->container_label.empty()))
+        source = false;
       b.text[rb.role] = ref->text;
-      out.references.push_back(std::move(*ref));
+      refs.push_back(std::move(*ref));
     }
+    if (source) {
+      auto ref = describer.describe('S', src.node, src.use_stage);
+      if (ref) {
+        b.node['S'] = src.node;
+        b.text['S'] = ref->text;
+        b.from = true;
+        refs.push_back(std::move(*ref));
+      }
+    }
+    for (auto& r : refs) out.references.push_back(std::move(r));
     std::unordered_set<char> need;
     for (const auto* v : {&b.kind->vp, &b.kind->ger, &b.kind->full})
       for (const auto& n : *v) collectRoles(n, need, g);
+    if (b.from)
+      for (const auto& n : b.kind->from) collectRoles(n, need, g);
     for (char r : need)
       if (r != 'H' && !b.text.count(r))
         throw Error(Code::kInvalidArgument,
@@ -849,7 +921,13 @@ std::optional<Realisation> Realiser::realise(const std::vector<Clause>& clauses,
     Expander e = expanderFor(b);
     double u = rng.unit();
     const bool has_ger = !k.ger.empty();
-    if ((!k.full.empty() && u < k.p_full) || k.vp.empty()) {
+    if (b.from) {
+      std::string vp = e(k.from[rng.below(k.from.size())]);
+      e.hole = &vp;
+      double f = rng.unit();
+      const auto& frames = f < 0.5 ? g.imperative : f < 0.75 ? g.question : g.declarative;
+      out.text = e(frames[rng.below(frames.size())]);
+    } else if ((!k.full.empty() && u < k.p_full) || k.vp.empty()) {
       if (k.full.empty())
         throw Error(Code::kInternal, fmt::format("realiser: kind {} has no templates", "?"));
       out.text = e(k.full[rng.below(k.full.size())]);
@@ -872,7 +950,8 @@ std::optional<Realisation> Realiser::realise(const std::vector<Clause>& clauses,
   std::vector<std::string> vps;
   for (const auto& b : bound) {
     Expander e = expanderFor(b);
-    vps.push_back(e(b.kind->vp[rng.below(b.kind->vp.size())]));
+    const auto& pool = b.from ? b.kind->from : b.kind->vp;
+    vps.push_back(e(pool[rng.below(pool.size())]));
   }
   Expander plain{g, rng, [](char, bool) { return std::string(); },
                  [](char) { return std::string(); }, nullptr};

@@ -183,6 +183,46 @@ TEST_CASE("two red apples in one room: the realiser says what each lies on") {
   CHECK(texts.count("red apple on the red shelf") == 1);
 }
 
+TEST_CASE("the realiser can say where the picked object lies: \"from the red shelf\"") {
+  // The pear (8) lies on the living room's white table (5); the target is the red
+  // shelf (3).  With from_source = 1 every instruction names the pear's table
+  // as its source (role S), and that reference picks out the table alone.
+  World w = worldOf(twoTables(false));
+  engine::RealiserOptions opt;
+  opt.from_source = 1;
+  engine::Realiser r(opt);
+  std::set<std::string> texts;
+  for (std::uint64_t seed = 0; seed < 40; ++seed) {
+    engine::Rng rng(seed);
+    auto out = r.realise({{"pick_move_place_to_finish", {{'O', 8, 0}, {'T', 3, 0}}}}, {w}, rng);
+    REQUIRE(out);
+    checkWellFormed(out->text);
+    const engine::Reference* src = nullptr;
+    for (const auto& ref : out->references)
+      if (ref.role == 'S') src = &ref;
+    REQUIRE_MESSAGE(src, out->text);
+    CHECK(src->node == 5);
+    CHECK(src->text == "white table in the living room");
+    CHECK(fits(w, *src) == std::vector<NodeId>{5});
+    CHECK_MESSAGE(lower(out->text).find("white table in the living room") != std::string::npos,
+                  out->text);
+    texts.insert(out->text);
+  }
+  CHECK(texts.size() > 10);
+  // The default share is smaller than 1, and never applies when O is in a
+  // container the clause opens (role C names it already).
+  engine::Realiser plain;
+  int named = 0;
+  for (std::uint64_t seed = 0; seed < 200; ++seed) {
+    engine::Rng rng(seed);
+    auto out = plain.realise({{"pick_move_place_to_finish", {{'O', 8, 0}, {'T', 3, 0}}}}, {w}, rng);
+    REQUIRE(out);
+    for (const auto& ref : out->references) named += ref.role == 'S';
+  }
+  CHECK(named > 20);
+  CHECK(named < 120);
+}
+
 TEST_CASE("an object no expression can single out is refused") {
   // Two red apples on the same white table: nothing tells them apart.
   World w = worldOf(twoTables(true));
