@@ -1190,17 +1190,23 @@ void validateOptions(const GeneratorOptions& o) {
                 fmt::format("long-horizon tasks need at least {} rooms, but the scenes have {} "
                             "(raise --rooms or --objects)",
                             o.tasks.min_rooms, rooms));
-  if (!o.unseen_from.empty()) {
+  for (const auto& dir : o.unseen_from) {
     std::error_code ec;
-    if (!fs::is_directory(o.unseen_from, ec))
+    if (!fs::is_directory(dir, ec))
       throw Error(Code::kInvalidArgument,
-                  fmt::format("--unseen-from {}: no such directory", o.unseen_from.string()));
-    if (fs::exists(o.out, ec) && fs::equivalent(o.out, o.unseen_from, ec))
+                  fmt::format("--unseen-from {}: no such directory", dir.string()));
+    if (fs::exists(o.out, ec) && fs::equivalent(o.out, dir, ec))
       throw Error(Code::kInvalidArgument, "--unseen-from must name a directory other than --out");
   }
 }
 
 namespace {
+
+std::string unseenList(const GeneratorOptions& o) {
+  std::string s;
+  for (const auto& d : o.unseen_from) s += (s.empty() ? "" : ",") + d.string();
+  return s;
+}
 
 // Removes the GRID files of scene `n` in `dir` (for --force).
 void removeScene(const fs::path& dir, int n) {
@@ -1221,9 +1227,9 @@ GenerateReport generateDataset(const GeneratorOptions& o,
   // The training set to stay away from.
   std::unordered_set<std::string> train_rooms, train_scenes;
   SceneOptions sopt = o.scene;
-  if (!o.unseen_from.empty()) {
-    for (int n : grid::listScenes(o.unseen_from)) {
-      SceneGraph g = grid::readSceneGraph(grid::blueprintPath(o.unseen_from, n));
+  for (const auto& dir : o.unseen_from) {
+    for (int n : grid::listScenes(dir)) {
+      SceneGraph g = grid::readSceneGraph(grid::blueprintPath(dir, n));
       for (auto& r : roomLayouts(g)) train_rooms.insert(std::move(r));
       train_scenes.insert(sceneLayout(g));
       if (sopt.unseen_vocabulary)
@@ -1272,7 +1278,7 @@ GenerateReport generateDataset(const GeneratorOptions& o,
       if (attempt > 20000)
         throw Error(Code::kInvalidArgument,
                     fmt::format("could not draw a scene whose layout is unseen in {} (scene {})",
-                                o.unseen_from.string(), n));
+                                unseenList(o), n));
       Rng srng(
           Rng::derive(o.seed, static_cast<std::uint64_t>(n), static_cast<std::uint64_t>(attempt)));
       g = generateScene(sopt, srng);

@@ -147,10 +147,10 @@ struct GeneratorOptions {
   int tasks_per_scene = 100;  // 1..1000000
   std::uint64_t seed = 1;
   int first_scene = 0;  // scene numbers first_scene .. first_scene + scenes - 1
-  // A GRID-layout training set: no generated scene and no generated room has
-  // a layout that occurs there; with scene.unseen_vocabulary, no object label
-  // of it is used either.
-  std::filesystem::path unseen_from;
+  // GRID-layout training sets: no generated scene and no generated room has
+  // a layout that occurs in any of them; with scene.unseen_vocabulary, no
+  // object label of them is used either.
+  std::vector<std::filesystem::path> unseen_from;
   bool force = false;  // overwrite a directory that already holds a GRID dataset
 };
 

@@ -1,5 +1,5 @@
 // sgdb generate --out DIR [--objects N] [--scenes K] [--tasks-per-scene T] [--seed S]
-//               [--rooms R] [--unseen-from DIR [--unseen-vocabulary]] [--long-horizon]
+//               [--rooms R] [--unseen-from DIR[,DIR...] [--unseen-vocabulary]] [--long-horizon]
 //               [--task-types a,b,...] [--respect-closure] [--force] [--quiet] [--db FILE]
 // sgdb dataset-stats DIR... [--json | --markdown]
 #include <unistd.h>
@@ -85,7 +85,7 @@ class ProgressBar {
 
 void runGenerate(GenerateArgs& a) {
   a.o.out = a.out;
-  a.o.unseen_from = a.unseen_from;
+  for (const auto& dir : splitList(a.unseen_from)) a.o.unseen_from.emplace_back(dir);
   a.o.tasks.task_types = splitList(a.task_types);
   ProgressBar bar(a.quiet);
   auto rep = engine::generateDataset(a.o, [&](std::int64_t d, std::int64_t t) { bar(d, t); });
@@ -130,7 +130,7 @@ void setupGenerate(CLI::App& app) {
   sub->add_option("--first-scene", a->o.first_scene, "number of the first scene")
       ->capture_default_str();
   sub->add_option("--unseen-from", a->unseen_from,
-                  "training set whose scene and room layouts must not occur");
+                  "training set(s), comma-separated, whose scene and room layouts must not occur");
   sub->add_flag("--unseen-vocabulary", a->o.scene.unseen_vocabulary,
                 "use only object labels that do not occur in --unseen-from (or, without it, the "
                 "held-out vocabulary)");

@@ -298,7 +298,7 @@ TEST_CASE("unseen scenes share no scene or room layout with the training set") {
   // The same seed would reproduce the training scenes: every one must be redrawn.
   auto u = o;
   u.out = unseen.path();
-  u.unseen_from = train.path();
+  u.unseen_from = {train.path()};
   auto rep = engine::generateDataset(u);
   CHECK(rep.layout_rejections >= 4);
   std::set<std::string> train_rooms, train_scenes;
@@ -333,7 +333,7 @@ TEST_CASE("unseen scenes can be drawn against the real GRID scene") {
   o.scene.objects = 70;
   o.scenes = 1;
   o.tasks_per_scene = 5;
-  o.unseen_from = mini;
+  o.unseen_from = {mini};
   engine::generateDataset(o);
   auto g = grid::readSceneGraph(grid::blueprintPath(mini, 2));
   auto mine = grid::readSceneGraph(grid::blueprintPath(d.path(), 0));
@@ -400,7 +400,7 @@ TEST_CASE("bad arguments give clear errors") {
   CHECK(msg.find("at least 3 rooms") != std::string::npos);
 
   auto unseen = o;
-  unseen.unseen_from = d.path() / "missing";
+  unseen.unseen_from = {d.path() / "missing"};
   msg = errorText([&] { engine::generateDataset(unseen); }, &code);
   CHECK(code == engine::Code::kInvalidArgument);
   CHECK(msg.find("no such directory") != std::string::npos);
