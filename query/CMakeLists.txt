@@ -28,6 +28,7 @@ add_library(sgdb_query
   sql_reader.cc
   sql_scalar.cc
   sql_session.cc
+  serve.cc
   vtab_scene_at.cc
   vtab_edges_at.cc
   vtab_robot_at.cc

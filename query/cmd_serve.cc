@@ -22,8 +22,8 @@
 #include <sys/socket.h>
 #include <unistd.h>
 
-#include <CLI/CLI.hpp>
 #include <fmt/format.h>
+#include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
 
 #include <cstdio>
@@ -36,10 +36,8 @@
 
 #include "engine/effects.h"
 #include "engine/error.h"
-#include "engine/grid_json.h"
 #include "query/cli.h"
-#include "query/sql_session.h"
-#include "storage/sqlite.h"
+#include "query/serve.h"
 #include "storage/store.h"
 
 #ifdef SGDB_HAVE_PLANNER
@@ -87,202 +85,49 @@ struct SharedPlanner {
 };
 #endif
 
-std::int64_t needInt(const json& r, const char* key) {
-  if (!r.contains(key) || !r[key].is_number_integer())
-    throw Error(Code::kInvalidArgument, fmt::format("'{}' (an integer) is required", key));
-  return r[key].get<std::int64_t>();
-}
-
-std::string needString(const json& r, const char* key) {
-  if (!r.contains(key) || !r[key].is_string())
-    throw Error(Code::kInvalidArgument, fmt::format("'{}' (a string) is required", key));
-  return r[key].get<std::string>();
-}
-
-std::optional<std::int64_t> optInt(const json& r, const char* key) {
-  if (!r.contains(key) || r[key].is_null()) return std::nullopt;
-  return needInt(r, key);
-}
-
-// One client: its own database connection.
-class Session {
- public:
-  Session(const std::string& path, SharedPlanner& planner)
-      : path_(path), store_(storage::Store::open(path)), planner_(planner) {}
-
-  json handle(const json& r) {
-    const std::string op = needString(r, "op");
-    if (op == "ping") return {{"schema_version", store_->schemaVersion()}};
-    if (op == "scenes") return scenes();
-    if (op == "open_episode") return openEpisode(r);
-    if (op == "state") return state(r);
-    if (op == "observe") return observe(r);
-    if (op == "apply") return apply(r);
-    if (op == "sql") return sql(r);
-    if (op == "plan_step" || op == "plan") return plan(r, op == "plan");
-    throw Error(Code::kInvalidArgument,
-                fmt::format("unknown op '{}' (ping, scenes, open_episode, state, observe, "
-                            "plan_step, apply, plan, sql)",
-                            op));
-  }
-
- private:
-  json scenes() {
-    json out = json::array();
-    for (const auto& s : store_->scenes())
-      out.push_back({{"id", s.id}, {"name", s.name}, {"nodes", s.nodes}, {"episodes", s.episodes}});
-    return {{"scenes", out}};
-  }
-
-  storage::SceneId sceneOf(const json& r) {
-    if (r.contains("scene") && r["scene"].is_number_integer()) {
-      auto id = r["scene"].get<std::int64_t>();
-      if (!store_->hasScene(id)) throw Error(Code::kNotFound, fmt::format("no scene {}", id));
-      return id;
-    }
-    auto name = needString(r, "scene");
-    auto sc = store_->findScene(name);
-    if (!sc) throw Error(Code::kNotFound, fmt::format("no scene '{}'", name));
-    return *sc;
-  }
-
-  json openEpisode(const json& r) {
-    storage::NewEpisode ne;
-    ne.scene = sceneOf(r);
-    ne.instruction = r.value("instruction", std::string());
-    ne.origin = "serve";
-    ne.profile = r.value("profile", std::string("grid"));
-    auto w0 = engine::startWorld(store_->blueprint(ne.scene), optInt(r, "near"), optInt(r, "holding"));
-    auto ep = store_->createEpisode(ne, w0);
-    return {{"episode", ep}, {"stage", 0}};
-  }
-
-  json state(const json& r) {
-    const auto ep = needInt(r, "episode");
-    auto info = store_->episode(ep);
-    const auto stage = optInt(r, "stage").value_or(info.latest);
-    auto w = store_->snapshot(ep, static_cast<engine::StageIndex>(stage));
-    return {{"episode", ep},
-            {"stage", stage},
-            {"latest", info.latest},
-            {"finished", info.finished},
-            {"robot_graph", json::parse(engine::grid::dumpRobotGraph(w.robot))},
-            {"scene_graph", json::parse(engine::grid::dumpSceneGraph(w.scene))}};
-  }
-
-  json observe(const json& r) {
-    const auto ep = needInt(r, "episode");
-    auto w = store_->current(ep);
-    if (r.contains("scene_graph"))
-      w.scene = engine::grid::parseSceneGraph(r["scene_graph"].dump(), "observe: scene_graph");
-    if (r.contains("robot_graph"))
-      w.robot = engine::grid::parseRobotGraph(r["robot_graph"].dump(), "observe: robot_graph");
-    if (!r.contains("scene_graph") && !r.contains("robot_graph"))
-      throw Error(Code::kInvalidArgument, "observe needs 'scene_graph' and/or 'robot_graph'");
-    return {{"stage", store_->observe(ep, w)}};
-  }
-
-  json apply(const json& r) {
-    const auto ep = needInt(r, "episode");
-    auto s = engine::Subtask::parse(needString(r, "subtask"));
-    auto res = store_->applySubtask(ep, s);
-    return {{"stage", res.stage}, {"finished", res.finished}, {"changed_nodes", res.changes.nodes.size()}};
-  }
-
-  json sql(const json& r) {
-    if (!reader_) reader_ = openForQuery(path_, /*read_only=*/true);
-    storage::Statement st(reader_->connection(), needString(r, "query"));
-    if (!sqlite3_stmt_readonly(st.handle()))
-      throw Error(Code::kReadOnly, "sql: only read-only statements are served");
-    const int n = sqlite3_column_count(st.handle());
-    json cols = json::array(), rows = json::array();
-    for (int i = 0; i < n; ++i) cols.push_back(sqlite3_column_name(st.handle(), i));
-    while (st.step()) {
-      json row = json::array();
-      for (int i = 0; i < n; ++i) {
-        switch (sqlite3_column_type(st.handle(), i)) {
-          case SQLITE_INTEGER: row.push_back(st.integer(i)); break;
-          case SQLITE_FLOAT: row.push_back(st.real(i)); break;
-          case SQLITE_NULL: row.push_back(nullptr); break;
-          default: row.push_back(st.text(i));
-        }
-      }
-      rows.push_back(std::move(row));
-    }
-    return {{"columns", cols}, {"rows", rows}};
-  }
-
-  json plan(const json& r, bool loop) {
+// The plan ops: the shared planner, safe decoding (bestFeasible) and the loop.
+PlanHandler planHandler(SharedPlanner& shared) {
 #ifdef SGDB_HAVE_PLANNER
-    const auto ep = needInt(r, "episode");
-    auto info = store_->episode(ep);
-    const std::string text = r.value("instruction", info.instruction);
-    const auto& p = planner_.get();
-    if (loop) {
+  return [&shared](storage::Store& store, const PlanCall& call) -> std::string {
+    auto info = store.episode(call.episode);
+    const std::string text = call.instruction.empty() ? info.instruction : call.instruction;
+    const auto& p = shared.get();
+    if (call.loop) {
       planner::LoopOptions lo;
-      lo.max_steps = static_cast<int>(optInt(r, "max_steps").value_or(40));
-      return json::parse(planner::runLoop(*store_, ep, p, text, lo).json());
+      lo.max_steps = call.max_steps;
+      return planner::runLoop(store, call.episode, p, text, lo).json();
     }
-    if (info.finished) throw Error(Code::kInvalidArgument, fmt::format("episode {} is finished", ep));
-    auto w = store_->current(ep);
+    if (info.finished)
+      throw Error(Code::kInvalidArgument, fmt::format("episode {} is finished", call.episode));
+    auto w = store.current(call.episode);
     auto pred = p.predict(w, text);
     auto best = planner::bestFeasible(pred, w, engine::profile(info.profile));
     if (!best)
       throw Error(Code::kPrecondition, "no executable subtask among the network's choices");
-    return {{"stage", info.latest},
-            {"subtask", best->str()},
-            {"network_choice", pred.subtask.str()},
-            {"masked", !(*best == pred.subtask)}};
+    return json{{"stage", info.latest},
+                {"subtask", best->str()},
+                {"network_choice", pred.subtask.str()},
+                {"masked", !(*best == pred.subtask)}}
+        .dump();
+  };
 #else
-    (void)r;
-    (void)loop;
-    throw Error(Code::kInvalidArgument, "this sgdb was built without the planner");
+  (void)shared;
+  return {};
 #endif
-  }
-
-  std::string path_;
-  std::unique_ptr<storage::Store> store_;
-  std::unique_ptr<storage::Store> reader_;
-  SharedPlanner& planner_;
-};
-
-// One response line for one request line; never throws.
-std::string respond(Session& s, const std::string& line) {
-  json id = nullptr, out;
-  try {
-    json r;
-    try {
-      r = json::parse(line);
-    } catch (const json::exception& e) {
-      throw Error(Code::kBadInput, fmt::format("request is not JSON: {}", e.what()));
-    }
-    if (!r.is_object()) throw Error(Code::kBadInput, "a request is a JSON object");
-    if (r.contains("id")) id = r["id"];
-    out = s.handle(r);
-    out["ok"] = true;
-  } catch (const Error& e) {
-    out = {{"ok", false}, {"error", {{"code", engine::codeName(e.code())}, {"message", e.what()}}}};
-  } catch (const std::exception& e) {
-    out = {{"ok", false}, {"error", {{"code", "internal"}, {"message", e.what()}}}};
-  }
-  json resp = {{"id", id}, {"ok", out["ok"]}};
-  for (auto& [k, v] : out.items())
-    if (k != "ok") resp[k] = v;
-  return resp.dump();
 }
 
 void serveStdio(const ServeOptions& o, SharedPlanner& planner) {
-  Session s(o.db, planner);
+  ServeSession s(o.db, planHandler(planner));
   std::string line;
   while (std::getline(std::cin, line)) {
     if (line.find_first_not_of(" \t\r") == std::string::npos) continue;
-    std::cout << respond(s, line) << "\n" << std::flush;
+    std::cout << s.respond(line) << "\n" << std::flush;
   }
 }
 
 void serveClient(int fd, const std::string& db, SharedPlanner& planner) {
   try {
-    Session s(db, planner);
+    ServeSession s(db, planHandler(planner));
     std::string buf;
     char chunk[4096];
     for (;;) {
@@ -293,7 +138,7 @@ void serveClient(int fd, const std::string& db, SharedPlanner& planner) {
         std::string line = buf.substr(0, nl);
         buf.erase(0, nl + 1);
         if (line.find_first_not_of(" \t\r") == std::string::npos) continue;
-        std::string out = respond(s, line) + "\n";
+        std::string out = s.respond(line) + "\n";
         for (std::size_t off = 0; off < out.size();) {
           ssize_t w = ::write(fd, out.data() + off, out.size() - off);
           if (w <= 0) throw Error(Code::kStorage, "client went away");
@@ -323,7 +168,8 @@ void serveTcp(const ServeOptions& o, SharedPlanner& planner) {
   }
   socklen_t len = sizeof addr;
   getsockname(fd, reinterpret_cast<sockaddr*>(&addr), &len);
-  fmt::print(stderr, "sgdb serve: listening on {}:{} (database {})\n", o.bind, ntohs(addr.sin_port), o.db);
+  fmt::print(stderr, "sgdb serve: listening on {}:{} (database {})\n", o.bind, ntohs(addr.sin_port),
+             o.db);
   std::fflush(stderr);
   for (;;) {
     int c = ::accept(fd, nullptr, nullptr);
@@ -335,8 +181,9 @@ void serveTcp(const ServeOptions& o, SharedPlanner& planner) {
 void setup(CLI::App& app) {
   auto o = std::make_shared<ServeOptions>();
   auto* sub = app.add_subcommand(
-      "serve", "robot bridge: a JSON-lines protocol (open episode, observe, plan step, apply, "
-               "query) on stdin/stdout or a loopback TCP port; see docs/serve.md");
+      "serve",
+      "robot bridge: a JSON-lines protocol (open episode, observe, plan step, apply, "
+      "query) on stdin/stdout or a loopback TCP port; see docs/serve.md");
   sub->add_option("--db", o->db, "database file (created if missing)")->required();
   sub->add_option("--port", o->port, "TCP port (0 = any free port, printed on stderr)");
   sub->add_flag("--stdio", o->stdio, "serve on stdin/stdout");

@@ -62,9 +62,14 @@ void Connection::exec(std::string_view sql, std::string_view context) {
 }
 
 Statement::Statement(const Connection& c, std::string_view sql) : db_(c.handle()) {
+  const char* tail = nullptr;
   int rc = sqlite3_prepare_v3(db_, sql.data(), static_cast<int>(sql.size()),
-                              SQLITE_PREPARE_PERSISTENT, &st_, nullptr);
+                              SQLITE_PREPARE_PERSISTENT, &st_, &tail);
   if (rc != SQLITE_OK) throwSqlite(db_, rc, fmt::format("prepare \"{}\"", sql.substr(0, 80)));
+  if (!st_)
+    throw Error(Code::kInvalidArgument,
+                fmt::format("no SQL statement in \"{}\"", sql.substr(0, 80)));
+  if (tail) rest_ = sql.substr(static_cast<std::size_t>(tail - sql.data()));
 }
 
 Statement::~Statement() {

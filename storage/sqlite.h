@@ -48,11 +48,13 @@ class Connection {
 // A prepared statement.  Bind indices are 1-based, column indices 0-based.
 class Statement {
  public:
+  // Compiles the first statement of `sql`.  Throws Error(kInvalidArgument)
+  // when `sql` holds none (empty, only comments), and SQLite's error otherwise.
   Statement(const Connection& c, std::string_view sql);
   ~Statement();
   Statement(const Statement&) = delete;
   Statement& operator=(const Statement&) = delete;
-  Statement(Statement&& o) noexcept : db_(o.db_), st_(o.st_) { o.st_ = nullptr; }
+  Statement(Statement&& o) noexcept : db_(o.db_), st_(o.st_), rest_(o.rest_) { o.st_ = nullptr; }
 
   Statement& bind(int i, std::int64_t v);
   Statement& bind(int i, int v) { return bind(i, static_cast<std::int64_t>(v)); }
@@ -79,10 +81,14 @@ class Statement {
   const void* blob(int col) const { return sqlite3_column_blob(st_, col); }
   int bytes(int col) const { return sqlite3_column_bytes(st_, col); }
   sqlite3_stmt* handle() const { return st_; }
+  // The text after the first statement (whitespace, comments or more
+  // statements), a view into the `sql` passed to the constructor.
+  std::string_view rest() const { return rest_; }
 
  private:
   sqlite3* db_;
   sqlite3_stmt* st_ = nullptr;
+  std::string_view rest_;
 };
 
 // BEGIN IMMEDIATE ... COMMIT; rolls back in the destructor unless committed.

@@ -18,6 +18,7 @@
 #include <thread>
 #include <vector>
 
+#include "query/serve.h"
 #include "tests/query/query_fixture.h"
 #include "tests/test_util.h"
 
@@ -37,9 +38,9 @@ std::vector<json> lines(const std::string& out) {
 std::string homeDb(const TempDir& d) {
   const std::string sgdb = SGDB_CLI;
   const std::string db = (d / "w.db").string();
-  auto r = runCommand(sgdb + " add-scene --db " + shellQuote(db) + " --name home " +
-                      shellQuote(std::string(SGDB_SOURCE_DIR) +
-                                 "/examples/data/home/scene.1.scene_graph.json"));
+  auto r = runCommand(
+      sgdb + " add-scene --db " + shellQuote(db) + " --name home " +
+      shellQuote(std::string(SGDB_SOURCE_DIR) + "/examples/data/home/scene.1.scene_graph.json"));
   REQUIRE(r.status == 0);
   return db;
 }
@@ -48,18 +49,25 @@ TEST_CASE("sgdb serve --stdio: one response per request, typed errors, read-only
   TempDir d;
   const std::string db = homeDb(d);
   std::ofstream req(d / "req.jsonl");
-  req << R"({"id": 1, "op": "ping"})" << "\n"
+  req << R"({"id": 1, "op": "ping"})"
+      << "\n"
       << R"({"id": 2, "op": "open_episode", "scene": "home", "near": 20, "instruction": "x"})"
       << "\n"
-      << R"({"id": 3, "op": "apply", "episode": 1, "subtask": "move teacup 3"})" << "\n"
-      << R"({"id": 4, "op": "apply", "episode": 1, "subtask": "pick sofa 20"})" << "\n"
-      << R"({"id": 5, "op": "state", "episode": 1})" << "\n"
+      << R"({"id": 3, "op": "apply", "episode": 1, "subtask": "move teacup 3"})"
+      << "\n"
+      << R"({"id": 4, "op": "apply", "episode": 1, "subtask": "pick sofa 20"})"
+      << "\n"
+      << R"({"id": 5, "op": "state", "episode": 1})"
+      << "\n"
       << R"({"id": 6, "op": "sql", "query": "SELECT stage, cause FROM stage WHERE episode_id = 1 ORDER BY stage"})"
       << "\n"
-      << R"({"id": 7, "op": "sql", "query": "DELETE FROM stage"})" << "\n"
+      << R"({"id": 7, "op": "sql", "query": "DELETE FROM stage"})"
+      << "\n"
       << "not json\n"
-      << R"({"id": 9, "op": "fly"})" << "\n"
-      << R"({"id": 10, "op": "observe", "episode": 1, "robot_graph": {"nodes": 3}})" << "\n";
+      << R"({"id": 9, "op": "fly"})"
+      << "\n"
+      << R"({"id": 10, "op": "observe", "episode": 1, "robot_graph": {"nodes": 3}})"
+      << "\n";
   req.close();
   auto r = runCommand(std::string(SGDB_CLI) + " serve --db " + shellQuote(db) + " --stdio < " +
                       shellQuote((d / "req.jsonl").string()));
@@ -125,8 +133,9 @@ TEST_CASE("sgdb serve --port: loopback TCP, a reader and a writer at once") {
   auto e = ask(writer, R"({"id": "a", "op": "open_episode", "scene": "home", "near": 20})");
   REQUIRE(e["ok"] == true);
   const auto ep = e["episode"].get<int>();
-  const std::string count = R"({"op": "sql", "query": "SELECT count(*) FROM stage WHERE episode_id = )" +
-                            std::to_string(ep) + "\"}";
+  const std::string count =
+      R"({"op": "sql", "query": "SELECT count(*) FROM stage WHERE episode_id = )" +
+      std::to_string(ep) + "\"}";
   CHECK(ask(reader, count)["rows"][0][0] == 1);
   for (const char* s : {"move teacup 3", "pick teacup 3", "move kitchen table 10"}) {
     auto a = ask(writer, json{{"op", "apply"}, {"episode", ep}, {"subtask", s}}.dump());
@@ -142,6 +151,60 @@ TEST_CASE("sgdb serve --port: loopback TCP, a reader and a writer at once") {
   pin >> server;
   REQUIRE(server > 0);
   ::kill(server, SIGTERM);
+}
+
+TEST_CASE("ServeSession: requests it must refuse, and the plan handler") {
+  TempDir d;
+  const std::string db = homeDb(d);
+  query::PlanCall seen;
+  query::ServeSession s(db, [&seen](storage::Store& store, const query::PlanCall& c) {
+    seen = c;
+    return json{{"stage", store.episode(c.episode).latest}, {"subtask", "finish floor 0"}}.dump();
+  });
+  query::ServeSession bare(db);
+  auto ask = [](query::ServeSession& x, const json& req) {
+    return json::parse(x.respond(req.dump()));
+  };
+  auto code = [&](query::ServeSession& x, const json& req) {
+    auto r = ask(x, req);
+    CHECK_MESSAGE(r["ok"] == false, req.dump());
+    return r["error"]["code"].get<std::string>();
+  };
+  REQUIRE(ask(s, {{"op", "open_episode"}, {"scene", "home"}, {"near", 20}})["episode"] == 1);
+  // Wrong types are the request's fault, never "internal".
+  CHECK(code(s, {{"op", "open_episode"}, {"scene", "home"}, {"instruction", 3}}) ==
+        "invalid argument");
+  CHECK(code(s, {{"op", "open_episode"}, {"scene", "home"}, {"profile", false}}) ==
+        "invalid argument");
+  // A stage outside the episode (also one that only fits after truncation to 32 bits).
+  CHECK(code(s, {{"op", "state"}, {"episode", 1}, {"stage", 4294967296LL}}) == "not found");
+  CHECK(code(s, {{"op", "state"}, {"episode", 1}, {"stage", -1}}) == "not found");
+  // SQL: nothing to run, two statements, a syntax error, an sgdb function's argument check.
+  CHECK(code(s, {{"op", "sql"}, {"query", "-- only a comment"}}) == "invalid argument");
+  CHECK(code(s, {{"op", "sql"}, {"query", "SELECT 1; DELETE FROM stage"}}) == "invalid argument");
+  CHECK(ask(s, {{"op", "sql"}, {"query", "SELECT 1; -- fine"}})["rows"] == json::parse("[[1]]"));
+  CHECK(code(s, {{"op", "sql"}, {"query", "SELEC 1"}}) == "invalid argument");
+  auto bad = ask(s, {{"op", "sql"}, {"query", "SELECT * FROM scene_at(99, 0)"}});
+  CHECK(bad["error"]["code"] == "invalid argument");
+  CHECK(bad["error"]["message"].get<std::string>().find("scene_at") != std::string::npos);
+  // Plan ops: validated before the handler; without one, a clear refusal.
+  CHECK(code(s, {{"op", "plan"}, {"episode", 1}, {"max_steps", 0}}) == "invalid argument");
+  CHECK(code(s, {{"op", "plan_step"}, {"episode", 7}}) == "not found");
+  auto p = ask(s, {{"id", 5}, {"op", "plan"}, {"episode", 1}, {"max_steps", 3}});
+  CHECK(p["ok"] == true);
+  CHECK(p["id"] == 5);
+  CHECK(p["subtask"] == "finish floor 0");
+  CHECK(seen.loop);
+  CHECK(seen.max_steps == 3);
+  CHECK(seen.instruction.empty());
+  auto none = ask(bare, {{"op", "plan_step"}, {"episode", 1}});
+  CHECK(none["error"]["code"] == "invalid argument");
+  CHECK(none["error"]["message"].get<std::string>().find("without the planner") !=
+        std::string::npos);
+  // Invalid UTF-8 is not JSON: a bad-input answer, still one JSON line.
+  auto raw = s.respond("{\"id\": \"\xff\", \"op\": \"ping\"}");
+  CHECK(raw.find('\n') == std::string::npos);
+  CHECK(json::parse(raw)["error"]["code"] == "bad input");
 }
 
 }  // namespace

@@ -1,0 +1,243 @@
+#include "query/serve.h"
+
+#include <fmt/format.h>
+#include <nlohmann/json.hpp>
+
+#include <optional>
+#include <utility>
+
+#include "engine/effects.h"
+#include "engine/error.h"
+#include "engine/grid_json.h"
+#include "query/sql_session.h"
+#include "storage/sqlite.h"
+
+namespace sgdb::query {
+namespace {
+
+using engine::Code;
+using engine::Error;
+using json = nlohmann::ordered_json;
+
+std::int64_t needInt(const json& r, const char* key) {
+  if (!r.contains(key) || !r[key].is_number_integer())
+    throw Error(Code::kInvalidArgument, fmt::format("'{}' (an integer) is required", key));
+  return r[key].get<std::int64_t>();
+}
+
+std::string needString(const json& r, const char* key) {
+  if (!r.contains(key) || !r[key].is_string())
+    throw Error(Code::kInvalidArgument, fmt::format("'{}' (a string) is required", key));
+  return r[key].get<std::string>();
+}
+
+std::optional<std::int64_t> optInt(const json& r, const char* key) {
+  if (!r.contains(key) || r[key].is_null()) return std::nullopt;
+  return needInt(r, key);
+}
+
+std::string optString(const json& r, const char* key, std::string fallback = {}) {
+  if (!r.contains(key) || r[key].is_null()) return fallback;
+  return needString(r, key);
+}
+
+}  // namespace
+
+struct ServeSession::Impl {
+  Impl(const std::string& path, PlanHandler plan)
+      : path_(path), store_(storage::Store::open(path)), plan_(std::move(plan)) {}
+
+  json handle(const json& r) {
+    const std::string op = needString(r, "op");
+    if (op == "ping") return {{"schema_version", store_->schemaVersion()}};
+    if (op == "scenes") return scenes();
+    if (op == "open_episode") return openEpisode(r);
+    if (op == "state") return state(r);
+    if (op == "observe") return observe(r);
+    if (op == "apply") return apply(r);
+    if (op == "sql") return sql(r);
+    if (op == "plan_step" || op == "plan") return plan(r, op == "plan");
+    throw Error(Code::kInvalidArgument,
+                fmt::format("unknown op '{}' (ping, scenes, open_episode, state, observe, "
+                            "plan_step, apply, plan, sql)",
+                            op));
+  }
+
+ private:
+  json scenes() {
+    json out = json::array();
+    for (const auto& s : store_->scenes())
+      out.push_back({{"id", s.id}, {"name", s.name}, {"nodes", s.nodes}, {"episodes", s.episodes}});
+    return {{"scenes", out}};
+  }
+
+  storage::SceneId sceneOf(const json& r) {
+    if (r.contains("scene") && r["scene"].is_number_integer()) {
+      auto id = r["scene"].get<std::int64_t>();
+      if (!store_->hasScene(id)) throw Error(Code::kNotFound, fmt::format("no scene {}", id));
+      return id;
+    }
+    auto name = needString(r, "scene");
+    auto sc = store_->findScene(name);
+    if (!sc) throw Error(Code::kNotFound, fmt::format("no scene '{}'", name));
+    return *sc;
+  }
+
+  json openEpisode(const json& r) {
+    storage::NewEpisode ne;
+    ne.scene = sceneOf(r);
+    ne.instruction = optString(r, "instruction");
+    ne.origin = "serve";
+    ne.profile = optString(r, "profile", "grid");
+    auto w0 =
+        engine::startWorld(store_->blueprint(ne.scene), optInt(r, "near"), optInt(r, "holding"));
+    auto ep = store_->createEpisode(ne, w0);
+    return {{"episode", ep}, {"stage", 0}};
+  }
+
+  json state(const json& r) {
+    const auto ep = needInt(r, "episode");
+    auto info = store_->episode(ep);
+    const auto stage = optInt(r, "stage").value_or(info.latest);
+    if (stage < 0 || stage > info.latest)
+      throw Error(Code::kNotFound,
+                  fmt::format("episode {} has stages 0..{}, not {}", ep, info.latest, stage));
+    auto w = store_->snapshot(ep, static_cast<engine::StageIndex>(stage));
+    return {{"episode", ep},
+            {"stage", stage},
+            {"latest", info.latest},
+            {"finished", info.finished},
+            {"robot_graph", json::parse(engine::grid::dumpRobotGraph(w.robot))},
+            {"scene_graph", json::parse(engine::grid::dumpSceneGraph(w.scene))}};
+  }
+
+  json observe(const json& r) {
+    const auto ep = needInt(r, "episode");
+    auto w = store_->current(ep);
+    if (r.contains("scene_graph"))
+      w.scene = engine::grid::parseSceneGraph(r["scene_graph"].dump(), "observe: scene_graph");
+    if (r.contains("robot_graph"))
+      w.robot = engine::grid::parseRobotGraph(r["robot_graph"].dump(), "observe: robot_graph");
+    if (!r.contains("scene_graph") && !r.contains("robot_graph"))
+      throw Error(Code::kInvalidArgument, "observe needs 'scene_graph' and/or 'robot_graph'");
+    return {{"stage", store_->observe(ep, w)}};
+  }
+
+  json apply(const json& r) {
+    const auto ep = needInt(r, "episode");
+    auto s = engine::Subtask::parse(needString(r, "subtask"));
+    auto res = store_->applySubtask(ep, s);
+    return {{"stage", res.stage},
+            {"finished", res.finished},
+            {"changed_nodes", res.changes.nodes.size()}};
+  }
+
+  json sql(const json& r) {
+    const std::string text = needString(r, "query");
+    if (!reader_) reader_ = openForQuery(path_, /*read_only=*/true);
+    try {
+      return runSql(text);
+    } catch (const Error& e) {
+      // SQLITE_ERROR is the query's fault (syntax, an sgdb function's argument
+      // check), not the store's: an invalid argument of the request.
+      const int rc = sqlite3_errcode(reader_->connection().handle()) & 0xff;
+      if (e.code() == Code::kStorage && rc == SQLITE_ERROR)
+        throw Error(Code::kInvalidArgument, fmt::format("sql: {}", e.what()));
+      throw;
+    }
+  }
+
+  json runSql(const std::string& text) {
+    storage::Statement st(reader_->connection(), text);
+    if (st.rest().find_first_not_of(" \t\r\n;") != std::string_view::npos) {
+      // More text: refuse a second statement (comments alone are fine).
+      bool more = true;
+      try {
+        storage::Statement next(reader_->connection(), st.rest());
+      } catch (const Error& e) {
+        more = e.code() != Code::kInvalidArgument;
+      }
+      if (more) throw Error(Code::kInvalidArgument, "sql: one statement per request");
+    }
+    if (!sqlite3_stmt_readonly(st.handle()))
+      throw Error(Code::kReadOnly, "sql: only read-only statements are served");
+    const int n = sqlite3_column_count(st.handle());
+    json cols = json::array(), rows = json::array();
+    for (int i = 0; i < n; ++i) cols.push_back(sqlite3_column_name(st.handle(), i));
+    while (st.step()) {
+      json row = json::array();
+      for (int i = 0; i < n; ++i) {
+        switch (sqlite3_column_type(st.handle(), i)) {
+          case SQLITE_INTEGER:
+            row.push_back(st.integer(i));
+            break;
+          case SQLITE_FLOAT:
+            row.push_back(st.real(i));
+            break;
+          case SQLITE_NULL:
+            row.push_back(nullptr);
+            break;
+          default:
+            row.push_back(st.text(i));
+        }
+      }
+      rows.push_back(std::move(row));
+    }
+    return {{"columns", cols}, {"rows", rows}};
+  }
+
+  json plan(const json& r, bool loop) {
+    PlanCall call;
+    call.episode = needInt(r, "episode");
+    call.instruction = optString(r, "instruction");
+    call.loop = loop;
+    if (loop) {
+      const auto steps = optInt(r, "max_steps").value_or(40);
+      if (steps < 1 || steps > 10000)
+        throw Error(Code::kInvalidArgument,
+                    fmt::format("'max_steps' must be 1..10000, not {}", steps));
+      call.max_steps = static_cast<int>(steps);
+    }
+    (void)store_->episode(call.episode);  // kNotFound for an unknown episode
+    if (!plan_) throw Error(Code::kInvalidArgument, "this sgdb was built without the planner");
+    json out = json::parse(plan_(*store_, call));
+    if (!out.is_object()) throw Error(Code::kInternal, "the plan handler did not answer an object");
+    return out;
+  }
+
+  std::string path_;
+  std::unique_ptr<storage::Store> store_;
+  std::unique_ptr<storage::Store> reader_;
+  PlanHandler plan_;
+};
+
+ServeSession::ServeSession(const std::string& db_path, PlanHandler plan)
+    : impl_(std::make_unique<Impl>(db_path, std::move(plan))) {}
+ServeSession::~ServeSession() = default;
+
+std::string ServeSession::respond(std::string_view line) {
+  json id = nullptr, out;
+  try {
+    json r;
+    try {
+      r = json::parse(line);
+    } catch (const json::exception& e) {
+      throw Error(Code::kBadInput, fmt::format("request is not JSON: {}", e.what()));
+    }
+    if (!r.is_object()) throw Error(Code::kBadInput, "a request is a JSON object");
+    if (r.contains("id")) id = r["id"];
+    out = impl_->handle(r);
+    out["ok"] = true;
+  } catch (const Error& e) {
+    out = {{"ok", false}, {"error", {{"code", engine::codeName(e.code())}, {"message", e.what()}}}};
+  } catch (const std::exception& e) {
+    out = {{"ok", false}, {"error", {{"code", "internal"}, {"message", e.what()}}}};
+  }
+  json resp = {{"id", id}, {"ok", out["ok"]}};
+  for (auto& [k, v] : out.items())
+    if (k != "ok") resp[k] = v;
+  // Replace invalid UTF-8 (echoed ids, SQL text) rather than throw.
+  return resp.dump(-1, ' ', false, json::error_handler_t::replace);
+}
+
+}  // namespace sgdb::query

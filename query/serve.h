@@ -1,0 +1,56 @@
+// The robot bridge's protocol (`sgdb serve`, docs/serve.md): one JSON request
+// line in, one JSON response line out.  The transport (stdin/stdout, a TCP
+// connection) lives in query/cmd_serve.cc; this is the part a fuzzer and the
+// tests drive directly.
+//
+//   query::ServeSession s("world.db", plan_handler);   // its own connection
+//   s.respond(R"({"id": 1, "op": "ping"})");            // {"id":1,"ok":true,...}
+//
+// Ops: ping, scenes, open_episode, state, observe, apply, sql (read-only),
+// plan_step and plan (through the PlanHandler).  A bad request is answered
+// {"ok": false, "error": {"code": C, "message": M}} with an engine::Code name;
+// "internal" would be a bug.
+#pragma once
+
+#include <cstdint>
+#include <functional>
+#include <memory>
+#include <string>
+#include <string_view>
+
+#include "storage/store.h"
+
+namespace sgdb::query {
+
+// A plan_step (loop == false) or plan (loop == true) request, validated.
+struct PlanCall {
+  storage::EpisodeId episode = 0;
+  std::string instruction;  // "" = the episode's own instruction
+  bool loop = false;
+  int max_steps = 40;  // plan only
+};
+
+// Answers a PlanCall with the response's fields as a JSON object text.
+// Throws engine::Error for a request it cannot serve.
+using PlanHandler = std::function<std::string(storage::Store& store, const PlanCall& call)>;
+
+class ServeSession {
+ public:
+  // Opens `db_path` (created if missing) on a connection of its own; "sql"
+  // requests use a second, read-only one opened on first use.  Without a
+  // `plan` handler, plan_step and plan answer an invalid-argument error.
+  // Throws the Store's errors when the database cannot be opened.
+  explicit ServeSession(const std::string& db_path, PlanHandler plan = {});
+  ~ServeSession();
+  ServeSession(const ServeSession&) = delete;
+  ServeSession& operator=(const ServeSession&) = delete;
+
+  // The response line (no newline) for one request line.  Never throws.
+  std::string respond(std::string_view line);
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace sgdb::query
