@@ -35,10 +35,14 @@ namespace sgdb::query::vtab {
 // trivially copyable: a 10,000-row history is a few MB, reused between runs).
 struct Value {
   enum Kind : unsigned char { kNull, kInt, kReal, kText } kind = kNull;
-  std::int64_t i = 0;              // kInt
-  double d = 0;                    // kReal
-  std::uint32_t off = 0, len = 0;  // kText: arena range
+  std::uint32_t len = 0;  // kText: bytes
+  union {
+    std::int64_t i = 0;  // kInt
+    double d;            // kReal
+    std::uint64_t off;   // kText: arena offset
+  };
 };
+static_assert(sizeof(Value) == 16, "a result cell stays two words");
 
 // Rows of `ncol` cells each, stored flat.
 class RowSet {
@@ -73,7 +77,7 @@ class RowSet {
     if (!used(col)) return;
     Value& c = cell(row, col);
     c.kind = Value::kText;
-    c.off = static_cast<std::uint32_t>(text_.size());
+    c.off = text_.size();
     c.len = static_cast<std::uint32_t>(v.size());
     text_.append(v.data(), v.size());
   }
@@ -144,7 +148,8 @@ inline std::optional<std::int64_t> intArg(sqlite3_value* v, std::string_view wha
       throw Error(Code::kInvalidArgument, fmt::format("{} must not be NULL", what));
     case SQLITE_FLOAT: {
       double d = sqlite3_value_double(v);
-      if (d == static_cast<double>(static_cast<std::int64_t>(d)) && d > -9e18 && d < 9e18)
+      // Range first: converting inf, NaN or |d| >= 2^63 to an integer is undefined.
+      if (d > -9e18 && d < 9e18 && d == static_cast<double>(static_cast<std::int64_t>(d)))
         return static_cast<std::int64_t>(d);
       break;
     }

@@ -10,3 +10,7 @@ sgdb_add_fuzzer(NAME store_apply SOURCE fuzz_store_apply.cc LIBS sgdb::storage
                 DICT ${dict_subtask})
 sgdb_add_fuzzer(NAME store_scene SOURCE fuzz_store_scene.cc LIBS sgdb::storage
                 DICT ${dict_json})
+if(TARGET sgdb_query)
+  sgdb_add_fuzzer(NAME serve SOURCE fuzz_serve.cc LIBS sgdb::query nlohmann_json::nlohmann_json)
+  sgdb_add_fuzzer(NAME sql_args SOURCE fuzz_sql_args.cc LIBS sgdb::query)
+endif()
