@@ -21,7 +21,8 @@
 //                    room_of over every node of a stage.
 //
 // Each measurement prepares the statement once, then re-runs it (bind, step
-// every row reading every column, reset): the cost of the query itself.
+// every row reading every column in its own type, reset): the cost of the
+// query itself.
 #include <time.h>
 
 #include <algorithm>
@@ -133,6 +134,24 @@ double threadCpuMicros() {
 // Runs `sql` with integer binds `reps` times; returns wall-clock latencies and
 // the row count, and in *cpu_out the thread CPU time per run (which does not
 // count the time other processes hold the core: the machine is shared).
+// Reads a column as a client does: in its own type (a text conversion of
+// every integer would measure sqlite3's number formatting, not the query).
+void readColumn(sqlite3_stmt* st, int c) {
+  switch (sqlite3_column_type(st, c)) {
+    case SQLITE_INTEGER: (void)sqlite3_column_int64(st, c); break;
+    case SQLITE_FLOAT: (void)sqlite3_column_double(st, c); break;
+    case SQLITE_TEXT:
+      (void)sqlite3_column_text(st, c);
+      (void)sqlite3_column_bytes(st, c);
+      break;
+    case SQLITE_BLOB:
+      (void)sqlite3_column_blob(st, c);
+      (void)sqlite3_column_bytes(st, c);
+      break;
+    default: break;
+  }
+}
+
 Stats measure(sqlite3* db, const std::string& sql, const std::vector<std::int64_t>& binds, int reps,
               std::size_t* rows_out = nullptr, Stats* cpu_out = nullptr) {
   sqlite3_stmt* st = nullptr;
@@ -150,7 +169,7 @@ Stats measure(sqlite3* db, const std::string& sql, const std::vector<std::int64_
     const int nc = sqlite3_column_count(st);
     while ((rc = sqlite3_step(st)) == SQLITE_ROW) {
       ++rows;
-      for (int c = 0; c < nc; ++c) (void)sqlite3_column_text(st, c);
+      for (int c = 0; c < nc; ++c) readColumn(st, c);
     }
     if (rc != SQLITE_DONE) {
       std::string m = sqlite3_errmsg(db);

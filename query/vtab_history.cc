@@ -289,11 +289,19 @@ class History {
 
   // ---- the replayed state ----
 
-  void setNode(NodeId id, Lite l) {
+  void setNode(NodeId id, const Lite& l) {
     auto it = nodes_.find(id);
-    if (it != nodes_.end()) unindexNode(id, it->second);
+    if (it != nodes_.end()) {
+      // Same identity and type (a state or attribute change): the indexes stand.
+      if (it->second.uid != l.uid || it->second.type != l.type) {
+        unindexNode(id, it->second);
+        indexNode(id, l);
+      }
+      it->second = l;
+      return;
+    }
     indexNode(id, l);
-    nodes_[id] = std::move(l);
+    nodes_.emplace(id, l);
   }
   void removeNode(NodeId id) {
     auto it = nodes_.find(id);
