@@ -13,12 +13,20 @@ target_compile_definitions(test_query PRIVATE
   SGDB_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 add_dependencies(test_query sgdb_sqlite sgdb)
 # A sanitized libsgdb_sqlite.so loads into the (unsanitized) sqlite3 shell only
-# with the sanitizer runtimes preloaded.
-if(SGDB_SANITIZE)
-  execute_process(COMMAND ${CMAKE_CXX_COMPILER} -print-file-name=libasan.so
-                  OUTPUT_VARIABLE SGDB_ASAN_RT OUTPUT_STRIP_TRAILING_WHITESPACE)
-  execute_process(COMMAND ${CMAKE_CXX_COMPILER} -print-file-name=libubsan.so
-                  OUTPUT_VARIABLE SGDB_UBSAN_RT OUTPUT_STRIP_TRAILING_WHITESPACE)
+# with the sanitizer runtimes preloaded (gcc: libasan + libubsan; clang: its
+# ASan runtime, which carries UBSan's handlers too).
+if(SGDB_SANITIZE OR SGDB_FUZZ)
+  if(CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+    execute_process(COMMAND ${CMAKE_CXX_COMPILER} -print-file-name=libclang_rt.asan-x86_64.so
+                    OUTPUT_VARIABLE SGDB_ASAN_RT OUTPUT_STRIP_TRAILING_WHITESPACE)
+    set(SGDB_SAN_PRELOAD "${SGDB_ASAN_RT}")
+  else()
+    execute_process(COMMAND ${CMAKE_CXX_COMPILER} -print-file-name=libasan.so
+                    OUTPUT_VARIABLE SGDB_ASAN_RT OUTPUT_STRIP_TRAILING_WHITESPACE)
+    execute_process(COMMAND ${CMAKE_CXX_COMPILER} -print-file-name=libubsan.so
+                    OUTPUT_VARIABLE SGDB_UBSAN_RT OUTPUT_STRIP_TRAILING_WHITESPACE)
+    set(SGDB_SAN_PRELOAD "${SGDB_ASAN_RT}:${SGDB_UBSAN_RT}")
+  endif()
   target_compile_definitions(test_query PRIVATE
-    SGDB_SQLITE_PRELOAD="ASAN_OPTIONS=detect_leaks=0 LD_PRELOAD=${SGDB_ASAN_RT}:${SGDB_UBSAN_RT} ")
+    SGDB_SQLITE_PRELOAD="ASAN_OPTIONS=detect_leaks=0 LD_PRELOAD=${SGDB_SAN_PRELOAD} ")
 endif()

@@ -394,7 +394,9 @@ TEST_CASE("a read-only store (Options.read_only): kReadOnly on every write, read
   ro.read_only = true;
   auto db = storage::Store::open(h.path.string(), ro);
   h.checkIntact(db.get());
-  auto [s, w] = h.next();
+  auto sw = h.next();  // (not a structured binding: the lambdas below capture s)
+  const engine::Subtask& s = sw.first;
+  const engine::World& w = sw.second;
   (void)w;
   auto e = expectError([&] { db->applySubtask(h.ep, s); });
   CHECK(e.code() == Code::kReadOnly);
@@ -434,7 +436,9 @@ TEST_CASE("PRAGMA query_only: kReadOnly, nothing written") {
   History h(3);
   h.db->connection().exec("PRAGMA query_only = ON");
   const std::string before = dumpAll(*h.db);
-  auto [s, w] = h.next();
+  auto sw = h.next();  // (not a structured binding: the lambdas below capture s)
+  const engine::Subtask& s = sw.first;
+  const engine::World& w = sw.second;
   (void)w;
   auto e = expectError([&] { h.db->applySubtask(h.ep, s); });
   CHECK(e.code() == Code::kReadOnly);
@@ -459,7 +463,9 @@ TEST_CASE("a database file that cannot be written (read-only file system): kRead
   }
   if (db) {
     h.checkIntact(db.get());
-    auto [s, w] = h.next();
+    auto sw = h.next();  // (not a structured binding: the lambdas below capture s)
+    const engine::Subtask& s = sw.first;
+    const engine::World& w = sw.second;
     (void)w;
     auto e = expectError([&] { db->applySubtask(h.ep, s); });
     CHECK(e.code() == Code::kReadOnly);
@@ -488,7 +494,9 @@ TEST_CASE("chmod 0444 database file: kReadOnly on write (skipped as root)") {
     CHECK(e.code() == Code::kReadOnly);
   }
   if (db) {
-    auto [s, w] = h.next();
+    auto sw = h.next();  // (not a structured binding: the lambdas below capture s)
+    const engine::Subtask& s = sw.first;
+    const engine::World& w = sw.second;
     (void)w;
     CHECK(expectError([&] { db->applySubtask(h.ep, s); }).code() == Code::kReadOnly);
     db.reset();
