@@ -92,15 +92,31 @@ std::vector<SampleOutcome> predictOutcomes(GridNet& net, const std::vector<Sampl
   return out;
 }
 
+std::string referenceClass(const Sample& s) {
+  if (s.target.action == engine::Action::kFinish) return {};
+  const engine::Node* t = s.world.scene.findNode(s.target.object);
+  if (!t || t->blank()) return {};
+  bool label = false, colour = false;
+  for (const auto& n : s.world.scene.nodes()) {
+    if (n.id == t->id || n.blank() || n.label != t->label) continue;
+    if (n.type != engine::node_type::kLarge && n.type != engine::node_type::kSmall) continue;
+    label = true;
+    colour = colour || n.color == t->color;
+  }
+  return colour ? "shared label and colour" : label ? "shared label" : "unique label";
+}
+
 EvalReport aggregate(const std::vector<Sample>& samples,
                      const std::vector<SampleOutcome>& outcomes) {
   Tally all;
   std::map<int, Tally> by_len;
-  std::map<std::string, Tally> by_type;
+  std::map<std::string, Tally> by_type, by_ref;
   for (std::size_t i = 0; i < samples.size() && i < outcomes.size(); ++i) {
     all.add(samples[i], outcomes[i]);
     by_len[samples[i].task_length].add(samples[i], outcomes[i]);
     by_type[samples[i].task_type].add(samples[i], outcomes[i]);
+    const std::string ref = referenceClass(samples[i]);
+    if (!ref.empty()) by_ref[ref].add(samples[i], outcomes[i]);
   }
   EvalReport r;
   for (std::size_t i = 0; i < samples.size() && i < outcomes.size(); ++i) {
@@ -120,6 +136,7 @@ EvalReport aggregate(const std::vector<Sample>& samples,
   r.all = all.result();
   for (auto& [k, t] : by_len) r.by_length[k] = t.result();
   for (auto& [k, t] : by_type) r.by_type[k] = t.result();
+  for (auto& [k, t] : by_ref) r.by_reference[k] = t.result();
   return r;
 }
 
@@ -138,6 +155,9 @@ std::string EvalReport::toJson() const {
   for (auto& [k, a] : by_type) bt[k] = accJson(a);
   j["by_length"] = bl;
   j["by_type"] = bt;
+  json br = json::object();
+  for (auto& [k, a] : by_reference) br[k] = accJson(a);
+  j["by_reference"] = br;
   return j.dump();
 }
 
@@ -155,6 +175,10 @@ std::string EvalReport::toText() const {
   for (auto& [k, a] : by_type)
     s += fmt::format("  {:50s} {:4d} tasks  subtask {:5.1f}%  task {:5.1f}%\n", k, a.tasks,
                      100 * a.subtask_acc, 100 * a.task_acc);
+  s += "by how the object is told apart (finish left out):\n";
+  for (auto& [k, a] : by_reference)
+    s += fmt::format("  {:24s} {:6d} samples  object {:5.1f}%  subtask {:5.1f}%\n", k, a.samples,
+                     100 * a.object_acc, 100 * a.subtask_acc);
   return s;
 }
 

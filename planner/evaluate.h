@@ -30,6 +30,11 @@ struct EvalReport {
   Accuracy all;
   std::map<int, Accuracy> by_length;        // task length (number of subtasks)
   std::map<std::string, Accuracy> by_type;  // task type
+  // By how the sample's object differs from the other objects of its stage
+  // (referenceClass): "unique label", "shared label" (look-alikes differ in
+  // colour), "shared label and colour" (only the room or what it lies on
+  // tells them apart).  Finish samples are left out (they name the floor).
+  std::map<std::string, Accuracy> by_reference;
   double seconds = 0;                       // network time (featurisation excluded)
   double featurize_seconds = 0;
   double samples_per_s = 0;    // samples / seconds
@@ -58,6 +63,10 @@ struct SampleOutcome {
   engine::Action predicted_action = engine::Action::kFinish;
   std::int64_t predicted_row = -1;
 };
+
+// The by_reference class of a sample (see EvalReport), "" for finish or a
+// ground-truth node missing from its stage.
+std::string referenceClass(const Sample& s);
 
 // Runs `net` (eval mode, InferenceMode) over pre-featurised samples in batches.
 // REQUIRES: every feature has its target set.

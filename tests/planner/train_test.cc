@@ -330,5 +330,40 @@ TEST_CASE("train: reproducible with a seed, resume continues exactly") {
   CHECK(train(e).epochs.back().loss != ra.epochs.back().loss);
 }
 
+
+TEST_CASE("eval's by_reference classes: how the object differs from its look-alikes") {
+  // tiny: white tables 2 (kitchen) and 8 (bedroom) share label and colour;
+  // the apple is the only apple; add a red table to make label-only sharing.
+  planner::Sample s;
+  s.world = testing::tinyWorld();
+  s.task_key = 1;
+  s.target = engine::Subtask::parse("move table 8");
+  CHECK(planner::referenceClass(s) == "shared label and colour");
+  s.target = engine::Subtask::parse("pick apple 5");
+  CHECK(planner::referenceClass(s) == "unique label");
+  s.target = engine::Subtask::parse("finish floor 0");
+  CHECK(planner::referenceClass(s).empty());
+  s.target = engine::Subtask::parse("move shelf 99");  // not in the stage
+  CHECK(planner::referenceClass(s).empty());
+  planner::Sample red = s;
+  engine::Node t = red.world.scene.getNode(8);
+  t.color = "red";
+  red.world.scene.replaceNode(t);
+  red.target = engine::Subtask::parse("move table 8");
+  red.task_key = 2;
+  CHECK(planner::referenceClass(red) == "shared label");
+  // aggregate() counts each class; finish samples are left out.
+  std::vector<planner::Sample> samples = {red, s};
+  samples[1].target = engine::Subtask::parse("pick apple 5");
+  planner::SampleOutcome right, wrong;
+  right.action_ok = right.object_ok = right.subtask_ok = true;
+  auto r = planner::aggregate(samples, {wrong, right});
+  REQUIRE(r.by_reference.size() == 2);
+  CHECK(r.by_reference.at("shared label").samples == 1);
+  CHECK(r.by_reference.at("shared label").subtask_acc == 0.0);
+  CHECK(r.by_reference.at("unique label").subtask_acc == 1.0);
+  CHECK(r.toJson().find("\"by_reference\"") != std::string::npos);
+}
+
 }  // namespace
 }  // namespace sgdb::planner
