@@ -2,11 +2,15 @@
 # sgdb setup: install what is needed, build, and run.  Idempotent.
 #
 #   ./setup.sh          install packages, build (Release), prepare GloVe, run the demo
-#   ./setup.sh test     install packages, build, run the whole test suite (ctest)
+#   ./setup.sh test     install packages, build, run the whole test suite (ctest), then
+#                       the sanitizer job: the unit tests under ASan+UBSan and each
+#                       libFuzzer target briefly, in one clang build (tests/ci_sanitize.sh ci)
 #   ./setup.sh build    install packages and build only
 #
 # Environment: BUILD_DIR (default build), JOBS (default nproc),
-#              SGDB_SANITIZE=1 (ASan+UBSan build in build-asan), SGDB_SKIP_APT=1.
+#              SGDB_SANITIZE=1 (ASan+UBSan build in build-asan), SGDB_SKIP_APT=1,
+#              SGDB_SKIP_SANITIZER_JOB=1 (test: skip the sanitizer job),
+#              FUZZ_SECONDS (sanitizer job: seconds per fuzz target, default 15).
 set -euo pipefail
 cd "$(dirname "$0")"
 ROOT=$(pwd)
@@ -75,6 +79,10 @@ run_tests() {
   if ctest --test-dir "$BUILD_DIR" -N -L fuzz 2>/dev/null | grep -q "Total Tests: [1-9]"; then
     log "running the fuzz targets briefly"
     (cd "$BUILD_DIR" && ctest --output-on-failure -L fuzz --timeout 300)
+  fi
+  if [[ "${SGDB_SKIP_SANITIZER_JOB:-0}" != 1 && "${SGDB_SANITIZE:-0}" != 1 ]]; then
+    log "sanitizer job (tests/ci_sanitize.sh ci)"
+    JOBS=$JOBS tests/ci_sanitize.sh ci
   fi
 }
 

@@ -5,13 +5,19 @@
 # fails the script.
 #
 #   tests/ci_sanitize.sh          both parts
-#   tests/ci_sanitize.sh asan     only the ASan+UBSan unit tests  (build-asan)
-#   tests/ci_sanitize.sh fuzz     only the fuzz targets           (build-fuzz)
+#   tests/ci_sanitize.sh asan     only the ASan+UBSan unit tests  (build-asan, gcc)
+#   tests/ci_sanitize.sh fuzz     only the fuzz targets           (build-fuzz, clang)
+#   tests/ci_sanitize.sh ci       what CI runs (./setup.sh test): ONE clang build
+#                                 with ASan+UBSan and libFuzzer instrumentation
+#                                 (build-sanitize) that runs the unit tests under
+#                                 the sanitizers and then each fuzz target for
+#                                 FUZZ_SECONDS -- one build instead of two
 #
 # Environment:
 #   JOBS                   parallel jobs (default: nproc)
 #   ASAN_BUILD_DIR         default build-asan
 #   FUZZ_BUILD_DIR         default build-fuzz
+#   CI_BUILD_DIR           default build-sanitize
 #   FUZZ_SECONDS           seconds per fuzz target (default 15)
 #   SANITIZE_OPT           optimisation flags of both builds (default "-O1 -g1":
 #                          half the compile time of -O2 -g, full stack traces)
@@ -61,10 +67,30 @@ run_fuzz() {
   ctest --test-dir "$FUZZ_DIR" --output-on-failure -j "$JOBS" -L '^fuzz$'
 }
 
+run_ci() {
+  local dir=${CI_BUILD_DIR:-build-sanitize}
+  if ! command -v clang++ >/dev/null 2>&1; then
+    log "clang++ not found (setup.sh installs clang and libclang-rt-14-dev)"
+    return 1
+  fi
+  log "clang ASan+UBSan+libFuzzer build ($dir)"
+  CC=clang CXX=clang++ cmake -S . -B "$dir" -DCMAKE_BUILD_TYPE=RelWithDebInfo -DSGDB_FUZZ=ON \
+    -DSGDB_WITH_PLANNER=OFF -DSGDB_FUZZ_SECONDS="$FUZZ_SECONDS" \
+    -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="$OPT -DNDEBUG" -DCMAKE_C_FLAGS_RELWITHDEBINFO="$OPT -DNDEBUG" \
+    "${GRID_ARGS[@]}" >/dev/null
+  cmake --build "$dir" -j "$JOBS"
+  log "unit tests under ASan+UBSan (crash test: $SGDB_CRASH_ITERATIONS kills), then each fuzz target ${FUZZ_SECONDS}s"
+  ASAN_OPTIONS=${ASAN_OPTIONS:-detect_leaks=1:abort_on_error=1:detect_stack_use_after_return=1} \
+  UBSAN_OPTIONS=${UBSAN_OPTIONS:-print_stacktrace=1:halt_on_error=1} \
+    ctest --test-dir "$dir" --output-on-failure -j "$JOBS" --timeout 900 -LE '^(fuzz|install)$'
+  ctest --test-dir "$dir" --output-on-failure -j "$JOBS" -L '^fuzz$'
+}
+
 case "$MODE" in
   asan) run_asan ;;
   fuzz) run_fuzz ;;
+  ci) run_ci ;;
   all) run_asan; run_fuzz ;;
-  *) echo "usage: $0 [asan|fuzz|all]" >&2; exit 64 ;;
+  *) echo "usage: $0 [asan|fuzz|ci|all]" >&2; exit 64 ;;
 esac
 log "ci_sanitize $MODE passed in $((SECONDS - START)) s"
