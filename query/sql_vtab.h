@@ -18,10 +18,12 @@
 #include <cstdint>
 #include <initializer_list>
 #include <memory>
+#include <mutex>
 #include <new>
 #include <optional>
 #include <string>
 #include <string_view>
+#include <unordered_set>
 #include <vector>
 
 #include <fmt/format.h>
@@ -34,15 +36,47 @@ namespace sgdb::query::vtab {
 // One result cell; text lives in the RowSet's arena (cells stay small and
 // trivially copyable: a 10,000-row history is a few MB, reused between runs).
 struct Value {
-  enum Kind : unsigned char { kNull, kInt, kReal, kText } kind = kNull;
-  std::uint32_t len = 0;  // kText: bytes
+  enum Kind : unsigned char { kNull, kInt, kReal, kText, kShared } kind = kNull;
+  std::uint32_t len = 0;  // kText, kShared: bytes
   union {
     std::int64_t i = 0;  // kInt
     double d;            // kReal
     std::uint64_t off;   // kText: arena offset
+    const char* shared;  // kShared: a SharedText string
   };
 };
 static_assert(sizeof(Value) == 16, "a result cell stays two words");
+
+// Process-wide, never-freed copies of low-cardinality result text (labels,
+// colours, states, types, room names).  SQLite may keep pointing at a
+// SQLITE_STATIC result for as long as the statement runs -- min()/max()
+// keep the Mem they were given, across re-filters of a nested loop -- so a
+// result passed without a copy must live in constant space: these strings
+// are never changed or freed.  Capped at kMaxBytes (then callers copy as
+// before).  Thread-safe.
+class SharedText {
+ public:
+  static constexpr std::size_t kMaxBytes = 8u << 20;
+  // A stable copy of `s`, or nullptr when the pool is full.
+  static const std::string* intern(std::string_view s) {
+    static SharedText pool;
+    std::lock_guard<std::mutex> lock(pool.mu_);
+    auto it = pool.set_.find(s);
+    if (it != pool.set_.end()) return &*it;
+    if (pool.bytes_ + s.size() + 32 > kMaxBytes) return nullptr;
+    pool.bytes_ += s.size() + 32;
+    return &*pool.set_.emplace(s).first;
+  }
+
+ private:
+  struct Hash {
+    using is_transparent = void;
+    std::size_t operator()(std::string_view s) const { return std::hash<std::string_view>{}(s); }
+  };
+  std::mutex mu_;
+  std::unordered_set<std::string, Hash, std::equal_to<>> set_;  // node-based: stable addresses
+  std::size_t bytes_ = 0;
+};
 
 // Rows of `ncol` cells each, stored flat.
 class RowSet {
@@ -81,6 +115,24 @@ class RowSet {
     c.len = static_cast<std::uint32_t>(v.size());
     text_.append(v.data(), v.size());
   }
+  // Text from a small set of values (labels, colours, states ...): handed to
+  // SQLite without a copy (SharedText); a copy into the arena when the pool
+  // is full.
+  void setSharedText(std::size_t row, int col, std::string_view v) {
+    if (!used(col)) return;
+    // Consecutive rows mostly repeat a column's value: a one-entry cache per
+    // column saves the pool's lock and hash.
+    if (last_.size() < static_cast<std::size_t>(ncol_))
+      last_.resize(static_cast<std::size_t>(ncol_));
+    const std::string*& last = last_[static_cast<std::size_t>(col)];
+    const std::string* p = last && *last == v ? last : SharedText::intern(v);
+    if (!p) return setText(row, col, v);
+    last = p;
+    Value& c = cell(row, col);
+    c.kind = Value::kShared;
+    c.shared = p->data();
+    c.len = static_cast<std::uint32_t>(p->size());
+  }
   void setOptInt(std::size_t row, int col, const std::optional<std::int64_t>& v) {
     if (v) setInt(row, col, *v);
   }
@@ -101,6 +153,9 @@ class RowSet {
       case Value::kText:
         sqlite3_result_text(ctx, text_.data() + v.off, static_cast<int>(v.len), SQLITE_TRANSIENT);
         break;
+      case Value::kShared:
+        sqlite3_result_text(ctx, v.shared, static_cast<int>(v.len), SQLITE_STATIC);
+        break;
     }
   }
 
@@ -112,6 +167,7 @@ class RowSet {
   std::uint64_t used_ = ~std::uint64_t{0};
   std::vector<Value> cells_;
   std::string text_;
+  std::vector<const std::string*> last_;  // setSharedText's per-column cache (pool strings)
 };
 
 // ---- arguments ------------------------------------------------------------------

@@ -484,18 +484,18 @@ class History {
       std::size_t r = out.addRow();
       out.setInt(r, kFrom, from);
       if (to) out.setInt(r, kTo, *to);
-      out.setText(r, kPlace, p.place);
+      out.setSharedText(r, kPlace, p.place);
       out.setOptInt(r, kNode, p.node);
       if (p.place != "absent") {
-        out.setText(r, kType, p.type);
-        out.setText(r, kLabel, p.label);
-        out.setText(r, kColor, p.color);
-        out.setText(r, kState, p.state);
+        out.setSharedText(r, kType, p.type);
+        out.setSharedText(r, kLabel, p.label);
+        out.setSharedText(r, kColor, p.color);
+        out.setSharedText(r, kState, p.state);
       }
       out.setOptInt(r, kContainer, p.container);
-      if (p.container_label) out.setText(r, kContainerLabel, *p.container_label);
+      if (p.container_label) out.setSharedText(r, kContainerLabel, *p.container_label);
       out.setOptInt(r, kRoom, p.room);
-      if (p.room_label) out.setText(r, kRoomLabel, *p.room_label);
+      if (p.room_label) out.setSharedText(r, kRoomLabel, *p.room_label);
       out.setInt(r, kUid, uid_);
       out.setInt(r, kEpisode, meta_.id);
       if (object) out.setInt(r, kObject, *object);

@@ -193,6 +193,47 @@ TEST_CASE("history follows every object through a long pick/place walk exactly")
   CHECK(moved > 0);  // the walk did move objects to new node ids
 }
 
+TEST_CASE("history text handed to SQLite uncopied stays right across re-filters and aggregates") {
+  // min()/max() keep the value they were given while a nested loop re-runs
+  // history() for the next object: its label and state text must not change
+  // under them (query/sql_vtab.h, SharedText).
+  Walk w(300, 11);
+  sqlite3* db = w.store->connection().handle();
+  const std::string ep = std::to_string(w.ep);
+  auto objects = rowsOf(db, "SELECT node FROM scene_at(" + ep +
+                                ", 0) WHERE type IN ('small_object', 'large_object')");
+  REQUIRE(objects.size() > 3);
+  std::string lo_label, hi_label, lo_state, hi_state, all;
+  bool first = true;
+  for (const auto& o : objects) {
+    auto r = rowsOf(db,
+                    "SELECT min(label), max(label), min(state), max(state), "
+                    "group_concat(label || '/' || state, ',') FROM history(" +
+                        ep + ", " + o + ") WHERE place != 'absent'");
+    REQUIRE(r.size() == 1);
+    std::vector<std::string> f;
+    std::stringstream ss(r[0]);
+    for (std::string x; std::getline(ss, x, '|');) f.push_back(x);
+    REQUIRE(f.size() == 5);
+    if (first || f[0] < lo_label) lo_label = f[0];
+    if (first || f[1] > hi_label) hi_label = f[1];
+    if (first || f[2] < lo_state) lo_state = f[2];
+    if (first || f[3] > hi_state) hi_state = f[3];
+    all += (first ? "" : ",") + f[4];
+    first = false;
+  }
+  auto joined = rowsOf(db,
+                       "SELECT min(h.label), max(h.label), min(h.state), max(h.state), "
+                       "group_concat(h.label || '/' || h.state, ',') FROM (SELECT node FROM "
+                       "scene_at(" +
+                           ep +
+                           ", 0) WHERE type IN ('small_object', "
+                           "'large_object') ORDER BY rowid) s, history(" +
+                           ep + ", s.node) h WHERE h.place != 'absent'");
+  REQUIRE(joined.size() == 1);
+  CHECK(joined[0] == lo_label + "|" + hi_label + "|" + lo_state + "|" + hi_state + "|" + all);
+}
+
 TEST_CASE("diff agrees with engine::diffWorlds between random stage pairs") {
   Walk w(200, 9);
   sqlite3* db = w.store->connection().handle();
