@@ -433,9 +433,11 @@ const RawKind& containerKind(bool pick, bool then_move) {
   return then_move ? kPlaceMove : kPlace;
 }
 
-const char* const kImperativeFrames[] = {
-    "%.",        "%.",        "%.",         "%.",      "Please %.",         "Please %.",
-    "Please %.", "Kindly %.", "Please, %.", "Now, %.", "Please help me %.", "Help me %."};
+const char* const kImperativeFrames[] = {"%.",         "%.",        "%.",        "%.",
+                                         "Please %.",  "Please %.", "Please %.", "Kindly %.",
+                                         "Please, %.", "Now, %."};
+// With RealiserOptions::from_source > 0 (the paper's demo wording).
+const char* const kHelpFrames[] = {"Please help me %.", "Help me %."};
 
 // Verb phrases that also name where the picked object lies ("take the teacup
 // from the dining table to the kitchen table"), role S: the object O rests on
@@ -498,7 +500,7 @@ struct Grammar {
     std::vector<GNode> from;  // verb phrases naming role S (kFromTemplates)
   };
   std::unordered_map<std::string, Kind> kinds;
-  std::vector<GNode> imperative, question, declarative, gerund, preamble;
+  std::vector<GNode> imperative, imperative_help, question, declarative, gerund, preamble;
   GNode first, next, last;
 };
 
@@ -534,6 +536,8 @@ const Grammar& grammar() {
       for (auto* s : f.vp) it->second.from.push_back(Parser(s).parse());
     }
     for (auto* s : kImperativeFrames) g.imperative.push_back(Parser(s).parse());
+    g.imperative_help = g.imperative;
+    for (auto* s : kHelpFrames) g.imperative_help.push_back(Parser(s).parse());
     for (auto* s : kQuestionFrames) g.question.push_back(Parser(s).parse());
     for (auto* s : kDeclarativeFrames) g.declarative.push_back(Parser(s).parse());
     for (auto* s : kGerundFrames) g.gerund.push_back(Parser(s).parse());
@@ -846,7 +850,8 @@ std::optional<Realisation> Realiser::realise(const std::vector<Clause>& clauses,
     // Role S ("from the table"): what O lies on at stage 0, for a share of the tasks.
     bool source = false;
     RoleBinding src{'S', 0, 0};
-    if (!b.kind->from.empty() && picked && !names_container && rng.chance(opt_.from_source)) {
+    if (opt_.from_source > 0 && !b.kind->from.empty() && picked && !names_container &&
+        rng.chance(opt_.from_source)) {
       const World& w0 = stages.front();
       const Node* o = w0.scene.findNode(picked->node);
       auto sup = w0.scene.containerOf(picked->node);
@@ -925,7 +930,7 @@ std::optional<Realisation> Realiser::realise(const std::vector<Clause>& clauses,
       std::string vp = e(k.from[rng.below(k.from.size())]);
       e.hole = &vp;
       double f = rng.unit();
-      const auto& frames = f < 0.5 ? g.imperative : f < 0.75 ? g.question : g.declarative;
+      const auto& frames = f < 0.5 ? g.imperative_help : f < 0.75 ? g.question : g.declarative;
       out.text = e(frames[rng.below(frames.size())]);
     } else if ((!k.full.empty() && u < k.p_full) || k.vp.empty()) {
       if (k.full.empty())
@@ -939,7 +944,8 @@ std::optional<Realisation> Realiser::realise(const std::vector<Clause>& clauses,
       std::string vp = e(k.vp[rng.below(k.vp.size())]);
       e.hole = &vp;
       double f = rng.unit();
-      const auto& frames = f < 0.42 ? g.imperative : f < 0.68 ? g.question : g.declarative;
+      const auto& imperative = opt_.from_source > 0 ? g.imperative_help : g.imperative;
+      const auto& frames = f < 0.42 ? imperative : f < 0.68 ? g.question : g.declarative;
       out.text = e(frames[rng.below(frames.size())]);
     }
     out.text = tidy(out.text);

@@ -72,8 +72,11 @@ struct RealiserOptions {
   double extra_room = 0.04;       // P(add the room although not needed)
   double extra_container = 0.04;  // P(add the container although not needed), small objects
   double label_only = 0.03;       // P(drop the colour when the label alone is unique)
-  double from_source = 0.3;       // P(name where the picked object lies: "from the table"),
-                                  //   for the kinds with such templates
+  // P(name where the picked object lies: "take the teacup from the dining
+  // table to ..."), for the kinds with such templates; > 0 also adds "Please
+  // help me ..." frames.  0 (default) keeps the generated data as it was
+  // before these wordings existed (the shipped model's training data).
+  double from_source = 0;
 };
 
 class Realiser {

@@ -1,6 +1,7 @@
 // sgdb generate --out DIR [--objects N] [--scenes K] [--tasks-per-scene T] [--seed S]
 //               [--rooms R] [--unseen-from DIR[,DIR...] [--unseen-vocabulary]] [--long-horizon]
-//               [--task-types a,b,...] [--respect-closure] [--force] [--quiet] [--db FILE]
+//               [--task-types a,b,...] [--respect-closure] [--from-source P] [--force] [--quiet]
+//               [--db FILE]
 // sgdb dataset-stats DIR... [--json | --markdown]
 #include <unistd.h>
 #include <chrono>
@@ -134,6 +135,12 @@ void setupGenerate(CLI::App& app) {
   sub->add_flag("--unseen-vocabulary", a->o.scene.unseen_vocabulary,
                 "use only object labels that do not occur in --unseen-from (or, without it, the "
                 "held-out vocabulary)");
+  sub->add_option("--from-source", a->o.tasks.realiser.from_source,
+                  "share of the pick tasks whose instruction names where the object lies "
+                  "(\"take the teacup from the dining table to ...\"); > 0 also adds \"Please "
+                  "help me ...\" wordings")
+      ->check(CLI::Range(0.0, 1.0))
+      ->capture_default_str();
   sub->add_flag("--long-horizon", a->o.tasks.long_horizon,
                 "long-horizon tasks: 2-4 goals across >= 3 rooms, >= 12 subtasks");
   sub->add_option("--min-goals", a->o.tasks.min_goals, "long-horizon: fewest goals")

@@ -209,18 +209,25 @@ TEST_CASE("the realiser can say where the picked object lies: \"from the red she
     texts.insert(out->text);
   }
   CHECK(texts.size() > 10);
-  // The default share is smaller than 1, and never applies when O is in a
-  // container the clause opens (role C names it already).
-  engine::Realiser plain;
-  int named = 0;
-  for (std::uint64_t seed = 0; seed < 200; ++seed) {
-    engine::Rng rng(seed);
-    auto out = plain.realise({{"pick_move_place_to_finish", {{'O', 8, 0}, {'T', 3, 0}}}}, {w}, rng);
-    REQUIRE(out);
-    for (const auto& ref : out->references) named += ref.role == 'S';
-  }
-  CHECK(named > 20);
-  CHECK(named < 120);
+  // A share of 0.3 names it in some of the tasks; the default (0) in none,
+  // and never when O is in a container the clause opens (role C names it).
+  auto count = [&](double share) {
+    engine::RealiserOptions o;
+    o.from_source = share;
+    engine::Realiser rs(o);
+    int named = 0;
+    for (std::uint64_t seed = 0; seed < 200; ++seed) {
+      engine::Rng rng(seed);
+      auto out = rs.realise({{"pick_move_place_to_finish", {{'O', 8, 0}, {'T', 3, 0}}}}, {w}, rng);
+      REQUIRE(out);
+      for (const auto& ref : out->references) named += ref.role == 'S';
+    }
+    return named;
+  };
+  const int some = count(0.3);
+  CHECK(some > 20);
+  CHECK(some < 120);
+  CHECK(count(0) == 0);
 }
 
 TEST_CASE("an object no expression can single out is refused") {
