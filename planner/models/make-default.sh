@@ -24,6 +24,7 @@ SGDB="${SGDB:-$ROOT/build/query/sgdb}"
 GRID_MINI="${GRID_MINI:-$ROOT/../shared/datasets/grid-mini}"
 WORK="${WORK:-$ROOT/build/model-data}"
 MODELS="$ROOT/planner/models"
+MODEL="${MODEL:-$MODELS/grid-default.pt}"  # where train writes and --eval reads
 MODE="${1:-train}"
 [ -x "$SGDB" ] || { echo "make-default: $SGDB not built (./setup.sh build)" >&2; exit 2; }
 mkdir -p "$WORK"
@@ -63,7 +64,7 @@ train() {  # train OUT [extra...]
 }
 
 if [ "$MODE" = "train" ]; then
-  train "$MODELS/grid-default.pt" --json > "$WORK/grid-default.train.json"
+  train "$MODEL" --json > "$WORK/grid-default.train.json"
 fi
 
 report() {  # report MODEL TITLE
@@ -98,14 +99,14 @@ fi
 {
   echo "# Shipped model: evaluation (made by planner/models/make-default.sh)"
   echo
-  report "$MODELS/grid-default.pt" "grid-default.pt (variant full), teacher-forced"
+  report "$MODEL" "$(basename "$MODEL") (variant full), teacher-forced"
   echo "### closed loop (each task from stage 0 until finish; success = the goal state is reached)"
   echo
   echo "| data set | tasks | success | finished | masked steps |"
   echo "|---|---:|---:|---:|---:|"
   for t in "${TEST[@]}"; do
-    "$SGDB" eval --closed-loop --quiet --model "$MODELS/grid-default.pt" "$t" \
+    "$SGDB" eval --closed-loop --quiet --model "$MODEL" "$t" \
       --markdown-row "$(basename "$t")"
   done
-} > "$MODELS/grid-default.eval.md"
-cat "$MODELS/grid-default.eval.md"
+} > "${MODEL%.pt}.eval.md"
+cat "${MODEL%.pt}.eval.md"
