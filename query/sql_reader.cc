@@ -6,6 +6,7 @@
 #include <nlohmann/json.hpp>
 
 #include "engine/error.h"
+#include "storage/stage_rule.h"
 
 namespace sgdb::query {
 
@@ -227,97 +228,53 @@ void StageReader::read(const EpisodeMeta& e, StageIndex stage, StageRows& out) {
   out.nodes.clear();
   out.edges.clear();
 
-  // Node versions valid at `stage`, for every node the episode touched.
-  struct Over {
-    bool present;
-    NodeRow row;
-  };
-  std::unordered_map<NodeId, Over> over;
-  storage::Statement& nv = stmt(
-      "SELECT v.node_id, v.present, v.stage_from, v.type, v.color, v.label, v.state, "
-      "v.operations, v.position, v.attr_mask, v.uid FROM episode_node en JOIN node_version v"
-      " ON v.episode_id = en.episode_id AND v.node_id = en.node_id AND v.stage_from ="
-      " (SELECT max(stage_from) FROM node_version x WHERE x.episode_id = en.episode_id AND"
-      "  x.node_id = en.node_id AND x.stage_from <= ?2)"
-      " WHERE en.episode_id = ?1");
+  // The versions valid at `stage` (storage/stage_rule.h), merged with the blueprint.
+  std::unordered_map<NodeId, std::optional<NodeRow>> over;
+  storage::Statement& nv = stmt(storage::stage_rule::kNodeVersionsAt);
   nv.bind(1, e.id).bind(2, static_cast<std::int64_t>(stage));
   while (nv.step()) {
-    Over o;
-    o.present = nv.integer(1) != 0;
-    o.row.id = nv.integer(0);
-    o.row.since = static_cast<StageIndex>(nv.integer(2));
-    if (o.present) readNodeCols(nv, 3, o.row);
-    over.emplace(o.row.id, std::move(o));
+    const NodeId id = nv.integer(0);
+    if (nv.integer(1) == 0) {
+      over.emplace(id, std::nullopt);
+      continue;
+    }
+    NodeRow row;
+    row.id = id;
+    row.since = static_cast<StageIndex>(nv.integer(2));
+    readNodeCols(nv, storage::stage_rule::kNodeCols, row);
+    over.emplace(id, std::move(row));
   }
   nv.reset();
   out.nodes.reserve(bp.nodes.size() + over.size());
-  for (const auto& b : bp.nodes) {
-    auto it = over.find(b.id);
-    if (it == over.end())
-      out.nodes.push_back(b);
-    else if (it->second.present)
-      out.nodes.push_back(std::move(it->second.row));
-  }
-  {
-    std::vector<NodeRow> extra;
-    for (auto& [id, o] : over)
-      if (o.present && !bp.node_index.count(id)) extra.push_back(std::move(o.row));
-    std::sort(extra.begin(), extra.end(),
-              [](const NodeRow& a, const NodeRow& b) { return a.id < b.id; });
-    for (auto& n : extra) out.nodes.push_back(std::move(n));
-  }
+  storage::stage_rule::merge(
+      bp.nodes, over, [](const NodeRow& n) { return n.id; },
+      [&](NodeRow&& n) { out.nodes.push_back(std::move(n)); });
 
-  struct EOver {
-    bool present;
-    EdgeRow row;
-  };
-  std::unordered_map<EdgeId, EOver> eover;
-  storage::Statement& ev = stmt(
-      "SELECT v.edge_id, v.present, v.stage_from, v.type, v.source, v.target, v.label"
-      " FROM episode_edge ee JOIN edge_version v"
-      " ON v.episode_id = ee.episode_id AND v.edge_id = ee.edge_id AND v.stage_from ="
-      " (SELECT max(stage_from) FROM edge_version x WHERE x.episode_id = ee.episode_id AND"
-      "  x.edge_id = ee.edge_id AND x.stage_from <= ?2)"
-      " WHERE ee.episode_id = ?1");
+  std::unordered_map<EdgeId, std::optional<EdgeRow>> eover;
+  storage::Statement& ev = stmt(storage::stage_rule::kEdgeVersionsAt);
   ev.bind(1, e.id).bind(2, static_cast<std::int64_t>(stage));
   while (ev.step()) {
-    EOver o;
-    o.present = ev.integer(1) != 0;
-    o.row.id = ev.integer(0);
-    o.row.since = static_cast<StageIndex>(ev.integer(2));
-    if (o.present) {
-      o.row.type = ev.textView(3);
-      o.row.source = ev.integer(4);
-      o.row.target = ev.integer(5);
-      o.row.label = ev.textView(6);
+    const EdgeId id = ev.integer(0);
+    if (ev.integer(1) == 0) {
+      eover.emplace(id, std::nullopt);
+      continue;
     }
-    eover.emplace(o.row.id, std::move(o));
+    EdgeRow row;
+    row.id = id;
+    row.since = static_cast<StageIndex>(ev.integer(2));
+    row.type = ev.textView(3);
+    row.source = ev.integer(4);
+    row.target = ev.integer(5);
+    row.label = ev.textView(6);
+    eover.emplace(id, std::move(row));
   }
   ev.reset();
   out.edges.reserve(bp.edges.size() + eover.size());
-  {
-    std::unordered_map<EdgeId, bool> in_bp;
-    in_bp.reserve(bp.edges.size());
-    for (const auto& b : bp.edges) {
-      in_bp.emplace(b.id, true);
-      auto it = eover.find(b.id);
-      if (it == eover.end())
-        out.edges.push_back(b);
-      else if (it->second.present)
-        out.edges.push_back(std::move(it->second.row));
-    }
-    std::vector<EdgeRow> extra;
-    for (auto& [id, o] : eover)
-      if (o.present && !in_bp.count(id)) extra.push_back(std::move(o.row));
-    std::sort(extra.begin(), extra.end(),
-              [](const EdgeRow& a, const EdgeRow& b) { return a.id < b.id; });
-    for (auto& x : extra) out.edges.push_back(std::move(x));
-  }
+  storage::stage_rule::merge(
+      bp.edges, eover, [](const EdgeRow& x) { return x.id; },
+      [&](EdgeRow&& x) { out.edges.push_back(std::move(x)); });
 
-  storage::Statement& rv = stmt(
-      "SELECT stage_from, type, color, label, state, operations, position, attr_mask, uid"
-      " FROM robot_version WHERE episode_id = ?1 AND slot = ?2 AND stage_from <= ?3"
-      " ORDER BY stage_from DESC LIMIT 1");
+  storage::Statement& rv = stmt(storage::stage_rule::kRobotSlotAt);
   for (int slot = 0; slot < engine::kSlotCount; ++slot) {
     rv.bind(1, e.id).bind(2, slot).bind(3, static_cast<std::int64_t>(stage));
     if (!rv.step()) {
@@ -328,7 +285,7 @@ void StageReader::read(const EpisodeMeta& e, StageIndex stage, StageRows& out) {
     NodeRow& r = out.robot[static_cast<std::size_t>(slot)];
     r.id = slot;
     r.since = static_cast<StageIndex>(rv.integer(0));
-    readNodeCols(rv, 1, r);
+    readNodeCols(rv, storage::stage_rule::kRobotCols, r);
     rv.reset();
   }
   out.buildIndex();

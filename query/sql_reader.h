@@ -2,7 +2,8 @@
 // versioned tables on a raw sqlite3* (the query layer runs inside SQLite
 // callbacks and inside the loadable extension, where no storage::Store exists).
 //
-// It follows exactly the rule of storage::Store::snapshot (schema/001_init.sql):
+// It applies the rule of storage::Store::snapshot (storage/stage_rule.h, the
+// same SQL and merge code; schema/001_init.sql):
 // per node, the blueprint row overridden by the episode's version with the
 // largest stage_from <= S (present = 0: removed); node order = blueprint order,
 // then added nodes by id; the same for edges; robot slots from robot_version.

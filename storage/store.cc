@@ -12,6 +12,7 @@
 #include "engine/replay.h"
 #include "storage/schema.h"
 #include "storage/sqlite.h"
+#include "storage/stage_rule.h"
 
 namespace sgdb::storage {
 
@@ -25,9 +26,7 @@ namespace {
 
 [[maybe_unused]] constexpr std::int64_t kOpen = 2147483647;  // stage_to of a version still valid
 
-std::string encodeOps(const std::vector<std::string>& ops) {
-  return nlohmann::json(ops).dump();
-}
+std::string encodeOps(const std::vector<std::string>& ops) { return nlohmann::json(ops).dump(); }
 std::string encodePos(const std::vector<double>& p) { return nlohmann::json(p).dump(); }
 
 std::vector<std::string> decodeOps(std::string_view s) {
@@ -101,9 +100,12 @@ StageCause parseCause(std::string_view s) {
 
 std::string_view causeName(StageCause c) {
   switch (c) {
-    case StageCause::kInitial: return "initial";
-    case StageCause::kSubtask: return "subtask";
-    case StageCause::kObservation: return "observation";
+    case StageCause::kInitial:
+      return "initial";
+    case StageCause::kSubtask:
+      return "subtask";
+    case StageCause::kObservation:
+      return "observation";
   }
   return "?";
 }
@@ -217,8 +219,8 @@ Store::WriteTxn::~WriteTxn() {
   if (done_) return;
   --s_->impl_->txn_depth;
   sqlite3_exec(s_->impl_->conn->handle(),
-               outer_ ? "ROLLBACK" : "ROLLBACK TO sgdb_batch; RELEASE sgdb_batch", nullptr,
-               nullptr, nullptr);
+               outer_ ? "ROLLBACK" : "ROLLBACK TO sgdb_batch; RELEASE sgdb_batch", nullptr, nullptr,
+               nullptr);
   // Cached episode/scene lookups may name rows that were rolled back.
   s_->impl_->episode_scene.clear();
   s_->impl_->blueprints.clear();
@@ -278,8 +280,10 @@ SceneId Store::createScene(std::string_view name, const SceneGraph& bp,
   WriteScope w(*impl_);
   Statement& ins = impl_->stmt("INSERT INTO scene(name, grid_number, sg_version) VALUES(?1,?2,?3)");
   ins.bind(1, name);
-  if (grid_number) ins.bind(2, static_cast<std::int64_t>(*grid_number));
-  else ins.bindNull(2);
+  if (grid_number)
+    ins.bind(2, static_cast<std::int64_t>(*grid_number));
+  else
+    ins.bindNull(2);
   ins.bind(3, bp.version);
   ins.run();
   SceneId id = impl_->conn->lastInsertRowid();
@@ -297,7 +301,11 @@ SceneId Store::createScene(std::string_view name, const SceneGraph& bp,
       "INSERT INTO blueprint_edge(scene_id,edge_id,type,source,target,label) "
       "VALUES(?1,?2,?3,?4,?5,?6)");
   for (const auto& edge : bp.edges()) {
-    e.bind(1, id).bind(2, edge.id).bind(3, edge.type).bind(4, edge.source).bind(5, edge.target)
+    e.bind(1, id)
+        .bind(2, edge.id)
+        .bind(3, edge.type)
+        .bind(4, edge.source)
+        .bind(5, edge.target)
         .bind(6, edge.label);
     e.run();
   }
@@ -407,8 +415,11 @@ TaskId Store::addTask(SceneId scene, const engine::Task& t) {
       "INSERT INTO task_subtask(task_id, idx, action, label, node_id) VALUES(?1,?2,?3,?4,?5)");
   for (std::size_t i = 0; i < t.subtasks.size(); ++i) {
     const auto& st = t.subtasks[i];
-    s.bind(1, id).bind(2, static_cast<std::int64_t>(i)).bind(3, engine::actionName(st.action))
-        .bind(4, st.label).bind(5, st.object);
+    s.bind(1, id)
+        .bind(2, static_cast<std::int64_t>(i))
+        .bind(3, engine::actionName(st.action))
+        .bind(4, st.label)
+        .bind(5, st.object);
     s.run();
   }
   w.commit();
@@ -417,14 +428,15 @@ TaskId Store::addTask(SceneId scene, const engine::Task& t) {
 
 namespace {
 void loadSubtasks(const Store::Impl& impl, TaskId id, engine::Task& t) {
-  Statement& s = impl.stmt(
-      "SELECT action, label, node_id FROM task_subtask WHERE task_id = ?1 ORDER BY idx");
+  Statement& s =
+      impl.stmt("SELECT action, label, node_id FROM task_subtask WHERE task_id = ?1 ORDER BY idx");
   s.bind(1, id);
   while (s.step()) {
     engine::Subtask st;
     auto a = engine::parseAction(s.textView(0));
-    if (!a) throw Error(Code::kStorage, fmt::format("task {}: stored action '{}' is unknown", id,
-                                                   s.textView(0)));
+    if (!a)
+      throw Error(Code::kStorage,
+                  fmt::format("task {}: stored action '{}' is unknown", id, s.textView(0)));
     st.action = *a;
     st.label = s.text(1);
     st.object = s.integer(2);
@@ -458,8 +470,8 @@ std::vector<TaskInfo> Store::tasks(SceneId scene) const {
 
 TaskInfo Store::task(TaskId id) const {
   ReadScope r(*impl_->conn);
-  Statement& st = impl_->stmt(
-      "SELECT scene_id, grid_id, type, instruction FROM task WHERE task_id = ?1");
+  Statement& st =
+      impl_->stmt("SELECT scene_id, grid_id, type, instruction FROM task WHERE task_id = ?1");
   st.bind(1, id);
   if (!st.step()) throw Error(Code::kNotFound, fmt::format("no task {}", id));
   TaskInfo i;
@@ -489,7 +501,9 @@ void Store::Impl::writeDelta(EpisodeId ep, StageIndex q, const World& prev, cons
   auto putNode = [&](const Node& n, bool present) {
     close_node.bind(1, ep).bind(2, n.id).bind(3, static_cast<std::int64_t>(q));
     close_node.run();
-    ins_node.bind(1, ep).bind(2, n.id).bind(3, static_cast<std::int64_t>(q))
+    ins_node.bind(1, ep)
+        .bind(2, n.id)
+        .bind(3, static_cast<std::int64_t>(q))
         .bind(4, present ? 1 : 0);
     bindNodeCols(ins_node, 5, present ? n : Node{});
     ins_node.run();
@@ -516,15 +530,19 @@ void Store::Impl::writeDelta(EpisodeId ep, StageIndex q, const World& prev, cons
   for (const auto& e : prev.scene.edges()) pe.emplace(e.id, &e);
   for (const auto& e : next.scene.edges()) {
     if (!ne.emplace(e.id, &e).second)
-      throw Error(Code::kBadInput, fmt::format("episode {} stage {}: duplicate edge id {}", ep, q,
-                                               e.id));
+      throw Error(Code::kBadInput,
+                  fmt::format("episode {} stage {}: duplicate edge id {}", ep, q, e.id));
   }
   auto putEdge = [&](const engine::Edge& e, bool present) {
     close_edge.bind(1, ep).bind(2, e.id).bind(3, static_cast<std::int64_t>(q));
     close_edge.run();
-    ins_edge.bind(1, ep).bind(2, e.id).bind(3, static_cast<std::int64_t>(q))
-        .bind(4, present ? 1 : 0).bind(5, present ? e.type : "")
-        .bind(6, present ? e.source : 0).bind(7, present ? e.target : 0)
+    ins_edge.bind(1, ep)
+        .bind(2, e.id)
+        .bind(3, static_cast<std::int64_t>(q))
+        .bind(4, present ? 1 : 0)
+        .bind(5, present ? e.type : "")
+        .bind(6, present ? e.source : 0)
+        .bind(7, present ? e.target : 0)
         .bind(8, present ? e.label : "");
     ins_edge.run();
     touch_edge.bind(1, ep).bind(2, e.id);
@@ -565,7 +583,8 @@ EpisodeId Store::createEpisode(const NewEpisode& e, const World& stage0) {
   if (e.task) task(*e.task);  // throws kNotFound
   WriteScope w(*impl_);
   Statement& ins = impl_->stmt(
-      "INSERT INTO episode(scene_id, task_id, instruction, origin, profile) VALUES(?1,?2,?3,?4,?5)");
+      "INSERT INTO episode(scene_id, task_id, instruction, origin, profile) "
+      "VALUES(?1,?2,?3,?4,?5)");
   ins.bind(1, e.scene).bind(2, e.task).bind(3, e.instruction).bind(4, e.origin).bind(5, e.profile);
   ins.run();
   EpisodeId id = impl_->conn->lastInsertRowid();
@@ -646,8 +665,8 @@ StageIndex Store::latestStage(EpisodeId id) const { return impl_->latest(id); }
 
 std::vector<StageInfo> Store::stages(EpisodeId id) const {
   impl_->sceneOfEpisode(id);
-  Statement& st = impl_->stmt(
-      "SELECT stage, cause, subtask FROM stage WHERE episode_id = ?1 ORDER BY stage");
+  Statement& st =
+      impl_->stmt("SELECT stage, cause, subtask FROM stage WHERE episode_id = ?1 ORDER BY stage");
   st.bind(1, id);
   std::vector<StageInfo> out;
   while (st.step()) {
@@ -677,80 +696,51 @@ World Store::snapshot(EpisodeId id, StageIndex stage) const {
   w.scene.version = sv.text(0);
   sv.reset();
 
-  // Node versions valid at `stage` for every node the episode touched.
+  // The versions valid at `stage` (storage/stage_rule.h), merged with the blueprint.
   std::unordered_map<engine::NodeId, std::optional<Node>> over;
-  Statement& nv = impl_->stmt(
-      "SELECT v.node_id, v.present, v.type, v.color, v.label, v.state, v.operations, v.position,"
-      " v.attr_mask, v.uid FROM episode_node en JOIN node_version v"
-      " ON v.episode_id = en.episode_id AND v.node_id = en.node_id AND v.stage_from ="
-      " (SELECT max(stage_from) FROM node_version x WHERE x.episode_id = en.episode_id AND"
-      "  x.node_id = en.node_id AND x.stage_from <= ?2)"
-      " WHERE en.episode_id = ?1");
+  Statement& nv = impl_->stmt(stage_rule::kNodeVersionsAt);
   nv.bind(1, id).bind(2, static_cast<std::int64_t>(stage));
   while (nv.step()) {
     engine::NodeId nid = nv.integer(0);
-    if (nv.integer(1)) over.emplace(nid, readNodeCols(nv, 2, nid));
-    else over.emplace(nid, std::nullopt);
+    if (nv.integer(1))
+      over.emplace(nid, readNodeCols(nv, stage_rule::kNodeCols, nid));
+    else
+      over.emplace(nid, std::nullopt);
   }
   nv.reset();
-  for (const auto& b : bp.nodes()) {
-    auto it = over.find(b.id);
-    if (it == over.end()) w.scene.addNode(b);
-    else if (it->second) w.scene.addNode(*it->second);
-  }
-  std::vector<Node> extra;
-  for (auto& [nid, n] : over)
-    if (n && !bp.hasNode(nid)) extra.push_back(*n);
-  std::sort(extra.begin(), extra.end(), [](const Node& a, const Node& b) { return a.id < b.id; });
-  for (auto& n : extra) w.scene.addNode(std::move(n));
+  stage_rule::merge(
+      bp.nodes(), over, [](const Node& n) { return n.id; },
+      [&](Node&& n) { w.scene.addNode(std::move(n)); });
 
   std::unordered_map<engine::EdgeId, std::optional<engine::Edge>> eover;
-  Statement& ev = impl_->stmt(
-      "SELECT v.edge_id, v.present, v.type, v.source, v.target, v.label"
-      " FROM episode_edge ee JOIN edge_version v"
-      " ON v.episode_id = ee.episode_id AND v.edge_id = ee.edge_id AND v.stage_from ="
-      " (SELECT max(stage_from) FROM edge_version x WHERE x.episode_id = ee.episode_id AND"
-      "  x.edge_id = ee.edge_id AND x.stage_from <= ?2)"
-      " WHERE ee.episode_id = ?1");
+  Statement& ev = impl_->stmt(stage_rule::kEdgeVersionsAt);
   ev.bind(1, id).bind(2, static_cast<std::int64_t>(stage));
   while (ev.step()) {
     engine::EdgeId eid = ev.integer(0);
     if (ev.integer(1))
-      eover.emplace(eid, engine::Edge{eid, ev.text(2), ev.integer(3), ev.integer(4), ev.text(5)});
+      eover.emplace(eid, engine::Edge{eid, ev.text(3), ev.integer(4), ev.integer(5), ev.text(6)});
     else
       eover.emplace(eid, std::nullopt);
   }
   ev.reset();
-  std::vector<engine::Edge> extra_e;
-  std::unordered_map<engine::EdgeId, bool> bp_edges;
-  for (const auto& b : bp.edges()) {
-    bp_edges.emplace(b.id, true);
-    auto it = eover.find(b.id);
-    if (it == eover.end()) w.scene.addEdge(b);
-    else if (it->second) w.scene.addEdge(*it->second);
-  }
-  for (auto& [eid, e] : eover)
-    if (e && !bp_edges.count(eid)) extra_e.push_back(*e);
-  std::sort(extra_e.begin(), extra_e.end(),
-            [](const engine::Edge& a, const engine::Edge& b) { return a.id < b.id; });
-  for (auto& e : extra_e) w.scene.addEdge(std::move(e));
+  stage_rule::merge(
+      bp.edges(), eover, [](const engine::Edge& e) { return e.id; },
+      [&](engine::Edge&& e) { w.scene.addEdge(std::move(e)); });
 
-  Statement& rv = impl_->stmt(
-      "SELECT type, color, label, state, operations, position, attr_mask, uid FROM robot_version"
-      " WHERE episode_id = ?1 AND slot = ?2 AND stage_from <= ?3 ORDER BY stage_from DESC LIMIT 1");
+  Statement& rv = impl_->stmt(stage_rule::kRobotSlotAt);
   for (int slot = 0; slot < engine::kSlotCount; ++slot) {
     rv.bind(1, id).bind(2, slot).bind(3, static_cast<std::int64_t>(stage));
     if (!rv.step())
-      throw Error(Code::kStorage, fmt::format("episode {} stage {}: robot slot {} is missing", id,
-                                              stage, slot));
-    w.robot.slots[slot] = readNodeCols(rv, 0, slot);
+      throw Error(Code::kStorage,
+                  fmt::format("episode {} stage {}: robot slot {} is missing", id, stage, slot));
+    w.robot.slots[slot] = readNodeCols(rv, stage_rule::kRobotCols, slot);
     rv.reset();
   }
   return w;
 }
 
-StageIndex Store::appendStage(EpisodeId id, const World& prev, const World& next,
-                              StageCause cause, const std::optional<engine::Subtask>& executed) {
+StageIndex Store::appendStage(EpisodeId id, const World& prev, const World& next, StageCause cause,
+                              const std::optional<engine::Subtask>& executed) {
   engine::grid::validateSceneGraph(next.scene, fmt::format("episode {} new stage", id));
   WriteScope w(*impl_);
   StageIndex p = impl_->latest(id);
@@ -761,9 +751,11 @@ StageIndex Store::appendStage(EpisodeId id, const World& prev, const World& next
     up.bind(1, id).bind(2, static_cast<std::int64_t>(p)).bind(3, executed->str());
     up.run();
   }
-  Statement& st = impl_->stmt(
-      "INSERT INTO stage(episode_id, stage, cause, sg_version) VALUES(?1, ?2, ?3, ?4)");
-  st.bind(1, id).bind(2, static_cast<std::int64_t>(q)).bind(3, causeName(cause))
+  Statement& st =
+      impl_->stmt("INSERT INTO stage(episode_id, stage, cause, sg_version) VALUES(?1, ?2, ?3, ?4)");
+  st.bind(1, id)
+      .bind(2, static_cast<std::int64_t>(q))
+      .bind(3, causeName(cause))
       .bind(4, next.scene.version);
   st.run();
   impl_->writeDelta(id, q, prev, next, false);
