@@ -268,7 +268,7 @@ std::vector<Row> catalogue(Sandbox& w) {
   auto pre = [&](std::string what, std::vector<std::string> before, std::string s,
                  std::vector<std::string> words) {
     r.push_back({"subtask preconditions (applySubtask)", what + ": `" + s + "`",
-                 [&w, before, s] {
+                 [before, s] {
                    auto d = storage::Store::open(":memory:");
                    auto sc = d->createScene("t", testing::tinyBlueprint());
                    auto ep = d->createEpisode({.scene = sc}, testing::tinyWorld());
