@@ -37,6 +37,11 @@ namespace sgdb::query::vtab {
 // trivially copyable: a 10,000-row history is a few MB, reused between runs).
 struct Value {
   enum Kind : unsigned char { kNull, kInt, kReal, kText, kShared } kind = kNull;
+  // kText, kShared: the bytes are followed by a NUL and contain none, so
+  // SQLite is told "up to the NUL" and marks the value terminated (else
+  // sqlite3_column_text copies it once more to add a terminator: measured
+  // 25 % of a 10,000-row history() read).
+  bool zt = false;
   std::uint32_t len = 0;  // kText, kShared: bytes
   union {
     std::int64_t i = 0;  // kInt
@@ -113,7 +118,9 @@ class RowSet {
     c.kind = Value::kText;
     c.off = text_.size();
     c.len = static_cast<std::uint32_t>(v.size());
+    c.zt = v.find('\0') == std::string_view::npos;
     text_.append(v.data(), v.size());
+    text_.push_back('\0');
   }
   // Text from a small set of values (labels, colours, states ...): handed to
   // SQLite without a copy (SharedText); a copy into the arena when the pool
@@ -130,8 +137,9 @@ class RowSet {
     last = p;
     Value& c = cell(row, col);
     c.kind = Value::kShared;
-    c.shared = p->data();
+    c.shared = p->c_str();
     c.len = static_cast<std::uint32_t>(p->size());
+    c.zt = p->find('\0') == std::string::npos;
   }
   void setOptInt(std::size_t row, int col, const std::optional<std::int64_t>& v) {
     if (v) setInt(row, col, *v);
@@ -151,10 +159,11 @@ class RowSet {
         sqlite3_result_double(ctx, v.d);
         break;
       case Value::kText:
-        sqlite3_result_text(ctx, text_.data() + v.off, static_cast<int>(v.len), SQLITE_TRANSIENT);
+        sqlite3_result_text(ctx, text_.data() + v.off, v.zt ? -1 : static_cast<int>(v.len),
+                            SQLITE_TRANSIENT);
         break;
       case Value::kShared:
-        sqlite3_result_text(ctx, v.shared, static_cast<int>(v.len), SQLITE_STATIC);
+        sqlite3_result_text(ctx, v.shared, v.zt ? -1 : static_cast<int>(v.len), SQLITE_STATIC);
         break;
     }
   }
