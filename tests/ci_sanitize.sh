@@ -52,16 +52,22 @@ run_asan() {
     ctest --test-dir "$ASAN_DIR" --output-on-failure -j "$JOBS" --timeout 900 -LE '^(fuzz|install)$'
 }
 
+# configure_clang_fuzz DIR: a clang build with libFuzzer + ASan + UBSan
+# instrumentation (SGDB_FUZZ, cmake/SgdbFuzz.cmake), planner off.
+configure_clang_fuzz() {
+  CC=clang CXX=clang++ cmake -S . -B "$1" -DCMAKE_BUILD_TYPE=RelWithDebInfo -DSGDB_FUZZ=ON \
+    -DSGDB_WITH_PLANNER=OFF -DSGDB_FUZZ_SECONDS="$FUZZ_SECONDS" \
+    -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="$OPT -DNDEBUG" -DCMAKE_C_FLAGS_RELWITHDEBINFO="$OPT -DNDEBUG" \
+    "${GRID_ARGS[@]}" >/dev/null
+}
+
 run_fuzz() {
   if ! command -v clang++ >/dev/null 2>&1; then
     log "clang++ not found: skipping the fuzz targets (apt-get install clang libclang-rt-14-dev)"
     return 0
   fi
   log "libFuzzer build ($FUZZ_DIR, clang)"
-  CC=clang CXX=clang++ cmake -S . -B "$FUZZ_DIR" -DCMAKE_BUILD_TYPE=RelWithDebInfo -DSGDB_FUZZ=ON \
-    -DSGDB_WITH_PLANNER=OFF -DSGDB_FUZZ_SECONDS="$FUZZ_SECONDS" \
-    -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="$OPT -DNDEBUG" -DCMAKE_C_FLAGS_RELWITHDEBINFO="$OPT -DNDEBUG" \
-    "${GRID_ARGS[@]}" >/dev/null
+  configure_clang_fuzz "$FUZZ_DIR"
   cmake --build "$FUZZ_DIR" -j "$JOBS" --target sgdb_fuzzers
   log "fuzzing each target for ${FUZZ_SECONDS}s"
   ctest --test-dir "$FUZZ_DIR" --output-on-failure -j "$JOBS" -L '^fuzz$'
@@ -74,10 +80,7 @@ run_ci() {
     return 1
   fi
   log "clang ASan+UBSan+libFuzzer build ($dir)"
-  CC=clang CXX=clang++ cmake -S . -B "$dir" -DCMAKE_BUILD_TYPE=RelWithDebInfo -DSGDB_FUZZ=ON \
-    -DSGDB_WITH_PLANNER=OFF -DSGDB_FUZZ_SECONDS="$FUZZ_SECONDS" \
-    -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="$OPT -DNDEBUG" -DCMAKE_C_FLAGS_RELWITHDEBINFO="$OPT -DNDEBUG" \
-    "${GRID_ARGS[@]}" >/dev/null
+  configure_clang_fuzz "$dir"
   cmake --build "$dir" -j "$JOBS"
   log "unit tests under ASan+UBSan (crash test: $SGDB_CRASH_ITERATIONS kills), then each fuzz target ${FUZZ_SECONDS}s"
   ASAN_OPTIONS=${ASAN_OPTIONS:-detect_leaks=1:abort_on_error=1:detect_stack_use_after_return=1} \
