@@ -229,48 +229,35 @@ void StageReader::read(const EpisodeMeta& e, StageIndex stage, StageRows& out) {
   out.edges.clear();
 
   // The versions valid at `stage` (storage/stage_rule.h), merged with the blueprint.
-  std::unordered_map<NodeId, std::optional<NodeRow>> over;
-  storage::Statement& nv = stmt(storage::stage_rule::kNodeVersionsAt);
+  namespace rule = storage::stage_rule;
+  storage::Statement& nv = stmt(rule::kNodeVersionsAt);
   nv.bind(1, e.id).bind(2, static_cast<std::int64_t>(stage));
-  while (nv.step()) {
-    const NodeId id = nv.integer(0);
-    if (nv.integer(1) == 0) {
-      over.emplace(id, std::nullopt);
-      continue;
-    }
+  auto over = rule::versionsAt<NodeRow>(nv, [](const storage::Statement& st) {
     NodeRow row;
-    row.id = id;
-    row.since = static_cast<StageIndex>(nv.integer(2));
-    readNodeCols(nv, storage::stage_rule::kNodeCols, row);
-    over.emplace(id, std::move(row));
-  }
-  nv.reset();
+    row.id = st.integer(0);
+    row.since = static_cast<StageIndex>(st.integer(2));
+    readNodeCols(st, rule::kNodeCols, row);
+    return row;
+  });
   out.nodes.reserve(bp.nodes.size() + over.size());
-  storage::stage_rule::merge(
+  rule::merge(
       bp.nodes, over, [](const NodeRow& n) { return n.id; },
       [&](NodeRow&& n) { out.nodes.push_back(std::move(n)); });
 
-  std::unordered_map<EdgeId, std::optional<EdgeRow>> eover;
-  storage::Statement& ev = stmt(storage::stage_rule::kEdgeVersionsAt);
+  storage::Statement& ev = stmt(rule::kEdgeVersionsAt);
   ev.bind(1, e.id).bind(2, static_cast<std::int64_t>(stage));
-  while (ev.step()) {
-    const EdgeId id = ev.integer(0);
-    if (ev.integer(1) == 0) {
-      eover.emplace(id, std::nullopt);
-      continue;
-    }
+  auto eover = rule::versionsAt<EdgeRow>(ev, [](const storage::Statement& st) {
     EdgeRow row;
-    row.id = id;
-    row.since = static_cast<StageIndex>(ev.integer(2));
-    row.type = ev.textView(3);
-    row.source = ev.integer(4);
-    row.target = ev.integer(5);
-    row.label = ev.textView(6);
-    eover.emplace(id, std::move(row));
-  }
-  ev.reset();
+    row.id = st.integer(0);
+    row.since = static_cast<StageIndex>(st.integer(2));
+    row.type = st.textView(3);
+    row.source = st.integer(4);
+    row.target = st.integer(5);
+    row.label = st.textView(6);
+    return row;
+  });
   out.edges.reserve(bp.edges.size() + eover.size());
-  storage::stage_rule::merge(
+  rule::merge(
       bp.edges, eover, [](const EdgeRow& x) { return x.id; },
       [&](EdgeRow&& x) { out.edges.push_back(std::move(x)); });
 

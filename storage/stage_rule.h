@@ -12,10 +12,12 @@
 #pragma once
 
 #include <algorithm>
+#include <cstdint>
 #include <optional>
 #include <unordered_map>
-#include <unordered_set>
 #include <vector>
+
+#include "storage/sqlite.h"
 
 namespace sgdb::storage::stage_rule {
 
@@ -49,26 +51,43 @@ inline constexpr const char* kRobotSlotAt =
     " ORDER BY stage_from DESC LIMIT 1";
 inline constexpr int kRobotCols = 1;  // first of type ... uid
 
+// Runs `st` (kNodeVersionsAt or kEdgeVersionsAt, bound) and collects its
+// rows: id -> `read(st)` for a present version, nullopt for a removed one.
+// Resets `st`.
+template <class T, class Read>
+std::unordered_map<std::int64_t, std::optional<T>> versionsAt(Statement& st, const Read& read) {
+  std::unordered_map<std::int64_t, std::optional<T>> out;
+  while (st.step()) {
+    const std::int64_t id = st.integer(0);
+    if (st.integer(1))
+      out.emplace(id, read(st));
+    else
+      out.emplace(id, std::nullopt);
+  }
+  st.reset();
+  return out;
+}
+
 // Applies the ordering rule: `emit` gets every item valid at the stage, in
 // snapshot order.  `blueprint` is in blueprint order; `over` maps an id to
 // its episode version at the stage (nullopt: removed) and is consumed;
 // `idOf(item)` gives an item's id.
-template <class T, class Id, class IdOf, class Emit>
-void merge(const std::vector<T>& blueprint, std::unordered_map<Id, std::optional<T>>& over,
-           const IdOf& idOf, const Emit& emit) {
-  std::unordered_set<Id> in_blueprint;
-  in_blueprint.reserve(blueprint.size());
+template <class T, class IdOf, class Emit>
+void merge(const std::vector<T>& blueprint,
+           std::unordered_map<std::int64_t, std::optional<T>>& over, const IdOf& idOf,
+           const Emit& emit) {
   for (const T& b : blueprint) {
-    in_blueprint.insert(idOf(b));
     auto it = over.find(idOf(b));
-    if (it == over.end())
+    if (it == over.end()) {
       emit(T(b));
-    else if (it->second)
-      emit(std::move(*it->second));
+      continue;
+    }
+    if (it->second) emit(std::move(*it->second));
+    over.erase(it);  // what stays in `over` is not in the blueprint
   }
   std::vector<T> extra;
   for (auto& [id, v] : over)
-    if (v && !in_blueprint.count(id)) extra.push_back(std::move(*v));
+    if (v) extra.push_back(std::move(*v));
   std::sort(extra.begin(), extra.end(), [&](const T& a, const T& b) { return idOf(a) < idOf(b); });
   for (T& x : extra) emit(std::move(x));
 }

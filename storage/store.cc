@@ -697,32 +697,20 @@ World Store::snapshot(EpisodeId id, StageIndex stage) const {
   sv.reset();
 
   // The versions valid at `stage` (storage/stage_rule.h), merged with the blueprint.
-  std::unordered_map<engine::NodeId, std::optional<Node>> over;
   Statement& nv = impl_->stmt(stage_rule::kNodeVersionsAt);
   nv.bind(1, id).bind(2, static_cast<std::int64_t>(stage));
-  while (nv.step()) {
-    engine::NodeId nid = nv.integer(0);
-    if (nv.integer(1))
-      over.emplace(nid, readNodeCols(nv, stage_rule::kNodeCols, nid));
-    else
-      over.emplace(nid, std::nullopt);
-  }
-  nv.reset();
+  auto over = stage_rule::versionsAt<Node>(nv, [](const Statement& st) {
+    return readNodeCols(st, stage_rule::kNodeCols, st.integer(0));
+  });
   stage_rule::merge(
       bp.nodes(), over, [](const Node& n) { return n.id; },
       [&](Node&& n) { w.scene.addNode(std::move(n)); });
 
-  std::unordered_map<engine::EdgeId, std::optional<engine::Edge>> eover;
   Statement& ev = impl_->stmt(stage_rule::kEdgeVersionsAt);
   ev.bind(1, id).bind(2, static_cast<std::int64_t>(stage));
-  while (ev.step()) {
-    engine::EdgeId eid = ev.integer(0);
-    if (ev.integer(1))
-      eover.emplace(eid, engine::Edge{eid, ev.text(3), ev.integer(4), ev.integer(5), ev.text(6)});
-    else
-      eover.emplace(eid, std::nullopt);
-  }
-  ev.reset();
+  auto eover = stage_rule::versionsAt<engine::Edge>(ev, [](const Statement& st) {
+    return engine::Edge{st.integer(0), st.text(3), st.integer(4), st.integer(5), st.text(6)};
+  });
   stage_rule::merge(
       bp.edges(), eover, [](const engine::Edge& e) { return e.id; },
       [&](engine::Edge&& e) { w.scene.addEdge(std::move(e)); });
