@@ -89,8 +89,8 @@ struct SharedPlanner {
 PlanHandler planHandler(SharedPlanner& shared) {
 #ifdef SGDB_HAVE_PLANNER
   return [&shared](storage::Store& store, const PlanCall& call) -> std::string {
-    auto info = store.episode(call.episode);
-    const std::string text = call.instruction.empty() ? info.instruction : call.instruction;
+    const auto& info = call.info;
+    const std::string& text = call.instruction;
     const auto& p = shared.get();
     if (call.loop) {
       planner::LoopOptions lo;

@@ -189,7 +189,9 @@ struct ServeSession::Impl {
   json plan(const json& r, bool loop) {
     PlanCall call;
     call.episode = needInt(r, "episode");
+    call.info = store_->episode(call.episode);  // kNotFound for an unknown episode
     call.instruction = optString(r, "instruction");
+    if (call.instruction.empty()) call.instruction = call.info.instruction;
     call.loop = loop;
     if (loop) {
       const auto steps = optInt(r, "max_steps").value_or(40);
@@ -198,7 +200,6 @@ struct ServeSession::Impl {
                     fmt::format("'max_steps' must be 1..10000, not {}", steps));
       call.max_steps = static_cast<int>(steps);
     }
-    (void)store_->episode(call.episode);  // kNotFound for an unknown episode
     if (!plan_) throw Error(Code::kInvalidArgument, "this sgdb was built without the planner");
     json out = json::parse(plan_(*store_, call));
     if (!out.is_object()) throw Error(Code::kInternal, "the plan handler did not answer an object");

@@ -25,7 +25,8 @@ namespace sgdb::query {
 // A plan_step (loop == false) or plan (loop == true) request, validated.
 struct PlanCall {
   storage::EpisodeId episode = 0;
-  std::string instruction;  // "" = the episode's own instruction
+  storage::EpisodeInfo info;  // the episode, as read for this request
+  std::string instruction;    // the request's, else the episode's own
   bool loop = false;
   int max_steps = 40;  // plan only
 };
