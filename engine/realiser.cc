@@ -861,7 +861,6 @@ std::optional<Realisation> Realiser::realise(const std::vector<Clause>& clauses,
         src = RoleBinding{'S', sn->id, picked->use_stage};
       }
     }
-    std::vector<Reference> refs;
     for (const auto& rb : c.roles) {
       b.node[rb.role] = rb.node;
       if (rb.role == 'H') continue;
@@ -872,7 +871,7 @@ std::optional<Realisation> Realiser::realise(const std::vector<Clause>& clauses,
       if (source && rb.role == 'O' && (!ref->room.empty() || !ref->container_label.empty()))
         source = false;
       b.text[rb.role] = ref->text;
-      refs.push_back(std::move(*ref));
+      out.references.push_back(std::move(*ref));
     }
     if (source) {
       auto ref = describer.describe('S', src.node, src.use_stage);
@@ -880,10 +879,9 @@ std::optional<Realisation> Realiser::realise(const std::vector<Clause>& clauses,
         b.node['S'] = src.node;
         b.text['S'] = ref->text;
         b.from = true;
-        refs.push_back(std::move(*ref));
+        out.references.push_back(std::move(*ref));
       }
     }
-    for (auto& r : refs) out.references.push_back(std::move(r));
     std::unordered_set<char> need;
     for (const auto* v : {&b.kind->vp, &b.kind->ger, &b.kind->full})
       for (const auto& n : *v) collectRoles(n, need, g);
