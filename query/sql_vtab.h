@@ -33,8 +33,9 @@
 
 namespace sgdb::query::vtab {
 
-// One result cell; text lives in the RowSet's arena (cells stay small and
-// trivially copyable: a 10,000-row history is a few MB, reused between runs).
+// One result cell; text lives in the RowSet's arena or in SharedText (cells
+// stay small and trivially copyable: a 10,000-row history is a few MB, reused
+// between runs).
 struct Value {
   enum Kind : unsigned char { kNull, kInt, kReal, kText, kShared } kind = kNull;
   // kText, kShared: the bytes are followed by a NUL and contain none, so
