@@ -32,6 +32,10 @@ std::string dbPath() {
   return p;
 }
 
+void removeDb() {
+  for (const char* suffix : {"", "-wal", "-shm"}) std::remove((dbPath() + suffix).c_str());
+}
+
 struct State {
   std::unique_ptr<query::ServeSession> session;
   int inputs = 0;
@@ -39,7 +43,7 @@ struct State {
 
 void remake(State& st) {
   st.session.reset();
-  for (const char* suffix : {"", "-wal", "-shm"}) std::remove((dbPath() + suffix).c_str());
+  removeDb();
   {
     auto store = storage::Store::open(dbPath());
     store->createScene("tiny", testing::tinyBlueprint());
@@ -51,9 +55,7 @@ State& state() {
   static State st = [] {
     State s;
     remake(s);
-    std::atexit([] {
-      for (const char* suffix : {"", "-wal", "-shm"}) std::remove((dbPath() + suffix).c_str());
-    });
+    std::atexit(removeDb);
     return s;
   }();
   return st;
