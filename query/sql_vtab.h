@@ -15,6 +15,7 @@
 #include <sqlite3.h>
 
 #include <algorithm>
+#include <array>
 #include <cstdint>
 #include <initializer_list>
 #include <memory>
@@ -128,14 +129,24 @@ class RowSet {
   // is full.
   void setSharedText(std::size_t row, int col, std::string_view v) {
     if (!used(col)) return;
-    // Consecutive rows mostly repeat a column's value: a one-entry cache per
-    // column saves the pool's lock and hash.
+    // Consecutive rows mostly repeat a column's value, or alternate between
+    // two (a door opened and closed): a two-entry cache per column saves the
+    // pool's lock and hash.
     if (last_.size() < static_cast<std::size_t>(ncol_))
       last_.resize(static_cast<std::size_t>(ncol_));
-    const std::string*& last = last_[static_cast<std::size_t>(col)];
-    const std::string* p = last && *last == v ? last : SharedText::intern(v);
-    if (!p) return setText(row, col, v);
-    last = p;
+    auto& last = last_[static_cast<std::size_t>(col)];
+    const std::string* p;
+    if (last[0] && *last[0] == v) {
+      p = last[0];
+    } else if (last[1] && *last[1] == v) {
+      p = last[1];
+      std::swap(last[0], last[1]);
+    } else {
+      p = SharedText::intern(v);
+      if (!p) return setText(row, col, v);
+      last[1] = last[0];
+      last[0] = p;
+    }
     Value& c = cell(row, col);
     c.kind = Value::kShared;
     c.shared = p->c_str();
@@ -177,7 +188,8 @@ class RowSet {
   std::uint64_t used_ = ~std::uint64_t{0};
   std::vector<Value> cells_;
   std::string text_;
-  std::vector<const std::string*> last_;  // setSharedText's per-column cache (pool strings)
+  // setSharedText's per-column cache (pool strings, most recent first).
+  std::vector<std::array<const std::string*, 2>> last_;
 };
 
 // ---- arguments ------------------------------------------------------------------
