@@ -46,7 +46,47 @@ std::string worldKey(const World& w) {
   return k;
 }
 
+// uid -> (container uid, state) for every object.
+std::map<engine::ObjectUid, std::pair<engine::ObjectUid, std::string>> placements(const World& w) {
+  std::map<engine::ObjectUid, std::pair<engine::ObjectUid, std::string>> m;
+  for (const auto& n : w.scene.nodes()) {
+    if (n.blank() || n.uid == 0) continue;
+    auto c = w.scene.containerOf(n.id);
+    engine::ObjectUid cu = 0;
+    if (c) {
+      const engine::Node* cn = w.scene.findNode(*c);
+      cu = cn ? cn->uid : 0;
+    }
+    m[n.uid] = {cu, n.state};
+  }
+  return m;
+}
+
 }  // namespace
+
+std::string placementKey(const World& w) {
+  std::string k = fmt::format("held {};", w.robot.slot(engine::Slot::kHeld).uid);
+  for (const auto& [uid, pl] : placements(w))
+    k += fmt::format("{}:{}:{};", uid, pl.first, pl.second);
+  return k;
+}
+
+bool undoes(const World& w, const engine::Subtask& s, const engine::EffectProfile& profile,
+            const std::string& before) {
+  using engine::Action;
+  // Opening is never refused: a long task that puts one object into a
+  // container and then takes another out closes it and opens it again.
+  if (before.empty() || s.action == Action::kMove || s.action == Action::kFinish ||
+      s.action == Action::kRevOpen || s.action == Action::kLongOpen)
+    return false;
+  World after = w;
+  try {
+    engine::apply(after, s, profile);
+  } catch (const Error&) {
+    return false;  // not executable: the precondition mask handles it
+  }
+  return placementKey(after) == before;
+}
 
 std::string_view stopReasonName(StopReason r) {
   switch (r) {
@@ -68,6 +108,7 @@ std::string LoopResult::json() const {
   j["stop"] = std::string(stopReasonName(reason));
   if (!detail.empty()) j["detail"] = detail;
   j["masked"] = masked;
+  j["undo_avoided"] = undo_avoided;
   j["total_ms"] = total_ms;
   return j.dump();
 }
@@ -83,6 +124,8 @@ LoopResult runLoop(storage::Store& store, storage::EpisodeId ep, const Planner& 
   const engine::EffectProfile& profile = engine::profile(info.profile);
   World w = store.current(ep);
   std::set<std::string> seen{worldKey(w)};
+  // Placement before the previous non-move subtask ("" = none yet) and now.
+  std::string before_previous, placement_now = opt.avoid_undo ? placementKey(w) : "";
   r.final_stage = info.latest;
   for (int step = 0;; ++step) {
     if (step >= opt.max_steps) {
@@ -99,6 +142,13 @@ LoopResult runLoop(storage::Store& store, storage::EpisodeId ep, const Planner& 
     ls.predict_ms = ms(t0, t1);
     if (opt.mask_infeasible) {
       auto best = bestFeasible(p, w, profile, engine::kActionCount, opt.top_objects);
+      if (best && opt.avoid_undo && undoes(w, *best, profile, before_previous)) {
+        ls.undo_avoided = true;
+        best = bestFeasible(p, w, profile, engine::kActionCount, opt.top_objects,
+                            [&](const engine::Subtask& s) {
+                              return !undoes(w, s, profile, before_previous);
+                            });
+      }
       if (!best) {
         r.reason = StopReason::kNoFeasible;
         r.detail = fmt::format("no executable subtask among the network's top choices at stage {}",
@@ -114,6 +164,7 @@ LoopResult runLoop(storage::Store& store, storage::EpisodeId ep, const Planner& 
       auto ar = store.applySubtask(ep, ls.subtask);
       ls.step_ms = ms(t0, Clock::now());
       r.masked += ls.masked ? 1 : 0;
+      r.undo_avoided += ls.undo_avoided ? 1 : 0;
       r.steps.push_back(ls);
       if (opt.on_step) opt.on_step(r.steps.back());
       if (ar.finished) {
@@ -129,6 +180,10 @@ LoopResult runLoop(storage::Store& store, storage::EpisodeId ep, const Planner& 
       break;
     }
     w = store.current(ep);
+    if (opt.avoid_undo && ls.subtask.action != engine::Action::kMove) {
+      before_previous = std::move(placement_now);
+      placement_now = placementKey(w);
+    }
     if (opt.detect_loops && !seen.insert(worldKey(w)).second) {
       r.reason = StopReason::kLoop;
       r.detail = fmt::format("stage {} repeats an earlier world state", r.final_stage);
@@ -140,21 +195,6 @@ LoopResult runLoop(storage::Store& store, storage::EpisodeId ep, const Planner& 
 }
 
 bool sameGoalState(const World& got, const World& want, std::string* why) {
-  // uid -> (container uid, state) for every object.
-  auto placements = [](const World& w) {
-    std::map<engine::ObjectUid, std::pair<engine::ObjectUid, std::string>> m;
-    for (const auto& n : w.scene.nodes()) {
-      if (n.blank() || n.uid == 0) continue;
-      auto c = w.scene.containerOf(n.id);
-      engine::ObjectUid cu = 0;
-      if (c) {
-        const engine::Node* cn = w.scene.findNode(*c);
-        cu = cn ? cn->uid : 0;
-      }
-      m[n.uid] = {cu, n.state};
-    }
-    return m;
-  };
   auto a = placements(got), b = placements(want);
   auto fail = [&](std::string msg) {
     if (why) *why = std::move(msg);
@@ -199,7 +239,7 @@ std::string runClosedLoopEvaluation(const Planner& planner, const ClosedLoopRequ
   };
   std::map<std::size_t, Acc> by_len;
   std::map<std::string, Acc> by_type;
-  std::int64_t success = 0, finished = 0, masked = 0, steps = 0;
+  std::int64_t success = 0, finished = 0, masked = 0, undo_avoided = 0, steps = 0;
   double total_ms = 0;
   auto store = storage::Store::open(":memory:");
   std::map<std::pair<std::string, int>, storage::SceneId> scenes;
@@ -229,6 +269,7 @@ std::string runClosedLoopEvaluation(const Planner& planner, const ClosedLoopRequ
     success += ok;
     finished += r.finished;
     masked += r.masked;
+    undo_avoided += r.undo_avoided;
     steps += static_cast<std::int64_t>(r.steps.size());
     total_ms += r.total_ms;
     auto& l = by_len[it.task.subtasks.size()];
@@ -248,6 +289,7 @@ std::string runClosedLoopEvaluation(const Planner& planner, const ClosedLoopRequ
   j["finished"] = finished;
   j["steps"] = steps;
   j["masked_steps"] = masked;
+  j["undo_avoided_steps"] = undo_avoided;
   j["masked_rate"] = steps ? static_cast<double>(masked) / static_cast<double>(steps) : 0.0;
   j["mean_task_ms"] = n ? total_ms / n : 0.0;
   auto& bl = j["by_length"] = nlohmann::ordered_json::object();

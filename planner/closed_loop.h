@@ -9,6 +9,10 @@
 // subtask passes the episode's effect-profile preconditions: the loop takes
 // the most probable executable <action, object> pair (planner::bestFeasible)
 // and counts how often that changed the network's first choice.
+// With LoopOptions::avoid_undo (default) it also refuses a subtask that undoes
+// the previous one (putting back what was just picked up, closing what was just
+// opened, picking up what was just put down): the next most probable pair is
+// taken instead.
 // A step limit and loop detection (a world state seen before) stop a runaway
 // plan with a clear stop reason; the loop never hangs.
 #pragma once
@@ -31,17 +35,24 @@ struct LoopOptions {
   bool mask_infeasible = true;  // false: execute the network's raw choice (may be refused)
   int top_objects = 16;         // objects considered per action when masking
   bool detect_loops = true;     // stop when a world state repeats
+  // Refuse a non-move subtask whose result puts every object back where it was
+  // before the previous non-move subtask; the next most probable executable
+  // pair is taken.  No generated ground-truth task does that; of grid-mini's
+  // 530, the 5 that ask to carry an object to where it already lies do
+  // (tests/planner/closed_loop_test.cc).  Needs mask_infeasible.
+  bool avoid_undo = true;
   // Called after each executed step (for printing as the robot goes).
   std::function<void(const struct LoopStep&)> on_step;
 };
 
 struct LoopStep {
-  engine::StageIndex stage = 0;   // the stage the subtask was executed at
-  engine::Subtask subtask;        // what was executed
-  engine::Subtask network_choice; // the network's own first choice
-  bool masked = false;            // subtask != network_choice
-  double predict_ms = 0;          // network time
-  double step_ms = 0;             // predict + mask + apply + store write
+  engine::StageIndex stage = 0;    // the stage the subtask was executed at
+  engine::Subtask subtask;         // what was executed
+  engine::Subtask network_choice;  // the network's own first choice
+  bool masked = false;             // subtask != network_choice
+  bool undo_avoided = false;       // the network's best executable pair undid the previous step
+  double predict_ms = 0;           // network time
+  double step_ms = 0;              // predict + mask + apply + store write
 };
 
 enum class StopReason { kFinished, kStepLimit, kLoop, kNoFeasible, kRefused };
@@ -54,6 +65,7 @@ struct LoopResult {
   std::string detail;        // human-readable reason
   engine::StageIndex final_stage = 0;
   int masked = 0;            // steps where masking changed the network's choice
+  int undo_avoided = 0;      // of those, steps where an undoing subtask was refused
   double total_ms = 0;
   // {"subtasks": [...], "finished": bool, "stages": N, "stop": "...", "masked": M}
   std::string json() const;
@@ -69,6 +81,17 @@ LoopResult runLoop(storage::Store& store, storage::EpisodeId ep, const Planner& 
 // reach): every object (by uid) is in the same container object with the same
 // state, and the robot holds the same object.  Node ids may differ (GRID
 // re-numbers placed objects).
+// The placement of every object (by uid: its container object and state) and
+// what the robot holds, as text; where the robot is (near, room) is left out.
+// Two worlds with equal keys differ only in the robot's position.
+std::string placementKey(const engine::World& w);
+
+// Whether applying `s` to `w` puts the world back in the placement `before`
+// (a placementKey).  False for move and finish, which place nothing, and for
+// opening (ground-truth long tasks close a container and reopen it).
+bool undoes(const engine::World& w, const engine::Subtask& s, const engine::EffectProfile& profile,
+            const std::string& before);
+
 bool sameGoalState(const engine::World& got, const engine::World& want, std::string* why = nullptr);
 
 struct ClosedLoopRequest {

@@ -123,9 +123,9 @@ std::vector<Prediction> Planner::predictBatch(
   return out;
 }
 
-std::optional<engine::Subtask> bestFeasible(const Prediction& p, const engine::World& world,
-                                            const engine::EffectProfile& profile, int top_actions,
-                                            int top_objects) {
+std::optional<engine::Subtask> bestFeasible(
+    const Prediction& p, const engine::World& world, const engine::EffectProfile& profile,
+    int top_actions, int top_objects, const std::function<bool(const engine::Subtask&)>& accept) {
   std::vector<int> actions(engine::kActionCount);
   std::iota(actions.begin(), actions.end(), 0);
   std::stable_sort(actions.begin(), actions.end(),
@@ -147,6 +147,7 @@ std::optional<engine::Subtask> bestFeasible(const Prediction& p, const engine::W
       if (score <= best_score || !world.scene.hasNode(id)) return;
       engine::Subtask s = engine::makeSubtask(world, action, id);
       if (!profile.violations(world, s).empty()) return;
+      if (accept && !accept(s)) return;
       best = s;
       best_score = score;
     };

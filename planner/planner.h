@@ -11,6 +11,7 @@
 
 #include <array>
 #include <cstdint>
+#include <functional>
 #include <memory>
 #include <optional>
 #include <string>
@@ -89,11 +90,12 @@ class Planner {
 // `world` (no violations), scoring a pair by action + object log-probability
 // (finish is scored by its action alone and names floor 0).  Considers the
 // `top_actions` best actions and `top_objects` best objects.  nullopt when no
-// considered pair is executable.
-std::optional<engine::Subtask> bestFeasible(const Prediction& p, const engine::World& world,
-                                            const engine::EffectProfile& profile,
-                                            int top_actions = engine::kActionCount,
-                                            int top_objects = 16);
+// considered pair is executable.  `accept`, when set, vetoes further pairs
+// (the closed loop uses it to refuse subtasks that undo the previous one).
+std::optional<engine::Subtask> bestFeasible(
+    const Prediction& p, const engine::World& world, const engine::EffectProfile& profile,
+    int top_actions = engine::kActionCount, int top_objects = 16,
+    const std::function<bool(const engine::Subtask&)>& accept = {});
 
 // ---- Training and evaluation entry points (behind `sgdb train` / `sgdb eval`) ----
 

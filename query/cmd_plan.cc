@@ -30,7 +30,7 @@ void setupPlan(CLI::App& app) {
   struct O {
     std::string db, scene, scene_graph, robot, instruction, model, profile = "grid";
     std::optional<std::int64_t> episode, near, holding;
-    bool json = false, quiet = false, no_mask = false;
+    bool json = false, quiet = false, no_mask = false, allow_undo = false;
     int max_steps = 40;
   };
   auto o = std::make_shared<O>();
@@ -48,6 +48,8 @@ void setupPlan(CLI::App& app) {
   sub->add_option("--profile", o->profile, "effect profile for a new episode")->capture_default_str();
   sub->add_option("--max-steps", o->max_steps, "step limit")->capture_default_str();
   sub->add_flag("--no-mask", o->no_mask, "execute the network's raw choice (no safe decoding)");
+  sub->add_flag("--allow-undo", o->allow_undo,
+                "let a subtask undo the previous one (default: refused, the next best is taken)");
   sub->add_flag("--json", o->json, "print one JSON object");
   sub->add_flag("--quiet", o->quiet, "do not print each step");
   sub->callback([o] {
@@ -94,10 +96,13 @@ void setupPlan(CLI::App& app) {
     planner::LoopOptions lo;
     lo.max_steps = o->max_steps;
     lo.mask_infeasible = !o->no_mask;
+    lo.avoid_undo = !o->allow_undo;
     if (!o->json && !o->quiet)
       lo.on_step = [](const planner::LoopStep& s) {
         fmt::print("  stage {:>2}: {:<32}{}  ({:.1f} ms)\n", s.stage, s.subtask.str(),
-                   s.masked ? fmt::format(" [network said: {}]", s.network_choice.str()) : "",
+                   s.masked ? fmt::format(" [network said: {}{}]", s.network_choice.str(),
+                                          s.undo_avoided ? "; refused an undo" : "")
+                            : "",
                    s.step_ms);
       };
     if (!o->json) fmt::print("episode {}: \"{}\"\n", ep, o->instruction);
@@ -108,7 +113,11 @@ void setupPlan(CLI::App& app) {
       fmt::print("{} after {} subtask(s), {} stage(s), {:.1f} ms{}{}\n",
                  r.finished ? "finished" : "stopped", r.steps.size(), r.final_stage + 1,
                  r.total_ms,
-                 r.masked ? fmt::format("; masking changed {} choice(s)", r.masked) : "",
+                 r.masked ? fmt::format("; masking changed {} choice(s){}", r.masked,
+                                        r.undo_avoided
+                                            ? fmt::format(", {} of them refusing an undo", r.undo_avoided)
+                                            : "")
+                          : "",
                  r.detail.empty() ? "" : "; " + r.detail);
     }
     if (!r.finished) cli::setExitCode(1);

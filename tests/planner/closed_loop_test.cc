@@ -1,0 +1,158 @@
+// The closed loop's undo rule (LoopOptions::avoid_undo): what counts as an
+// undo, and that ground-truth tasks do not undo their previous step — none of
+// the generator's (long-horizon ones included), and of the authors' scene only
+// the few that ask to put an object where it already lies — so the rule
+// refuses subtasks that make no progress.
+#include <doctest/doctest.h>
+
+#include <fmt/format.h>
+
+#include "engine/effects.h"
+#include "engine/generator.h"
+#include "engine/grid_json.h"
+#include "engine/replay.h"
+#include "engine/rng.h"
+#include "planner/closed_loop.h"
+#include "tests/test_util.h"
+
+namespace sgdb::planner {
+namespace {
+
+using engine::Subtask;
+using engine::World;
+
+// Replays `subtasks` from `w` as the loop tracks them; returns "" or a
+// description of the first subtask that undoes its previous non-move one.
+std::string firstUndo(World w, const std::vector<Subtask>& subtasks) {
+  const auto& grid = engine::profile("grid");
+  std::string before_previous, now = placementKey(w);
+  for (std::size_t i = 0; i < subtasks.size(); ++i) {
+    const Subtask& s = subtasks[i];
+    if (undoes(w, s, grid, before_previous)) return fmt::format("subtask {} '{}'", i, s.str());
+    engine::apply(w, s, grid, {.check_preconditions = false});
+    if (s.action != engine::Action::kMove) {
+      before_previous = now;
+      now = placementKey(w);
+    }
+  }
+  return "";
+}
+
+TEST_CASE("undoes: putting back what was just picked up, closing what was just opened") {
+  engine::TaskGenerator gen(
+      [&] {
+        engine::SceneOptions so;
+        so.objects = 40;
+        engine::Rng rng(5);
+        return engine::generateScene(so, rng);
+      }(),
+      {}, 5);
+  // Find a small object on a large one and a closed revolute container.
+  int checked_pick = 0, checked_open = 0;
+  for (int i = 0; i < 200 && (checked_pick == 0 || checked_open == 0); ++i) {
+    auto t = gen.next(i);
+    World w = t.stages.at(0);
+    const auto& grid = engine::profile("grid");
+    for (std::size_t k = 0; k < t.task.subtasks.size(); ++k) {
+      const Subtask& s = t.task.subtasks[k];
+      const std::string before = placementKey(w);
+      if (s.action == engine::Action::kPick && checked_pick == 0) {
+        auto from = w.scene.containerOf(s.object);
+        REQUIRE(from);
+        World held = w;
+        engine::apply(held, s, grid, {.check_preconditions = false});
+        const Subtask back = engine::makeSubtask(held, engine::Action::kPlaceTo, *from);
+        CHECK(undoes(held, back, grid, before));
+        // Placing it anywhere else is progress; so is moving.
+        CHECK_FALSE(
+            undoes(held, engine::makeSubtask(held, engine::Action::kMove, *from), grid, before));
+        CHECK_FALSE(undoes(held, back, grid, ""));  // no previous step: nothing to undo
+        for (const auto& n : held.scene.nodes())
+          if (n.id != *from && n.hasOperation("place_to") && !n.blank()) {
+            const Subtask other = engine::makeSubtask(held, engine::Action::kPlaceTo, n.id);
+            if (!grid.violations(held, other).empty()) continue;
+            CHECK_FALSE(undoes(held, other, grid, before));
+            break;
+          }
+        ++checked_pick;
+      }
+      if (s.action == engine::Action::kRevOpen && checked_open == 0) {
+        World opened = w;
+        engine::apply(opened, s, grid, {.check_preconditions = false});
+        const Subtask shut = engine::makeSubtask(opened, engine::Action::kRevClose, s.object);
+        CHECK(undoes(opened, shut, grid, before));
+        // Reopening what was just closed is allowed (long ground-truth tasks do it).
+        World shut_again = opened;
+        const std::string open_key = placementKey(opened);
+        engine::apply(shut_again, shut, grid, {.check_preconditions = false});
+        CHECK_FALSE(undoes(shut_again, s, grid, open_key));
+        ++checked_open;
+      }
+      engine::apply(w, s, grid, {.check_preconditions = false});
+    }
+  }
+  CHECK(checked_pick == 1);
+  CHECK(checked_open == 1);
+}
+
+TEST_CASE("no ground-truth task undoes its previous step: generated, long-horizon included") {
+  for (bool long_horizon : {false, true}) {
+    engine::SceneOptions so;
+    so.objects = long_horizon ? 50 : 40;
+    engine::Rng rng(long_horizon ? 21 : 20);
+    const auto bp = engine::generateScene(so, rng);
+    engine::TaskOptions to;
+    to.long_horizon = long_horizon;
+    engine::TaskGenerator gen(bp, to, 7);
+    const int n = long_horizon ? 120 : 600;
+    int undos = 0;
+    for (int i = 0; i < n; ++i) {
+      auto t = gen.next(i);
+      auto u = firstUndo(t.stages.at(0), t.task.subtasks);
+      if (!u.empty()) {
+        ++undos;
+        MESSAGE(fmt::format("{} task {} ({}): {}", long_horizon ? "long" : "regular", i,
+                            t.task.type, u));
+      }
+    }
+    CHECK(undos == 0);
+  }
+}
+
+// The authors' data has a few degenerate tasks that ask to carry an object to
+// the container it already lies on (5 of grid-mini's 530): their last
+// place_to puts it back, which the undo rule refuses.  Nothing else undoes.
+TEST_CASE("GRID scene: only put-it-back-where-it-lies tasks undo their previous step") {
+  SGDB_REQUIRE_GRID_MINI(dir);
+  int tasks = 0, undos = 0;
+  for (int sc : engine::grid::listScenes(dir)) {
+    auto bp = engine::grid::readSceneGraph(engine::grid::blueprintPath(dir, sc));
+    engine::assignBlueprintUids(bp);
+    for (const auto& t : engine::grid::readTasks(engine::grid::tasksPath(dir, sc))) {
+      World w0;
+      w0.scene = engine::grid::readSceneGraph(engine::grid::stagePath(dir, sc, t.id, 0, false));
+      w0.robot = engine::grid::readRobotGraph(engine::grid::stagePath(dir, sc, t.id, 0, true));
+      engine::assignStageUids(w0, bp);
+      CHECK(placementKey(w0).size() > 100);  // objects carry uids: the key is not vacuous
+      auto u = firstUndo(w0, t.subtasks);
+      ++tasks;
+      if (u.empty()) continue;
+      ++undos;
+      INFO(fmt::format("scene {} task {} ({}): {}", sc, t.id, t.type, u));
+      // The undo is the task's last place_to (only moves and finish follow it).
+      std::size_t last = t.subtasks.size();
+      for (std::size_t i = 0; i < t.subtasks.size(); ++i)
+        if (t.subtasks[i].action == engine::Action::kPlaceTo) last = i;
+      REQUIRE(last < t.subtasks.size());
+      CHECK(u == fmt::format("subtask {} '{}'", last, t.subtasks[last].str()));
+      for (std::size_t i = last + 1; i < t.subtasks.size(); ++i)
+        CHECK((t.subtasks[i].action == engine::Action::kMove ||
+               t.subtasks[i].action == engine::Action::kFinish));
+    }
+  }
+  CHECK(tasks > 100);
+  CHECK(undos * 100 <= tasks);  // at most 1 %
+}
+
+}  // namespace
+}  // namespace sgdb::planner
