@@ -436,6 +436,9 @@ void validateTaskOptions(const TaskOptions& o) {
                   fmt::format("unknown task type '{}' (known: {})", t, known));
     }
   }
+  if (!(o.start_near >= 0 && o.start_near <= 1))
+    throw Error(Code::kInvalidArgument,
+                fmt::format("--start-near must be in [0, 1], not {}", o.start_near));
   if (o.long_horizon && !o.task_types.empty())
     throw Error(Code::kInvalidArgument,
                 "--task-types and --long-horizon exclude each other (long-horizon tasks chain "
@@ -807,6 +810,17 @@ struct TaskGenerator::Impl {
         }
         break;
       }
+    }
+    if (opt.start_near > 0 && p.near < 0 &&
+        (p.start == Start::kNowhere || p.start == Start::kHoldNowhere) && r.chance(opt.start_near)) {
+      NodeId L = choose(
+          larges,
+          [&](NodeId y) {
+            return std::none_of(p.steps.begin(), p.steps.end(),
+                                [&](const Step& s) { return s.node == y; });
+          },
+          r);
+      if (L >= 0) p.near = L;
     }
     return p;
   }

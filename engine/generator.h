@@ -100,6 +100,13 @@ struct TaskOptions {
   // place into a closed container without opening it; the tasks then pass the
   // "grid" profile.  true: they never do, and tasks pass the "strict" profile.
   bool respect_closure = false;
+  // Probability that a task GRID starts "near nothing" starts near a random
+  // large object instead (one its subtasks do not name), in that object's room.
+  // GRID never starts a task near a large object with an empty hand, so a
+  // network trained on its start states can take "near a large object, hand
+  // empty" for "the task is done" (wrong once a task has a second goal).
+  // 0 (default) draws nothing extra: the output is GRID's.
+  double start_near = 0;
   RealiserOptions realiser;
 };
 

@@ -141,6 +141,12 @@ void setupGenerate(CLI::App& app) {
                   "help me ...\" wordings")
       ->check(CLI::Range(0.0, 1.0))
       ->capture_default_str();
+  sub->add_option("--start-near", a->o.tasks.start_near,
+                  "share of the tasks GRID starts near nothing that start near a random large "
+                  "object instead (GRID never does, and a network can learn \"near a large "
+                  "object, hand empty\" = done)")
+      ->check(CLI::Range(0.0, 1.0))
+      ->capture_default_str();
   sub->add_flag("--long-horizon", a->o.tasks.long_horizon,
                 "long-horizon tasks: 2-4 goals across >= 3 rooms, >= 12 subtasks");
   sub->add_option("--min-goals", a->o.tasks.min_goals, "long-horizon: fewest goals")

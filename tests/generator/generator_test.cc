@@ -236,6 +236,43 @@ TEST_CASE("all 17 GRID task types, in GRID's proportions, with GRID's start stat
   }
 }
 
+TEST_CASE("--start-near: tasks GRID starts near nothing start near an unnamed large object") {
+  engine::SceneOptions so;
+  so.objects = 40;
+  engine::Rng rng(4);
+  auto scene = engine::generateScene(so, rng);
+  engine::TaskOptions near_starts;
+  near_starts.start_near = 1.0;
+  engine::TaskGenerator gen(scene, near_starts, 17);
+  int move_first = 0;
+  for (int i = 0; i < 300; ++i) {
+    auto t = gen.next(i);
+    const engine::World& w0 = t.stages.at(0);
+    const auto& near = w0.robot.slot(engine::Slot::kNear);
+    INFO(t.task.type);
+    REQUIRE_FALSE(near.blank());  // with P = 1 no task starts near nothing
+    if (t.task.subtasks.front().action != engine::Action::kMove) continue;
+    // GRID starts these near nothing (see the start-state test above).
+    ++move_first;
+    CHECK(near.type == "large_object");
+    engine::NodeId near_id = -1;
+    for (const auto& n : w0.scene.nodes())
+      if (n.uid == near.uid && !n.blank()) near_id = n.id;
+    REQUIRE(near_id >= 0);
+    for (const auto& s : t.task.subtasks) CHECK(s.object != near_id);
+    auto room = w0.scene.roomOf(near_id);
+    REQUIRE(room);
+    CHECK(w0.robot.slot(engine::Slot::kRoom).label == w0.scene.getNode(*room).label);
+    // The subtasks still replay under the grid profile.
+    engine::World w = w0;
+    for (const auto& s : t.task.subtasks) CHECK_NOTHROW(engine::apply(w, s, engine::profile("grid")));
+  }
+  CHECK(move_first > 100);
+  engine::TaskOptions bad;
+  bad.start_near = 1.5;
+  CHECK_THROWS_AS(engine::TaskGenerator(scene, bad, 1), engine::Error);
+}
+
 TEST_CASE("task types can be restricted") {
   engine::SceneOptions so;
   so.objects = 30;
