@@ -107,14 +107,20 @@ std::string identity(const Node& n) {
   return s;
 }
 // Type, operations and state: "small object can pick state revolute close".
-std::string status(const Node& n) {
+std::string status(const Node& n, bool operations) {
   std::string s = words(n.type);
-  append(s, tailWords(n));
+  if (operations) {
+    append(s, tailWords(n));
+  } else if (!n.state.empty()) {
+    append(s, "state");
+    append(s, words(n.state));
+  }
   return s;
 }
 }  // namespace
 
-FieldSentences nodeFields(const engine::SceneGraph& g, const Node& n) {
+FieldSentences nodeFields(const engine::SceneGraph& g, const Node& n,
+                          bool small_object_operations) {
   if (n.blank()) return {"", "", "empty"};
   if (n.type == engine::node_type::kFloor) return {"floor", "", "floor"};
   if (n.type == engine::node_type::kRoom) return {n.label.empty() ? "room" : n.label, "", "room"};
@@ -129,20 +135,23 @@ FieldSentences nodeFields(const engine::SceneGraph& g, const Node& n) {
     if (c->type == engine::node_type::kRoom) break;
     cur = g.containerOf(*cur);
   }
-  return {identity(n), place, status(n)};
+  return {identity(n), place,
+          status(n, small_object_operations || n.type != engine::node_type::kSmall)};
 }
 
-FieldSentences slotFields(const engine::RobotGraph& r, engine::Slot s) {
+FieldSentences slotFields(const engine::RobotGraph& r, engine::Slot s,
+                          bool small_object_operations) {
   const Node& n = r.slot(s);
+  const bool ops = small_object_operations || n.type != engine::node_type::kSmall;
   switch (s) {
     case engine::Slot::kRobot:
       return {"robot", "robot", ""};
     case engine::Slot::kNear:
       return n.blank() ? FieldSentences{"nothing", "near", ""}
-                       : FieldSentences{identity(n), "near", status(n)};
+                       : FieldSentences{identity(n), "near", status(n, ops)};
     case engine::Slot::kHeld:
       return n.blank() ? FieldSentences{"nothing", "holding", ""}
-                       : FieldSentences{identity(n), "holding", status(n)};
+                       : FieldSentences{identity(n), "holding", status(n, ops)};
     case engine::Slot::kRoom:
       return {n.blank() ? "no room" : (n.label.empty() ? "room" : n.label), "in room", ""};
   }
@@ -265,7 +274,7 @@ SampleFeatures featurize(const engine::World& w, std::string_view instruction,
   rows.reserve(engine::kSlotCount);
   for (int i = 0; i < engine::kSlotCount; ++i) {
     const auto slot = static_cast<engine::Slot>(i);
-    rows.push_back(fields ? token(slotFields(w.robot, slot))
+    rows.push_back(fields ? token(slotFields(w.robot, slot, opt.small_object_operations))
                           : cache.sentence(slotSentence(w.robot, slot)));
   }
   f.robot = torch::stack(rows);
@@ -308,19 +317,19 @@ SampleFeatures featurize(const engine::World& w, std::string_view instruction,
     f.robot = torch::cat({f.robot, torch::stack(prof)}, 1);
   }
 
-  const auto n = static_cast<std::int64_t>(nodes.size());
   rows.clear();
-  rows.reserve(n);
+  rows.reserve(nodes.size());
   std::unordered_map<engine::NodeId, std::int64_t> row_of;
-  f.node_ids.reserve(n);
+  f.node_ids.reserve(nodes.size());
   std::string key;
-  for (std::int64_t i = 0; i < n; ++i) {
+  for (std::size_t i = 0; i < nodes.size(); ++i) {
+    if (opt.skip_blank && nodes[i].blank()) continue;
     // The token depends only on the node's sentences (and, with profiles, its label,
     // color and the instruction): memoised, so a planning step or the next stage of
     // a task builds only the tokens of changed nodes.
     FieldSentences fs;
     if (fields) {
-      fs = nodeFields(w.scene, nodes[i]);
+      fs = nodeFields(w.scene, nodes[i], opt.small_object_operations);
       key = fs[0] + '\x1f' + fs[1] + '\x1f' + fs[2];
     } else {
       key = nodeSentence(w.scene, nodes[i]);
@@ -338,11 +347,14 @@ SampleFeatures featurize(const engine::World& w, std::string_view instruction,
       if (opt.mention_profiles) t = torch::cat({t, profiles(nodes[i])});
       cache.putToken(key, t);
     }
+    row_of[nodes[i].id] = static_cast<std::int64_t>(rows.size());
     rows.push_back(t);
     f.node_ids.push_back(nodes[i].id);
-    row_of[nodes[i].id] = i;
   }
+  if (rows.empty())
+    throw Error(Code::kInvalidArgument, "featurize: the scene graph has only blank nodes");
   f.scene = torch::stack(rows);
+  const auto n = static_cast<std::int64_t>(rows.size());
 
   auto adj = torch::eye(n, torch::kBool);
   auto* a = adj.data_ptr<bool>();

@@ -50,8 +50,14 @@ std::string slotSentence(const engine::RobotGraph& r, engine::Slot s);
 //                  {<identity>, "holding", <status>}, {<room label>, "in room", ""};
 //                  an empty slot has identity "nothing" ("no room").
 using FieldSentences = std::array<std::string, 3>;
-FieldSentences nodeFields(const engine::SceneGraph& g, const engine::Node& n);
-FieldSentences slotFields(const engine::RobotGraph& r, engine::Slot s);
+// With small_object_operations false, a small object's status leaves its
+// operations out ("small object" rather than "small object can pick"): GRID
+// writes a placed object without its operations, so they would tell a network
+// which objects were placed during the task.
+FieldSentences nodeFields(const engine::SceneGraph& g, const engine::Node& n,
+                          bool small_object_operations = true);
+FieldSentences slotFields(const engine::RobotGraph& r, engine::Slot s,
+                          bool small_object_operations = true);
 
 // Memoising front of a TextEncoder.  Thread-safe.  Not copyable.
 class EmbeddingCache {
@@ -114,6 +120,11 @@ struct FeaturizeOptions {
   // the k words of the label of cos(label word j, instruction word p - k + 1 + j),
   // i.e. how well the phrase ending at p says the label; 0 past the end.
   bool mention_profiles = false;
+  // Leave blank scene nodes (GRID's left-behind node of a placed object, which
+  // says nothing about the world) out of SampleFeatures::scene.
+  bool skip_blank = false;
+  // nodeFields' small_object_operations (node_fields 3 only).
+  bool small_object_operations = true;
 };
 
 // REQUIRES: w.scene has at least one node.  Throws engine::Error(kInvalidArgument)

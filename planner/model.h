@@ -63,6 +63,12 @@ struct ModelConfig {
   bool gat_skip = false;
   // Node tokens carry two mention profiles (FeaturizeOptions::mention_profiles).
   bool mention_profiles = false;
+  // Leave blank scene nodes out of the network's input (FeaturizeOptions::skip_blank).
+  // GRID blanks a placed object's old node; a network that sees those blanks learns
+  // "a blank exists -> finish", which is wrong as soon as a task has a second goal.
+  bool skip_blank = false;
+  // Small objects' operations in their node tokens (FeaturizeOptions::small_object_operations).
+  bool small_object_operations = true;
 
   // Width of a node token: node_fields * text_dim (+ 2 * max_words with profiles).
   std::int64_t nodeWidth() const {

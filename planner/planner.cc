@@ -60,11 +60,14 @@ std::unique_ptr<Planner> Planner::load(const PlannerOptions& opts) {
   impl->fo.max_words = static_cast<int>(impl->meta.model.max_words);
   impl->fo.node_fields = static_cast<int>(impl->meta.model.node_fields);
   impl->fo.mention_profiles = impl->meta.model.mention_profiles;
+  impl->fo.skip_blank = impl->meta.model.skip_blank;
+  impl->fo.small_object_operations = impl->meta.model.small_object_operations;
   impl->info.path = path.string();
   impl->info.variant = impl->meta.model.variant();
   impl->info.encoder_id = enc.id;
   impl->info.config_json = impl->meta.model.toJson();
   impl->info.epochs = impl->meta.epoch;
+  impl->info.max_words = impl->fo.max_words;
   impl->info.val_subtask_acc = impl->meta.val_subtask_acc;
   return std::unique_ptr<Planner>(new Planner(std::move(impl)));
 }

@@ -58,6 +58,7 @@ struct ModelInfo {
   std::string config_json;  // the model's hyperparameters
   std::int64_t epochs = 0;
   double val_subtask_acc = -1;
+  int max_words = 40;       // instruction tokens the network reads (the rest is cut off)
 };
 
 class Planner {

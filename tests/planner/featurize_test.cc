@@ -1,6 +1,8 @@
 // Featurisation: node sentences, the embedding cache, tensors and masks, GRID loading.
 #include <doctest/doctest.h>
 
+#include <algorithm>
+
 #include <torch/torch.h>
 
 #include "engine/effects.h"
@@ -108,6 +110,42 @@ TEST_CASE("featurize: shapes, adjacency, targets, cache reuse") {
   CHECK_THROWS_AS(featurize(none, "x", cache), engine::Error);
 }
 
+TEST_CASE("featurize: skip_blank leaves GRID's blank node of a placed object out") {
+  auto enc = hashing(16);
+  EmbeddingCache cache(*enc);
+  auto w = testing::tinyWorld();
+  const auto& grid = engine::profile("grid");
+  // pick apple 5, then place it on the bedroom table: GRID blanks node 5 and
+  // adds the apple as a new node.
+  engine::apply(w, engine::Subtask::parse("pick apple 5"), grid, {.check_preconditions = false});
+  engine::apply(w, engine::Subtask::parse("place_to table 8"), grid, {.check_preconditions = false});
+  REQUIRE(w.scene.getNode(5).blank());
+  const auto n = static_cast<std::int64_t>(w.scene.nodes().size());
+  const std::string text = "Put the red apple on the table in the bedroom.";
+  auto all = featurize(w, text, cache);
+  CHECK(all.scene.size(0) == n);
+  FeaturizeOptions fo;
+  fo.skip_blank = true;
+  auto f = featurize(w, text, cache, fo);
+  CHECK(f.scene.size(0) == n - 1);
+  CHECK(f.node_ids.size() == static_cast<std::size_t>(n - 1));
+  CHECK(std::find(f.node_ids.begin(), f.node_ids.end(), 5) == f.node_ids.end());
+  CHECK(f.scene_adj.size(0) == n - 1);
+  // The rows left are the same tokens, and the adjacency follows the ids.
+  for (std::size_t r = 0; r < f.node_ids.size(); ++r) {
+    auto full_row = std::find(all.node_ids.begin(), all.node_ids.end(), f.node_ids[r]) -
+                    all.node_ids.begin();
+    CHECK(torch::equal(f.scene[static_cast<std::int64_t>(r)], all.scene[full_row]));
+  }
+  const std::int64_t blank_edges = std::count_if(
+      w.scene.edges().begin(), w.scene.edges().end(),
+      [](const engine::Edge& e) { return e.source == 5 || e.target == 5; });
+  CHECK(f.scene_adj.sum().item<std::int64_t>() ==
+        (n - 1) + 2 * (static_cast<std::int64_t>(w.scene.edges().size()) - blank_edges));
+  CHECK(setTarget(f, engine::Subtask::parse("move table 8")));
+  CHECK(f.node_ids[static_cast<std::size_t>(f.object)] == 8);
+}
+
 TEST_CASE("nodeFields / slotFields split identity, place and status") {
   auto w = testing::tinyWorld();
   const auto& g = w.scene;
@@ -126,6 +164,24 @@ TEST_CASE("nodeFields / slotFields split identity, place and status") {
   CHECK(nodeFields(w.scene, w.scene.getNode(5)) == FieldSentences{"", "", "empty"});
   CHECK(slotFields(w.robot, engine::Slot::kHeld) ==
         FieldSentences{"red apple", "holding", "small object can pick"});
+  // Without small objects' operations: a placed object (GRID writes it without
+  // them) reads like any other; large objects keep theirs, states stay.
+  CHECK(slotFields(w.robot, engine::Slot::kHeld, false) ==
+        FieldSentences{"red apple", "holding", "small object"});
+  CHECK(nodeFields(g, g.getNode(6), false) ==
+        FieldSentences{"yellow mug", "in white table in kitchen", "small object"});
+  CHECK(nodeFields(g, g.getNode(3), false) ==
+        FieldSentences{"brown cabinet", "in kitchen",
+                       "large object can place to revolute open revolute close state revolute close"});
+  engine::apply(w, engine::Subtask::parse("move table 8"), p);
+  engine::apply(w, engine::Subtask::parse("place_to table 8"), p);
+  const engine::Node& placed = w.scene.nodes().back();
+  REQUIRE(placed.label == "apple");
+  CHECK(placed.operations.empty());  // GRID's placed node
+  CHECK(nodeFields(w.scene, placed)[2] == "small object");
+  // The placed apple's status equals an unmoved object's only without operations.
+  CHECK(nodeFields(w.scene, placed, false)[2] == nodeFields(w.scene, w.scene.getNode(7), false)[2]);
+  CHECK(nodeFields(w.scene, placed, true)[2] != nodeFields(w.scene, w.scene.getNode(7), true)[2]);
 }
 
 TEST_CASE("featurize: three field sentences and mention profiles") {
