@@ -1,5 +1,6 @@
 #include "planner/closed_loop.h"
 
+#include <cctype>
 #include <chrono>
 #include <map>
 #include <set>
@@ -11,6 +12,7 @@
 #include "engine/error.h"
 #include "engine/grid_json.h"
 #include "engine/replay.h"
+#include "planner/text_encoder.h"
 
 namespace sgdb::planner {
 
@@ -88,6 +90,95 @@ bool undoes(const World& w, const engine::Subtask& s, const engine::EffectProfil
   return placementKey(after) == before;
 }
 
+namespace {
+
+std::string trimmed(std::string_view s) {
+  const auto b = s.find_first_not_of(" \t\n\r");
+  if (b == std::string_view::npos) return {};
+  const auto e = s.find_last_not_of(" \t\n\r");
+  return std::string(s.substr(b, e - b + 1));
+}
+
+std::size_t tokenCount(std::string_view s) { return tokenize(s).size(); }
+
+// Sentences: a '.', '!' or '?' followed by whitespace or the end closes one
+// ("3.5" does not).
+std::vector<std::string> sentences(std::string_view text) {
+  std::vector<std::string> out;
+  std::size_t start = 0;
+  for (std::size_t i = 0; i < text.size(); ++i) {
+    const char c = text[i];
+    if ((c == '.' || c == '!' || c == '?') &&
+        (i + 1 == text.size() || std::isspace(static_cast<unsigned char>(text[i + 1])))) {
+      if (auto t = trimmed(text.substr(start, i + 1 - start)); !t.empty()) out.push_back(t);
+      start = i + 1;
+    }
+  }
+  if (auto t = trimmed(text.substr(start)); !t.empty()) out.push_back(t);
+  return out;
+}
+
+// Clause connectives that start a new goal inside a sentence: ", " or "; "
+// followed by one of these (lower case), which begins the next part.
+constexpr std::string_view kConnectives[] = {
+    "then ",      "and then ",   "next ",      "and next ",      "after that ",
+    "afterwards ", "and finally ", "finally ",  "lastly ",        "and lastly ",
+    "and at the end ", "at the end ", "in the end ", "and in the end ", "subsequently "};
+
+std::vector<std::string> clauses(const std::string& sentence) {
+  std::string lower = sentence;
+  for (auto& c : lower) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  std::vector<std::string> out;
+  std::size_t start = 0;
+  for (std::size_t i = 0; i + 2 < lower.size(); ++i) {
+    if ((lower[i] != ',' && lower[i] != ';') || lower[i + 1] != ' ') continue;
+    const std::string_view rest = std::string_view(lower).substr(i + 2);
+    for (auto k : kConnectives)
+      if (rest.substr(0, k.size()) == k) {
+        if (auto t = trimmed(std::string_view(sentence).substr(start, i - start)); !t.empty())
+          out.push_back(t + ".");
+        start = i + 2;
+        break;
+      }
+  }
+  if (auto t = trimmed(std::string_view(sentence).substr(start)); !t.empty()) out.push_back(t);
+  return out;
+}
+
+// Whether `text` names an object of the scene: some node label occurs in it
+// as whole words (case-insensitive).
+bool namesAnObject(std::string_view text, const engine::SceneGraph& scene) {
+  std::string t = " ";
+  for (char c : text)
+    t += std::isalnum(static_cast<unsigned char>(c)) ? static_cast<char>(std::tolower(c)) : ' ';
+  t += ' ';
+  for (const auto& n : scene.nodes()) {
+    if (n.blank() || n.label.empty() || n.type == "room") continue;
+    std::string l = " ";
+    for (char c : n.label)
+      l += std::isalnum(static_cast<unsigned char>(c)) ? static_cast<char>(std::tolower(c)) : ' ';
+    l += ' ';
+    if (t.find(l) != std::string::npos) return true;
+  }
+  return false;
+}
+
+}  // namespace
+
+std::vector<std::string> splitInstruction(std::string_view text, int max_tokens) {
+  if (static_cast<int>(tokenCount(text)) <= max_tokens) return {std::string(text)};
+  std::vector<std::string> parts;
+  for (auto& sentence : sentences(text)) {
+    if (static_cast<int>(tokenCount(sentence)) <= max_tokens) {
+      parts.push_back(std::move(sentence));
+      continue;
+    }
+    for (auto& c : clauses(sentence)) parts.push_back(std::move(c));
+  }
+  if (parts.empty()) parts.emplace_back(text);
+  return parts;
+}
+
 std::string_view stopReasonName(StopReason r) {
   switch (r) {
     case StopReason::kFinished: return "finished";
@@ -109,6 +200,7 @@ std::string LoopResult::json() const {
   if (!detail.empty()) j["detail"] = detail;
   j["masked"] = masked;
   j["undo_avoided"] = undo_avoided;
+  if (parts.size() > 1) j["parts"] = parts;
   j["total_ms"] = total_ms;
   return j.dump();
 }
@@ -127,6 +219,10 @@ LoopResult runLoop(storage::Store& store, storage::EpisodeId ep, const Planner& 
   // Placement before the previous non-move subtask ("" = none yet) and now.
   std::string before_previous, placement_now = opt.avoid_undo ? placementKey(w) : "";
   r.final_stage = info.latest;
+  r.parts = opt.split_long ? splitInstruction(instruction, planner.info().max_words)
+                           : std::vector<std::string>{std::string(instruction)};
+  std::size_t part = 0;
+  int part_steps = 0;  // subtasks executed for the current part
   for (int step = 0;; ++step) {
     if (step >= opt.max_steps) {
       r.reason = StopReason::kStepLimit;
@@ -134,20 +230,27 @@ LoopResult runLoop(storage::Store& store, storage::EpisodeId ep, const Planner& 
       break;
     }
     auto t0 = Clock::now();
-    Prediction p = planner.predict(w, instruction);
+    Prediction p = planner.predict(w, r.parts[part]);
     auto t1 = Clock::now();
     LoopStep ls;
     ls.stage = r.final_stage;
+    ls.part = static_cast<int>(part);
     ls.network_choice = p.subtask;
     ls.predict_ms = ms(t0, t1);
     if (opt.mask_infeasible) {
       auto best = bestFeasible(p, w, profile, engine::kActionCount, opt.top_objects);
-      if (best && opt.avoid_undo && undoes(w, *best, profile, before_previous)) {
-        ls.undo_avoided = true;
-        best = bestFeasible(p, w, profile, engine::kActionCount, opt.top_objects,
-                            [&](const engine::Subtask& s) {
-                              return !undoes(w, s, profile, before_previous);
-                            });
+      // A part of a split instruction that names an object is not done before
+      // it has done something: a network answers finish right after a goal is
+      // reached, before it has read the next part.
+      const bool no_finish =
+          r.parts.size() > 1 && part_steps == 0 && namesAnObject(r.parts[part], w.scene);
+      auto allowed = [&](const engine::Subtask& s) {
+        if (no_finish && s.action == engine::Action::kFinish) return false;
+        return !(opt.avoid_undo && undoes(w, s, profile, before_previous));
+      };
+      if (best && !allowed(*best)) {
+        ls.undo_avoided = opt.avoid_undo && undoes(w, *best, profile, before_previous);
+        best = bestFeasible(p, w, profile, engine::kActionCount, opt.top_objects, allowed);
       }
       if (!best) {
         r.reason = StopReason::kNoFeasible;
@@ -159,11 +262,19 @@ LoopResult runLoop(storage::Store& store, storage::EpisodeId ep, const Planner& 
     } else {
       ls.subtask = p.subtask;
     }
+    // Finish of a part that is not the last: plan the next part from here.
+    if (ls.subtask.action == engine::Action::kFinish && part + 1 < r.parts.size()) {
+      ++part;
+      part_steps = 0;
+      --step;  // no subtask was executed
+      continue;
+    }
     ls.masked = !(ls.subtask == ls.network_choice);
     try {
       auto ar = store.applySubtask(ep, ls.subtask);
       ls.step_ms = ms(t0, Clock::now());
       r.masked += ls.masked ? 1 : 0;
+      ++part_steps;
       r.undo_avoided += ls.undo_avoided ? 1 : 0;
       r.steps.push_back(ls);
       if (opt.on_step) opt.on_step(r.steps.back());

@@ -41,6 +41,12 @@ struct LoopOptions {
   // 530, the 5 that ask to carry an object to where it already lies do
   // (tests/planner/closed_loop_test.cc).  Needs mask_infeasible.
   bool avoid_undo = true;
+  // An instruction longer than the network reads (ModelInfo::max_words tokens)
+  // is planned a part at a time (splitInstruction): when the network answers
+  // finish for a part that is not the last, the loop goes on with the next one;
+  // a part that names an object of the scene must execute a subtask before its
+  // finish counts.  An instruction that fits is planned whole, as before.
+  bool split_long = true;
   // Called after each executed step (for printing as the robot goes).
   std::function<void(const struct LoopStep&)> on_step;
 };
@@ -51,6 +57,7 @@ struct LoopStep {
   engine::Subtask network_choice;  // the network's own first choice
   bool masked = false;             // subtask != network_choice
   bool undo_avoided = false;       // the network's best executable pair undid the previous step
+  int part = 0;                    // the instruction part planned (0 unless split)
   double predict_ms = 0;           // network time
   double step_ms = 0;              // predict + mask + apply + store write
 };
@@ -66,8 +73,10 @@ struct LoopResult {
   engine::StageIndex final_stage = 0;
   int masked = 0;            // steps where masking changed the network's choice
   int undo_avoided = 0;      // of those, steps where an undoing subtask was refused
+  std::vector<std::string> parts;  // the instruction as planned: one part unless split
   double total_ms = 0;
-  // {"subtasks": [...], "finished": bool, "stages": N, "stop": "...", "masked": M}
+  // {"subtasks": [...], "finished": bool, "stages": N, "stop": "...", "masked": M,
+  //  "undo_avoided": U, "total_ms": T, "parts": [...] (only when split)}
   std::string json() const;
 };
 
@@ -85,6 +94,13 @@ LoopResult runLoop(storage::Store& store, storage::EpisodeId ep, const Planner& 
 // what the robot holds, as text; where the robot is (near, room) is left out.
 // Two worlds with equal keys differ only in the robot's position.
 std::string placementKey(const engine::World& w);
+
+// Splits an instruction of more than `max_tokens` tokens (text_encoder's
+// tokenize) into parts the network can read: sentences, and a sentence still
+// too long at its clause connectives (", then", ", next", ", and finally", ...;
+// the connective starts the next part).  A part may still be too long when no
+// connective splits it.  An instruction that fits is returned whole.
+std::vector<std::string> splitInstruction(std::string_view text, int max_tokens);
 
 // Whether applying `s` to `w` puts the world back in the placement `before`
 // (a placementKey).  False for move and finish, which place nothing, and for

@@ -24,7 +24,7 @@ struct Options {
   int batch_size = 32, threads = 2, latency = 0;
   bool json = false;
   std::string row;  // --markdown-row NAME
-  bool closed_loop = false, no_mask = false, allow_undo = false, quiet = false;
+  bool closed_loop = false, no_mask = false, allow_undo = false, no_split = false, quiet = false;
   std::size_t max_tasks = 0;
   int max_steps = 40;
 };
@@ -48,6 +48,7 @@ void runClosedLoop(const Options& o) {
   r.loop.max_steps = o.max_steps;
   r.loop.mask_infeasible = !o.no_mask;
   r.loop.avoid_undo = !o.allow_undo;
+  r.loop.split_long = !o.no_split;
   if (!o.quiet)
     r.progress = [](std::size_t done, std::size_t total) {
       if (done % 10 == 0 || done == total) fmt::print(stderr, "\rclosed loop: {}/{} tasks", done, total);
@@ -140,6 +141,8 @@ void setup(CLI::App& app) {
   sub->add_flag("--no-mask", o->no_mask, "closed loop: execute the network's raw choices");
   sub->add_flag("--allow-undo", o->allow_undo,
                 "closed loop: let a subtask undo the previous one (default: refused)");
+  sub->add_flag("--no-split", o->no_split,
+                "closed loop: feed a long instruction whole (default: a part at a time)");
   sub->add_flag("--quiet", o->quiet, "closed loop: no progress on stderr");
   sub->add_option("--markdown-row", o->row,
                   "print one Markdown table row: | NAME | samples | tasks | action | object | "

@@ -30,7 +30,7 @@ void setupPlan(CLI::App& app) {
   struct O {
     std::string db, scene, scene_graph, robot, instruction, model, profile = "grid";
     std::optional<std::int64_t> episode, near, holding;
-    bool json = false, quiet = false, no_mask = false, allow_undo = false;
+    bool json = false, quiet = false, no_mask = false, allow_undo = false, no_split = false;
     int max_steps = 40;
   };
   auto o = std::make_shared<O>();
@@ -50,6 +50,8 @@ void setupPlan(CLI::App& app) {
   sub->add_flag("--no-mask", o->no_mask, "execute the network's raw choice (no safe decoding)");
   sub->add_flag("--allow-undo", o->allow_undo,
                 "let a subtask undo the previous one (default: refused, the next best is taken)");
+  sub->add_flag("--no-split", o->no_split,
+                "feed an instruction longer than the model reads whole (default: a part at a time)");
   sub->add_flag("--json", o->json, "print one JSON object");
   sub->add_flag("--quiet", o->quiet, "do not print each step");
   sub->callback([o] {
@@ -97,15 +99,28 @@ void setupPlan(CLI::App& app) {
     lo.max_steps = o->max_steps;
     lo.mask_infeasible = !o->no_mask;
     lo.avoid_undo = !o->allow_undo;
+    lo.split_long = !o->no_split;
     if (!o->json && !o->quiet)
       lo.on_step = [](const planner::LoopStep& s) {
-        fmt::print("  stage {:>2}: {:<32}{}  ({:.1f} ms)\n", s.stage, s.subtask.str(),
+        fmt::print("  stage {:>2}: {:<32}{}{}  ({:.1f} ms)\n", s.stage, s.subtask.str(),
+                   s.part ? fmt::format(" [part {}]", s.part + 1) : "",
                    s.masked ? fmt::format(" [network said: {}{}]", s.network_choice.str(),
                                           s.undo_avoided ? "; refused an undo" : "")
                             : "",
                    s.step_ms);
       };
-    if (!o->json) fmt::print("episode {}: \"{}\"\n", ep, o->instruction);
+    if (!o->json) {
+      fmt::print("episode {}: \"{}\"\n", ep, o->instruction);
+      if (lo.split_long) {
+        auto parts = planner::splitInstruction(o->instruction, planner->info().max_words);
+        if (parts.size() > 1) {
+          fmt::print("  longer than the model reads ({} tokens): planned in {} parts\n",
+                     planner->info().max_words, parts.size());
+          for (std::size_t i = 0; i < parts.size(); ++i)
+            fmt::print("    part {}: {}\n", i + 1, parts[i]);
+        }
+      }
+    }
     auto r = planner::runLoop(*store, ep, *planner, o->instruction, lo);
     if (o->json) {
       std::cout << r.json() << "\n";

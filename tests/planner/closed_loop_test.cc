@@ -154,5 +154,34 @@ TEST_CASE("GRID scene: only put-it-back-where-it-lies tasks undo their previous 
   CHECK(undos * 100 <= tasks);  // at most 1 %
 }
 
+TEST_CASE("splitInstruction: whole when it fits, else sentences, then clauses") {
+  const std::string short_text = "Take the teacup to the kitchen table. Then come back.";
+  CHECK(splitInstruction(short_text, 40) == std::vector<std::string>{short_text});
+  // Too long for 12 tokens: one part per sentence; "3.5" does not end one.
+  auto parts = splitInstruction(
+      "I have errands for you. First, bring the red mug to the white table! "
+      "Put the 3.5 kg box on the shelf? Finally, go to the sofa",
+      12);
+  CHECK(parts == std::vector<std::string>{"I have errands for you.",
+                                          "First, bring the red mug to the white table!",
+                                          "Put the 3.5 kg box on the shelf?",
+                                          "Finally, go to the sofa"});
+  // A sentence still too long is cut before its connectives, which start the next part.
+  parts = splitInstruction(
+      "Please first get to the orange cantaloupe and shift it to the black sofa, next make your "
+      "way to the black scissors, then take them to the red counter, and finally journey to the "
+      "yellow toolbox.",
+      20);
+  CHECK(parts == std::vector<std::string>{
+                     "Please first get to the orange cantaloupe and shift it to the black sofa.",
+                     "next make your way to the black scissors.",
+                     "then take them to the red counter.",
+                     "and finally journey to the yellow toolbox."});
+  // No connective: the long sentence stays whole (the network reads its start).
+  const std::string run_on = "Go to the red mug and the blue pen and the green cup and the table";
+  CHECK(splitInstruction(run_on, 5) == std::vector<std::string>{run_on});
+  CHECK(splitInstruction("", 5) == std::vector<std::string>{""});
+}
+
 }  // namespace
 }  // namespace sgdb::planner
