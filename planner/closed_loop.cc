@@ -148,17 +148,20 @@ std::vector<std::string> clauses(const std::string& sentence) {
 // Whether `text` names an object of the scene: some node label occurs in it
 // as whole words (case-insensitive).
 bool namesAnObject(std::string_view text, const engine::SceneGraph& scene) {
-  std::string t = " ";
-  for (char c : text)
-    t += std::isalnum(static_cast<unsigned char>(c)) ? static_cast<char>(std::tolower(c)) : ' ';
-  t += ' ';
+  // Lower case, every non-alphanumeric a space, padded: " red mug " is then a
+  // whole-word match inside " bring the red mug ".
+  auto padded = [](std::string_view s) {
+    std::string out = " ";
+    for (char c : s) {
+      const auto u = static_cast<unsigned char>(c);
+      out += std::isalnum(u) ? static_cast<char>(std::tolower(u)) : ' ';
+    }
+    return out + ' ';
+  };
+  const std::string t = padded(text);
   for (const auto& n : scene.nodes()) {
     if (n.blank() || n.label.empty() || n.type == "room") continue;
-    std::string l = " ";
-    for (char c : n.label)
-      l += std::isalnum(static_cast<unsigned char>(c)) ? static_cast<char>(std::tolower(c)) : ' ';
-    l += ' ';
-    if (t.find(l) != std::string::npos) return true;
+    if (t.find(padded(n.label)) != std::string::npos) return true;
   }
   return false;
 }
@@ -244,13 +247,16 @@ LoopResult runLoop(storage::Store& store, storage::EpisodeId ep, const Planner& 
       // reached, before it has read the next part.
       const bool no_finish =
           r.parts.size() > 1 && part_steps == 0 && namesAnObject(r.parts[part], w.scene);
-      auto allowed = [&](const engine::Subtask& s) {
-        if (no_finish && s.action == engine::Action::kFinish) return false;
-        return !(opt.avoid_undo && undoes(w, s, profile, before_previous));
+      auto isUndo = [&](const engine::Subtask& s) {
+        return opt.avoid_undo && undoes(w, s, profile, before_previous);
       };
-      if (best && !allowed(*best)) {
-        ls.undo_avoided = opt.avoid_undo && undoes(w, *best, profile, before_previous);
-        best = bestFeasible(p, w, profile, engine::kActionCount, opt.top_objects, allowed);
+      auto allowed = [&](const engine::Subtask& s) {
+        return !(no_finish && s.action == engine::Action::kFinish) && !isUndo(s);
+      };
+      if (best) {
+        ls.undo_avoided = isUndo(*best);
+        if (ls.undo_avoided || (no_finish && best->action == engine::Action::kFinish))
+          best = bestFeasible(p, w, profile, engine::kActionCount, opt.top_objects, allowed);
       }
       if (!best) {
         r.reason = StopReason::kNoFeasible;

@@ -37,6 +37,11 @@ std::string idWords(const Node& n) {
   return s;
 }
 
+// "state revolute close" ("" without a state).
+std::string stateWords(const Node& n) {
+  return n.state.empty() ? std::string() : "state " + words(n.state);
+}
+
 // "can pick place to state revolute close" (operations and state).
 std::string tailWords(const Node& n) {
   std::string s;
@@ -47,10 +52,7 @@ std::string tailWords(const Node& n) {
     first = false;
     append(s, words(op));
   }
-  if (!n.state.empty()) {
-    append(s, "state");
-    append(s, words(n.state));
-  }
+  append(s, stateWords(n));
   return s;
 }
 
@@ -109,12 +111,7 @@ std::string identity(const Node& n) {
 // Type, operations and state: "small object can pick state revolute close".
 std::string status(const Node& n, bool operations) {
   std::string s = words(n.type);
-  if (operations) {
-    append(s, tailWords(n));
-  } else if (!n.state.empty()) {
-    append(s, "state");
-    append(s, words(n.state));
-  }
+  append(s, operations ? tailWords(n) : stateWords(n));
   return s;
 }
 }  // namespace
