@@ -1,14 +1,26 @@
 // Small hand-made scenes for unit tests (no shared data needed).
 #pragma once
 
+#include <cstdint>
 #include <string>
 
 #include "engine/effects.h"
+#include "engine/generator.h"
 #include "engine/grid_json.h"
 #include "engine/replay.h"
+#include "engine/rng.h"
 #include "engine/types.h"
 
 namespace sgdb::testing {
+
+// A scene of `objects` objects from the project's generator, drawn with its
+// own PRNG seeded `seed` (the same arguments give the same scene).
+inline engine::SceneGraph generatedScene(int objects, std::uint64_t seed) {
+  engine::SceneOptions so;
+  so.objects = objects;
+  engine::Rng rng(seed);
+  return engine::generateScene(so, rng);
+}
 
 inline engine::Node mkNode(engine::NodeId id, std::string type, std::string color,
                            std::string label, std::vector<std::string> ops = {},

@@ -13,6 +13,7 @@
 #include "engine/generator.h"
 #include "engine/grid_json.h"
 #include "engine/replay.h"
+#include "tests/fixtures.h"
 #include "tests/test_util.h"
 
 using namespace sgdb;
@@ -177,10 +178,7 @@ TEST_CASE("--respect-closure tasks pass the strict profile") {
 }
 
 TEST_CASE("all 17 GRID task types, in GRID's proportions, with GRID's start states") {
-  engine::SceneOptions so;
-  so.objects = 70;
-  engine::Rng rng(3);
-  auto scene = engine::generateScene(so, rng);
+  auto scene = testing::generatedScene(70, 3);
   engine::TaskGenerator gen(scene, {}, 99);
   std::map<std::string, int> count;
   const int n = 1590;  // 3 x GRID's 530
@@ -237,10 +235,7 @@ TEST_CASE("all 17 GRID task types, in GRID's proportions, with GRID's start stat
 }
 
 TEST_CASE("--start-near: tasks GRID starts near nothing start near an unnamed large object") {
-  engine::SceneOptions so;
-  so.objects = 40;
-  engine::Rng rng(4);
-  auto scene = engine::generateScene(so, rng);
+  auto scene = testing::generatedScene(40, 4);
   engine::TaskOptions near_starts;
   near_starts.start_near = 1.0;
   engine::TaskGenerator gen(scene, near_starts, 17);
@@ -274,10 +269,7 @@ TEST_CASE("--start-near: tasks GRID starts near nothing start near an unnamed la
 }
 
 TEST_CASE("task types can be restricted") {
-  engine::SceneOptions so;
-  so.objects = 30;
-  engine::Rng rng(4);
-  auto scene = engine::generateScene(so, rng);
+  auto scene = testing::generatedScene(30, 4);
   engine::TaskOptions to;
   to.task_types = {"move_RevOpen_pick_RevClose_finish", "move_pick_finish"};
   engine::TaskGenerator gen(scene, to, 1);

@@ -10,6 +10,7 @@
 #include "engine/generator.h"
 #include "engine/realiser.h"
 #include "engine/replay.h"
+#include "tests/fixtures.h"
 #include "tests/test_util.h"
 
 using namespace sgdb;
@@ -264,10 +265,7 @@ TEST_CASE("a look-alike placed during the task makes an expression ambiguous lat
 
 TEST_CASE("generated references are unambiguous in every stage up to their use") {
   for (int objects : {40, 150, 500}) {
-    engine::SceneOptions so;
-    so.objects = objects;
-    engine::Rng rng(static_cast<std::uint64_t>(objects) * 7);
-    auto scene = engine::generateScene(so, rng);
+    auto scene = testing::generatedScene(objects, static_cast<std::uint64_t>(objects) * 7);
     engine::TaskGenerator gen(scene, {}, 17);
     int qualified = 0;
     checkTasks(gen, objects == 500 ? 40 : 120, &qualified);
@@ -280,10 +278,7 @@ TEST_CASE("generated references are unambiguous in every stage up to their use")
 }
 
 TEST_CASE("many phrasings per task type") {
-  engine::SceneOptions so;
-  so.objects = 60;
-  engine::Rng rng(5);
-  auto scene = engine::generateScene(so, rng);
+  auto scene = testing::generatedScene(60, 5);
   engine::TaskOptions to;
   to.task_types = {"move_pick_finish"};
   engine::TaskGenerator gen(scene, to, 3);

@@ -11,8 +11,8 @@
 #include "engine/generator.h"
 #include "engine/grid_json.h"
 #include "engine/replay.h"
-#include "engine/rng.h"
 #include "planner/closed_loop.h"
+#include "tests/fixtures.h"
 #include "tests/test_util.h"
 
 namespace sgdb::planner {
@@ -39,14 +39,7 @@ std::string firstUndo(World w, const std::vector<Subtask>& subtasks) {
 }
 
 TEST_CASE("undoes: putting back what was just picked up, closing what was just opened") {
-  engine::TaskGenerator gen(
-      [&] {
-        engine::SceneOptions so;
-        so.objects = 40;
-        engine::Rng rng(5);
-        return engine::generateScene(so, rng);
-      }(),
-      {}, 5);
+  engine::TaskGenerator gen(testing::generatedScene(40, 5), {}, 5);
   // Find a small object on a large one and a closed revolute container.
   int checked_pick = 0, checked_open = 0;
   for (int i = 0; i < 200 && (checked_pick == 0 || checked_open == 0); ++i) {
@@ -97,10 +90,7 @@ TEST_CASE("undoes: putting back what was just picked up, closing what was just o
 
 TEST_CASE("no ground-truth task undoes its previous step: generated, long-horizon included") {
   for (bool long_horizon : {false, true}) {
-    engine::SceneOptions so;
-    so.objects = long_horizon ? 50 : 40;
-    engine::Rng rng(long_horizon ? 21 : 20);
-    const auto bp = engine::generateScene(so, rng);
+    const auto bp = testing::generatedScene(long_horizon ? 50 : 40, long_horizon ? 21 : 20);
     engine::TaskOptions to;
     to.long_horizon = long_horizon;
     engine::TaskGenerator gen(bp, to, 7);
