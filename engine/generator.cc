@@ -113,6 +113,9 @@ void validateSceneOptions(const SceneOptions& o) {
                             "large and 2 small objects, so at least {} objects{}",
                             o.objects, r, r == 1 ? "" : "s", need,
                             o.rooms > 0 ? " (or pass fewer --rooms)" : ""));
+  if (!(o.look_alikes >= 0 && o.look_alikes <= 1))
+    throw Error(Code::kInvalidArgument,
+                fmt::format("--look-alikes must be in [0, 1], not {}", o.look_alikes));
 }
 
 SceneGraph generateScene(const SceneOptions& o, Rng& rng) {
@@ -202,8 +205,27 @@ SceneGraph generateScene(const SceneOptions& o, Rng& rng) {
     }
     return false;
   };
+  // A copy of a large object of another room: same kind, same colour.
+  auto addLookAlike = [&](int room, bool need_placeable) -> bool {
+    std::vector<int> cand;
+    for (int i = 0; i < static_cast<int>(larges.size()); ++i) {
+      const Obj& x = larges[i];
+      if (x.room == room || (need_placeable && !x.lk->placeable)) continue;
+      const std::string key =
+          std::string(rooms[room]->label) + "|" + x.color + " " + std::string(x.lk->label);
+      if (!room_keys.count(key)) cand.push_back(i);
+    }
+    if (cand.empty()) return false;
+    const Obj x = larges[rng.pick(cand)];
+    room_keys.insert(std::string(rooms[room]->label) + "|" + x.color + " " +
+                     std::string(x.lk->label));
+    ++used_labels[std::string(x.lk->label)];
+    larges.push_back({x.lk, nullptr, x.color, room, -1});
+    return true;
+  };
   for (int r = 0; r < R; ++r) {
     for (int j = 0; j < large_count[r]; ++j) {
+      if (o.look_alikes > 0 && rng.chance(o.look_alikes) && addLookAlike(r, j < 2)) continue;
       for (int tries = 0; tries < 50; ++tries) {
         const vocab::LargeKind* k = drawLarge(r, j < 2);
         if (k && addLarge(r, k)) break;
@@ -439,6 +461,9 @@ void validateTaskOptions(const TaskOptions& o) {
   if (!(o.start_near >= 0 && o.start_near <= 1))
     throw Error(Code::kInvalidArgument,
                 fmt::format("--start-near must be in [0, 1], not {}", o.start_near));
+  if (!(o.start_away >= 0 && o.start_away <= 1))
+    throw Error(Code::kInvalidArgument,
+                fmt::format("--start-away must be in [0, 1], not {}", o.start_away));
   if (o.long_horizon && !o.task_types.empty())
     throw Error(Code::kInvalidArgument,
                 "--task-types and --long-horizon exclude each other (long-horizon tasks chain "
@@ -821,6 +846,22 @@ struct TaskGenerator::Impl {
           },
           r);
       if (L >= 0) p.near = L;
+    }
+    if (opt.start_away > 0 && p.start == Start::kNear && p.held < 0 && p.near == o &&
+        !p.steps.empty() && p.steps.front().action == A::kPick && p.steps.front().node == o &&
+        r.chance(opt.start_away)) {
+      NodeId L = choose(
+          larges,
+          [&](NodeId y) {
+            return y != cont.at(o) &&
+                   std::none_of(p.steps.begin(), p.steps.end(),
+                                [&](const Step& s) { return s.node == y; });
+          },
+          r);
+      if (L >= 0) {
+        p.near = L;
+        p.steps.insert(p.steps.begin(), {A::kMove, o});
+      }
     }
     return p;
   }

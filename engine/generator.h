@@ -53,6 +53,12 @@ struct SceneOptions {
   // label of `exclude_labels` (scenes with an unseen object vocabulary).
   bool unseen_vocabulary = false;
   std::set<std::string> exclude_labels;
+  // Probability that a large object copies the label and colour of one in
+  // another room ("the white table" in the office and in the laboratory), so
+  // that only the room tells them apart.  Colours are otherwise drawn freely,
+  // which makes such look-alikes rare (a few per 70-object scene at most).
+  // 0 (default) draws nothing extra: the output is as before this option.
+  double look_alikes = 0;
 };
 
 // The room count generateScene uses for `o` (o.rooms, or the default).
@@ -107,6 +113,15 @@ struct TaskOptions {
   // empty" for "the task is done" (wrong once a task has a second goal).
   // 0 (default) draws nothing extra: the output is GRID's.
   double start_near = 0;
+  // Probability that a task GRID starts near the small object it picks first,
+  // hand empty (pick_place_to, pick_move_place_to, pick_move_place_to_move,
+  // pick_move_place_to_move_pick), starts near a random large object instead
+  // (not the object's container, not one its subtasks name), with a leading
+  // `move` to the object.  GRID's deliveries never start that way, so
+  // `start_near` alone leaves a network answering `finish` to a delivery when
+  // it stands near a large object with an empty hand.  0 (default) draws
+  // nothing extra.
+  double start_away = 0;
   RealiserOptions realiser;
 };
 

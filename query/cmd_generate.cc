@@ -147,6 +147,17 @@ void setupGenerate(CLI::App& app) {
                   "object, hand empty\" = done)")
       ->check(CLI::Range(0.0, 1.0))
       ->capture_default_str();
+  sub->add_option("--start-away", a->o.tasks.start_away,
+                  "share of the tasks GRID starts near the object to pick (hand empty) that "
+                  "start near an unrelated large object instead, with a leading move (GRID's "
+                  "deliveries never start that way)")
+      ->check(CLI::Range(0.0, 1.0))
+      ->capture_default_str();
+  sub->add_option("--look-alikes", a->o.scene.look_alikes,
+                  "share of the large objects that copy the label and colour of one in another "
+                  "room, so that only the room tells them apart")
+      ->check(CLI::Range(0.0, 1.0))
+      ->capture_default_str();
   sub->add_flag("--long-horizon", a->o.tasks.long_horizon,
                 "long-horizon tasks: 2-4 goals across >= 3 rooms, >= 12 subtasks");
   sub->add_option("--min-goals", a->o.tasks.min_goals, "long-horizon: fewest goals")

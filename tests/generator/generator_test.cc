@@ -268,6 +268,83 @@ TEST_CASE("--start-near: tasks GRID starts near nothing start near an unnamed la
   CHECK_THROWS_AS(engine::TaskGenerator(scene, bad, 1), engine::Error);
 }
 
+TEST_CASE("--start-away: deliveries GRID starts near the object start near a large object") {
+  auto scene = testing::generatedScene(40, 4);
+  engine::TaskOptions away;
+  away.start_away = 1.0;
+  away.task_types = {"pick_place_to_finish", "pick_move_place_to_finish",
+                     "pick_move_place_to_move_finish", "pick_move_place_to_move_pick_finish"};
+  engine::TaskGenerator gen(scene, away, 23);
+  for (int i = 0; i < 120; ++i) {
+    auto t = gen.next(i);
+    INFO(t.task.type, " ", t.task.instruction);
+    const engine::World& w0 = t.stages.at(0);
+    const auto& near = w0.robot.slot(engine::Slot::kNear);
+    REQUIRE(near.type == "large_object");
+    CHECK(w0.robot.slot(engine::Slot::kHeld).blank());
+    REQUIRE(t.task.subtasks.size() >= 3);
+    // A leading move to the object the task picks next.
+    CHECK(t.task.subtasks[0].action == engine::Action::kMove);
+    CHECK(t.task.subtasks[1].action == engine::Action::kPick);
+    CHECK(t.task.subtasks[0].object == t.task.subtasks[1].object);
+    engine::NodeId near_id = -1;
+    for (const auto& n : w0.scene.nodes())
+      if (n.uid == near.uid && !n.blank()) near_id = n.id;
+    REQUIRE(near_id >= 0);
+    for (const auto& s : t.task.subtasks) CHECK(s.object != near_id);
+    CHECK(w0.scene.containerOf(t.task.subtasks[1].object) != std::optional<engine::NodeId>(near_id));
+    engine::World w = w0;
+    for (const auto& s : t.task.subtasks) CHECK_NOTHROW(engine::apply(w, s, engine::profile("grid")));
+  }
+  // P = 0 draws nothing: the same tasks as without the option.
+  engine::TaskOptions none;
+  engine::TaskGenerator a(scene, none, 5);
+  none.start_away = 0;
+  engine::TaskGenerator b(scene, none, 5);
+  for (int i = 0; i < 50; ++i) CHECK(a.next(i).task.instruction == b.next(i).task.instruction);
+  engine::TaskOptions bad;
+  bad.start_away = -0.1;
+  CHECK_THROWS_AS(engine::TaskGenerator(scene, bad, 1), engine::Error);
+}
+
+TEST_CASE("--look-alikes: large objects that only their room tells apart") {
+  auto countLookAlikes = [](const engine::SceneGraph& g) {
+    std::map<std::string, std::set<engine::NodeId>> rooms_of;  // "colour label" -> rooms
+    int same_room = 0;
+    std::set<std::string> seen;
+    for (const auto& n : g.nodes()) {
+      if (n.type != "large_object") continue;
+      auto room = g.roomOf(n.id);
+      REQUIRE(room);
+      const std::string key = n.color + " " + n.label;
+      if (!seen.insert(std::to_string(*room) + "|" + key).second) ++same_room;
+      rooms_of[key].insert(*room);
+    }
+    CHECK(same_room == 0);  // never two look-alikes in one room
+    int shared = 0;
+    for (const auto& [k, r] : rooms_of) shared += r.size() > 1;
+    return shared;
+  };
+  int plain = 0, alike = 0;
+  for (std::uint64_t seed = 1; seed <= 6; ++seed) {
+    engine::SceneOptions so;
+    so.objects = 70;
+    engine::Rng r1(seed);
+    plain += countLookAlikes(engine::generateScene(so, r1));
+    so.look_alikes = 0.3;
+    engine::Rng r2(seed);
+    auto g = engine::generateScene(so, r2);
+    grid::validateSceneGraph(g, "look-alikes");
+    alike += countLookAlikes(g);
+  }
+  INFO("plain ", plain, ", with look-alikes ", alike);
+  CHECK(alike > plain + 12);
+  engine::SceneOptions bad;
+  bad.look_alikes = 2;
+  engine::Rng r(1);
+  CHECK_THROWS_AS(engine::generateScene(bad, r), engine::Error);
+}
+
 TEST_CASE("task types can be restricted") {
   auto scene = testing::generatedScene(30, 4);
   engine::TaskOptions to;
