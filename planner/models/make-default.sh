@@ -4,13 +4,15 @@
 #
 #   planner/models/make-default.sh            # train + evaluate (about 20 min on 2 cores)
 #   planner/models/make-default.sh --eval     # evaluate the committed model only
+#   planner/models/make-default.sh --data     # make the data sets only
 #   planner/models/make-default.sh --ablation # the paper's ablation: the four variants trained
 #                                             # for ABLATION_EPOCHS (6) epochs each on the same
 #                                             # data, evaluated -> planner/models/ablation.md
 #
 # Data (all made by the project's own commands, seeds fixed below):
 #   * generated training scenes: 8 scenes x 60 tasks at each of 30, 50 and 70
-#     objects (sgdb generate, seeds 30, 50, 70);
+#     objects (sgdb generate, seeds 30, 50, 70, with $TRAIN_FLAGS below: start
+#     states GRID never has, and large objects only their room tells apart);
 #   * the tasks of ../shared/datasets/grid-mini (the GRID authors' scene) minus a
 #     held-out 20% (sgdb dataset-split, seed 2024), when that directory exists.
 # Evaluation: the held-out grid-mini tasks, and generated scenes whose scene and
@@ -36,9 +38,13 @@ gen() {  # gen NAME OBJECTS SCENES TASKS SEED [extra...]
     --tasks-per-scene "$tasks" --seed "$seed" --force --quiet "$@"
 }
 
+# Training-set options (see docs/datasets.md): starts near a large object with
+# an empty hand for the tasks GRID starts near nothing (--start-near) and for
+# deliveries (--start-away), and look-alike large objects in other rooms.
+TRAIN_FLAGS=(${TRAIN_FLAGS:---start-near 0.5 --start-away 0.5 --look-alikes 0.2})
 TRAIN=()
 for n in 30 50 70; do
-  gen "gen-train-$n" "$n" 8 60 "$n"
+  gen "gen-train-$n" "$n" 8 60 "$n" "${TRAIN_FLAGS[@]}"
   TRAIN+=("$WORK/gen-train-$n")
 done
 TEST=()
@@ -53,9 +59,12 @@ fi
 gen gen-unseen-40 40 4 50 140 --unseen-from "$WORK/gen-train-70"
 gen gen-unseen-70 70 4 50 170 --unseen-from "$WORK/gen-train-70"
 gen gen-unseen-vocab 50 4 50 77 --unseen-vocabulary
+gen gen-look-alikes 70 4 50 190 --look-alikes 0.3 --unseen-from "$WORK/gen-train-70"
 gen gen-long 70 2 40 303 --long-horizon --unseen-from "$WORK/gen-train-70"
-TEST+=("$WORK/gen-unseen-40" "$WORK/gen-unseen-70" "$WORK/gen-unseen-vocab" "$WORK/gen-long")
+TEST+=("$WORK/gen-unseen-40" "$WORK/gen-unseen-70" "$WORK/gen-unseen-vocab"
+       "$WORK/gen-look-alikes" "$WORK/gen-long")
 DATA="$(IFS=,; echo "${TRAIN[*]}")"
+[ "$MODE" = "--data" ] && { echo "make-default: data sets in $WORK"; exit 0; }
 
 train() {  # train OUT [extra...]
   local out=$1

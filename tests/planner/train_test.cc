@@ -82,6 +82,8 @@ void smallSetup(TrainConfig& c) {
   c.model.node_fields = 3;
   c.model.mention_profiles = true;
   c.model.gat_skip = true;
+  c.model.skip_blank = true;
+  c.model.small_object_operations = false;
   // SGDB_TRAIN_TEST_SEED=N re-runs the training tests with another seed (robustness checks).
   if (const char* seed = std::getenv("SGDB_TRAIN_TEST_SEED")) c.seed = std::strtoull(seed, nullptr, 10);
 }

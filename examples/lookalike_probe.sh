@@ -1,0 +1,36 @@
+#!/usr/bin/env bash
+# Referring by room on the bundled campus scene, which has two white tables: node 2
+# in the laboratory and node 23 in the office.  Eight instructions name one of them
+# by its room; a plan is right when it picks the named object, puts it on the named
+# table and finishes.  The robot starts near the corridor's bench (26).
+#   examples/lookalike_probe.sh [SGDB_BINARY] [MODEL]
+set -euo pipefail
+cd "$(dirname "$0")/.."
+SGDB=${1:-build/query/sgdb}
+MODEL_ARGS=()
+[[ $# -ge 2 ]] && MODEL_ARGS=(--model "$2")
+DB=$(mktemp -u "${TMPDIR:-/tmp}/sgdb-probe.XXXXXX.db")
+trap 'rm -f "$DB" "$DB-wal" "$DB-shm"' EXIT
+"$SGDB" add-scene --db "$DB" --name campus examples/data/campus/scene.1.scene_graph.json >/dev/null
+right=0
+while IFS='|' read -r table object text; do
+  out=$("$SGDB" plan --db "$DB" --scene campus --near 26 "${MODEL_ARGS[@]}" --json "$text" 2>/dev/null || true)
+  verdict=wrong
+  if grep -q "\"pick $object " <<<"$out" && grep -q "\"place_to table $table\"" <<<"$out" &&
+     grep -q '"finished": *true' <<<"$out"; then
+    verdict=right
+    right=$((right + 1))
+  fi
+  plan=$(tr -d '\n' <<<"$out" | sed 's/.*"subtasks": *\[\([^]]*\)\].*/\1/')
+  printf '%-5s table %-2s  %s\n       %s\n' "$verdict" "$table" "$text" "$plan"
+done <<'LIST'
+23|umbrella|Please bring the umbrella to the white table in the office
+23|paper cup|Put the paper cup on the white table in the office
+23|box 3|Take the yellow box from the laboratory to the table in the office
+23|marker|Move the marker to the white table in the office
+2|umbrella|Please bring the umbrella to the white table in the laboratory
+2|paper cup|Put the paper cup on the table in the laboratory
+2|stapler|Take the stapler to the white table in the laboratory
+2|laptop|Bring the laptop to the table in the laboratory
+LIST
+echo "right: $right of 8"
