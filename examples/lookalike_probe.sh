@@ -2,19 +2,22 @@
 # Referring by room on the bundled campus scene, which has two white tables: node 2
 # in the laboratory and node 23 in the office.  Eight instructions name one of them
 # by its room; a plan is right when it picks the named object, puts it on the named
-# table and finishes.  The robot starts near the corridor's bench (26).
-#   examples/lookalike_probe.sh [SGDB_BINARY] [MODEL]
+# table and finishes.  The robot starts near the corridor's bench (26), or near
+# node $NEAR (NEAR=none: near nothing).
+#   [NEAR=N|none] examples/lookalike_probe.sh [SGDB_BINARY] [MODEL]
 set -euo pipefail
 cd "$(dirname "$0")/.."
 SGDB=${1:-build/query/sgdb}
 MODEL_ARGS=()
+NEAR_ARGS=(--near "${NEAR:-26}")
+[[ "${NEAR:-26}" == none ]] && NEAR_ARGS=()
 [[ $# -ge 2 ]] && MODEL_ARGS=(--model "$2")
 DB=$(mktemp -u "${TMPDIR:-/tmp}/sgdb-probe.XXXXXX.db")
 trap 'rm -f "$DB" "$DB-wal" "$DB-shm"' EXIT
 "$SGDB" add-scene --db "$DB" --name campus examples/data/campus/scene.1.scene_graph.json >/dev/null
 right=0
 while IFS='|' read -r table object text; do
-  out=$("$SGDB" plan --db "$DB" --scene campus --near 26 "${MODEL_ARGS[@]}" --json "$text" 2>/dev/null || true)
+  out=$("$SGDB" plan --db "$DB" --scene campus ${NEAR_ARGS[@]+"${NEAR_ARGS[@]}"} "${MODEL_ARGS[@]}" --json "$text" 2>/dev/null || true)
   verdict=wrong
   if grep -q "\"pick $object " <<<"$out" && grep -q "\"place_to table $table\"" <<<"$out" &&
      grep -q '"finished": *true' <<<"$out"; then
