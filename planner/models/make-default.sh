@@ -16,8 +16,10 @@
 #   * the tasks of ../shared/datasets/grid-mini (the GRID authors' scene) minus a
 #     held-out 20% (sgdb dataset-split, seed 2024), when that directory exists.
 # Evaluation: the held-out grid-mini tasks, and generated scenes whose scene and
-# room layouts do not occur in the training set (--unseen-from), one of them with
-# object labels never seen in training (--unseen-vocabulary).
+# room layouts do not occur in the training set (--unseen-from): at 40 and 70
+# objects, with object labels never seen in training (--unseen-vocabulary), with
+# look-alike large objects in other rooms (--look-alikes 0.3), and long-horizon
+# tasks of 12+ subtasks across 3+ rooms (--long-horizon).
 # Training: planner/models/grid-default.json (seed 0, 1 torch thread: the same
 # data and config give the same weights).
 set -euo pipefail
