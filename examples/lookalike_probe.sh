@@ -8,16 +8,16 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 SGDB=${1:-build/query/sgdb}
-MODEL_ARGS=()
-NEAR_ARGS=(--near "${NEAR:-26}")
-[[ "${NEAR:-26}" == none ]] && NEAR_ARGS=()
-[[ $# -ge 2 ]] && MODEL_ARGS=(--model "$2")
+NEAR=${NEAR:-26}
+ARGS=()  # plan's options: where the robot starts, which model
+[[ "$NEAR" != none ]] && ARGS+=(--near "$NEAR")
+[[ $# -ge 2 ]] && ARGS+=(--model "$2")
 DB=$(mktemp -u "${TMPDIR:-/tmp}/sgdb-probe.XXXXXX.db")
 trap 'rm -f "$DB" "$DB-wal" "$DB-shm"' EXIT
 "$SGDB" add-scene --db "$DB" --name campus examples/data/campus/scene.1.scene_graph.json >/dev/null
 right=0
 while IFS='|' read -r table object text; do
-  out=$("$SGDB" plan --db "$DB" --scene campus ${NEAR_ARGS[@]+"${NEAR_ARGS[@]}"} "${MODEL_ARGS[@]}" --json "$text" 2>/dev/null || true)
+  out=$("$SGDB" plan --db "$DB" --scene campus "${ARGS[@]}" --json "$text" 2>/dev/null || true)
   verdict=wrong
   if grep -q "\"pick $object " <<<"$out" && grep -q "\"place_to table $table\"" <<<"$out" &&
      grep -q '"finished": *true' <<<"$out"; then

@@ -58,13 +58,15 @@ if [ -d "$GRID_MINI" ]; then
 else
   echo "make-default: $GRID_MINI not found; training on generated scenes only" >&2
 fi
-gen gen-unseen-40 40 4 50 140 --unseen-from "$WORK/gen-train-70"
-gen gen-unseen-70 70 4 50 170 --unseen-from "$WORK/gen-train-70"
-gen gen-unseen-vocab 50 4 50 77 --unseen-vocabulary
-gen gen-look-alikes 70 4 50 190 --look-alikes 0.3 --unseen-from "$WORK/gen-train-70"
-gen gen-long 70 2 40 303 --long-horizon --unseen-from "$WORK/gen-train-70"
-TEST+=("$WORK/gen-unseen-40" "$WORK/gen-unseen-70" "$WORK/gen-unseen-vocab"
-       "$WORK/gen-look-alikes" "$WORK/gen-long")
+test_set() {  # test_set NAME OBJECTS SCENES TASKS SEED [extra...]: gen, then evaluate on it
+  gen "$@"
+  TEST+=("$WORK/$1")
+}
+test_set gen-unseen-40 40 4 50 140 --unseen-from "$WORK/gen-train-70"
+test_set gen-unseen-70 70 4 50 170 --unseen-from "$WORK/gen-train-70"
+test_set gen-unseen-vocab 50 4 50 77 --unseen-vocabulary
+test_set gen-look-alikes 70 4 50 190 --look-alikes 0.3 --unseen-from "$WORK/gen-train-70"
+test_set gen-long 70 2 40 303 --long-horizon --unseen-from "$WORK/gen-train-70"
 DATA="$(IFS=,; echo "${TRAIN[*]}")"
 [ "$MODE" = "--data" ] && { echo "make-default: data sets in $WORK"; exit 0; }
 
