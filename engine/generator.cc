@@ -35,16 +35,16 @@ struct VocabView {
   std::vector<const vocab::SmallKind*> small;
 };
 
-VocabView vocabFor(const SceneOptions& o) {
+VocabView vocabFor(const SceneOptions& o, vocab::Domain d) {
   VocabView v;
-  for (const auto& r : vocab::rooms()) v.rooms.push_back(&r);
+  for (const auto& r : vocab::rooms(d)) v.rooms.push_back(&r);
   auto usable = [&](std::string_view label, bool held_out) {
     if (o.exclude_labels.count(std::string(label))) return false;
     return o.unseen_vocabulary || !held_out;
   };
-  for (const auto& k : vocab::largeKinds())
+  for (const auto& k : vocab::largeKinds(d))
     if (usable(k.label, k.held_out)) v.large.push_back(&k);
-  for (const auto& k : vocab::smallKinds())
+  for (const auto& k : vocab::smallKinds(d))
     if (usable(k.label, k.held_out)) v.small.push_back(&k);
   return v;
 }
@@ -116,11 +116,17 @@ void validateSceneOptions(const SceneOptions& o) {
   if (!(o.look_alikes >= 0 && o.look_alikes <= 1))
     throw Error(Code::kInvalidArgument,
                 fmt::format("--look-alikes must be in [0, 1], not {}", o.look_alikes));
+  if (!(o.workplace >= 0 && o.workplace <= 1))
+    throw Error(Code::kInvalidArgument,
+                fmt::format("--workplace must be in [0, 1], not {}", o.workplace));
 }
 
 SceneGraph generateScene(const SceneOptions& o, Rng& rng) {
   validateSceneOptions(o);
-  const VocabView v = vocabFor(o);
+  const vocab::Domain domain = o.workplace > 0 && rng.chance(o.workplace)
+                                   ? vocab::Domain::kWorkplace
+                                   : vocab::Domain::kHome;
+  const VocabView v = vocabFor(o, domain);
   checkVocab(v);
   const int R = roomCount(o);
   const int N = o.objects;
@@ -1295,12 +1301,15 @@ GenerateReport generateDataset(const GeneratorOptions& o,
   }
   if (sopt.unseen_vocabulary && o.unseen_from.empty()) {
     // No training set given: "unseen" = labels ordinary generation never uses.
-    for (const auto& k : vocab::largeKinds())
-      if (!k.held_out) sopt.exclude_labels.insert(std::string(k.label));
-    for (const auto& k : vocab::smallKinds())
-      if (!k.held_out) sopt.exclude_labels.insert(std::string(k.label));
+    for (auto d : vocab::domains()) {
+      for (const auto& k : vocab::largeKinds(d))
+        if (!k.held_out) sopt.exclude_labels.insert(std::string(k.label));
+      for (const auto& k : vocab::smallKinds(d))
+        if (!k.held_out) sopt.exclude_labels.insert(std::string(k.label));
+    }
   }
-  checkVocab(vocabFor(sopt));
+  checkVocab(vocabFor(sopt, vocab::Domain::kHome));
+  if (sopt.workplace > 0) checkVocab(vocabFor(sopt, vocab::Domain::kWorkplace));
 
   // The output directory.
   std::error_code ec;

@@ -59,6 +59,11 @@ struct SceneOptions {
   // which makes such look-alikes rare (a few per 70-object scene at most).
   // 0 (default) draws nothing extra: the output is as before this option.
   double look_alikes = 0;
+  // Probability that a scene is a workplace (engine/vocabulary.h: laboratory,
+  // office, meeting room ...; tables, workbenches, paper cups) instead of a
+  // home.  0 (default) draws nothing extra: the output is as before this
+  // option; 1 gives workplace scenes only.
+  double workplace = 0;
 };
 
 // The room count generateScene uses for `o` (o.rooms, or the default).

@@ -646,8 +646,9 @@ bool isObject(const Node& n) {
 const std::unordered_set<std::string>& containsLabels() {
   static const std::unordered_set<std::string> s = [] {
     std::unordered_set<std::string> s;
-    for (const auto& k : vocab::largeKinds())
-      if (k.contains) s.emplace(k.label);
+    for (auto d : vocab::domains())
+      for (const auto& k : vocab::largeKinds(d))
+        if (k.contains) s.emplace(k.label);
     return s;
   }();
   return s;

@@ -55,7 +55,11 @@ const std::vector<std::string_view>& colors() {
   return k;
 }
 
-const std::vector<RoomKind>& rooms() {
+namespace {
+
+// ---- The home domain (the GRID scene's) ------------------------------------
+
+const std::vector<RoomKind>& homeRooms() {
   static const std::vector<RoomKind> k = {
       {"kitchen", true},      {"living room", true},   {"dining room", true},
       {"bathroom", true},     {"bedroom", true},       {"laundry room", true},
@@ -68,7 +72,7 @@ const std::vector<RoomKind>& rooms() {
   return k;
 }
 
-const std::vector<LargeKind>& largeKinds() {
+const std::vector<LargeKind>& homeLarge() {
   using J = Joint;
   static const std::vector<LargeKind> k = {
       // --- the GRID scene's large objects ---
@@ -186,7 +190,7 @@ const std::vector<LargeKind>& largeKinds() {
   return k;
 }
 
-const std::vector<SmallKind>& smallKinds() {
+const std::vector<SmallKind>& homeSmall() {
   static const std::vector<SmallKind> k = {
       // --- the GRID scene's small objects ---
       small("apple", {"red", "green", "yellow"}, kPick, kGrid),
@@ -353,6 +357,172 @@ const std::vector<SmallKind>& smallKinds() {
       small("binoculars", {}, kPick, kHeldOut),
       small("walkie talkie", {}, kPick, kHeldOut),
   };
+  return k;
+}
+
+// ---- The workplace domain ----------------------------------------------------
+// The GRID paper's real-robot demo (a campus floor: laboratory, meeting room,
+// office, corridor) and more of that kind.  Nothing here is marked kGrid except
+// the demo's rooms; the held-out entries avoid the home domain's labels.
+
+const std::vector<RoomKind>& workRooms() {
+  static const std::vector<RoomKind> k = {
+      {"laboratory", true},     {"meeting room", true},  {"office", true},
+      {"corridor", true},       {"classroom", false},    {"break room", false},
+      {"lobby", false},         {"library", false},      {"workshop", false},
+      {"copy room", false},     {"reception", false},    {"server room", false},
+      {"lecture hall", false},  {"mail room", false},    {"computer lab", false},
+      {"staff kitchen", false}, {"lounge", false},       {"conference room", false},
+      {"supply room", false},   {"print room", false},
+  };
+  return k;
+}
+
+const std::vector<LargeKind>& workLarge() {
+  using J = Joint;
+  static const std::vector<LargeKind> k = {
+      surface("table", {"laboratory", "office", "meeting room", "classroom", "break room",
+                        "library"}),
+      surface("workbench", {"laboratory", "workshop"}),
+      surface("shelf", {"meeting room", "library", "supply room", "laboratory"}),
+      surface("desk", {"office", "reception", "classroom"}),
+      rev("cabinet", {"laboratory", "office", "supply room"}),
+      lng("drawer", {"office", "laboratory"}),
+      surface("water dispenser", {"corridor", "break room", "lobby"}),
+      surface("bench", {"corridor", "lobby", "workshop"}),
+      surface("conference table", {"meeting room", "conference room"}),
+      surface("reception desk", {"reception", "lobby"}),
+      lng("filing cabinet", {"office", "copy room"}),
+      rev("locker", {"corridor", "workshop"}),
+      rev("refrigerator", {"break room", "staff kitchen"}),
+      rev("microwave", {"break room", "staff kitchen"}),
+      surface("counter", {"break room", "staff kitchen", "mail room"}),
+      surface("sofa", {"lobby", "lounge"}),
+      surface("coffee table", {"lounge", "lobby"}),
+      surface("printer", {"copy room", "office", "print room"}),
+      surface("copier", {"copy room", "print room"}),
+      surface("bookshelf", {"library", "office"}),
+      surface("lab bench", {"laboratory", "computer lab"}),
+      rev("fume hood", {"laboratory"}),
+      rev("tool cabinet", {"workshop"}),
+      surface("cart", {"laboratory", "mail room", "corridor"}),
+      surface("podium", {"lecture hall", "classroom"}),
+      surface("side table", {"lounge", "office"}),
+      surface("windowsill", {"office", "meeting room", "corridor"}),
+      large("window", J::kNone, {}, kNoPlace),
+      large("whiteboard", J::kNone, {"meeting room", "classroom", "lecture hall"}, kNoPlace),
+      surface("trash bin", {"corridor", "office", "break room"}, kIn),
+      surface("mail tray", {"mail room", "reception"}, kIn),
+      lng("desk drawer", {"office", "reception"}),
+      rev("server rack", {"server room"}),
+      surface("computer desk", {"computer lab", "office"}),
+      surface("chair", {"office", "meeting room", "classroom"}),
+      rev("supply cabinet", {"supply room", "copy room"}),
+      lng("tool chest", {"workshop"}),
+      surface("notice board shelf", {"corridor", "lobby"}),
+      surface("study table", {"library", "classroom"}),
+      lng("lab drawer", {"laboratory", "computer lab"}),
+      // --- held out: only in scenes with an unseen vocabulary ---
+      surface("standing desk", {"office"}, kHeldOut),
+      rev("safe", {"office", "reception"}, kHeldOut),
+      lng("card catalog", {"library"}, kHeldOut),
+      surface("drafting table", {"workshop"}, kHeldOut),
+      surface("kiosk", {"lobby"}, kHeldOut),
+      rev("display case", {"lobby", "library"}, kHeldOut),
+      surface("sorting table", {"mail room"}, kHeldOut),
+      lng("cash drawer", {"reception"}, kHeldOut),
+  };
+  return k;
+}
+
+const std::vector<SmallKind>& workSmall() {
+  static const std::vector<SmallKind> k = {
+      small("box"),
+      small("multimeter", {"black", "yellow", "red"}),
+      small("gloves"),
+      small("screwdriver"),
+      small("soldering iron"),
+      small("laptop", {"black", "white"}),
+      small("marker"),
+      small("folder"),
+      small("keyboard", {"black", "white"}),
+      small("mug", {}, kPour),
+      small("stapler"),
+      small("apple", {"red", "green", "yellow"}),
+      small("umbrella"),
+      small("paper cup", {"white", "brown"}),
+      small("computer mouse"),
+      small("notebook", {}, kBook),
+      small("pen"),
+      small("pencil"),
+      small("tape"),
+      small("scissors"),
+      small("calculator"),
+      small("clipboard"),
+      small("beaker", {}, kPour),
+      small("test tube"),
+      small("wrench"),
+      small("pliers"),
+      small("charger"),
+      small("headphone"),
+      small("usb drive"),
+      small("mobile phone"),
+      small("water bottle", {}, kPour),
+      small("coffee cup", {}, kPour),
+      small("badge"),
+      small("keys"),
+      small("eraser"),
+      small("sticky notes", {"yellow", "pink", "green", "orange"}),
+      small("textbook", {}, kBook),
+      small("tablet"),
+      small("battery"),
+      small("cable"),
+      small("sandwich"),
+      small("banana", {"yellow", "green"}),
+      small("orange", {"orange"}),
+      small("hole punch"),
+      small("envelope", {"white", "brown", "yellow"}),
+      small("binder"),
+      small("goggles"),
+      small("safety helmet"),
+      small("drill"),
+      small("hammer"),
+      small("flashlight"),
+      small("tissue box"),
+      small("lunch box"),
+      small("cup", {}, kPour),
+      small("printer paper", {"white"}),
+      small("webcam"),
+      // --- held out: only in scenes with an unseen vocabulary ---
+      small("petri dish", {}, kPick, kHeldOut),
+      small("pipette", {}, kPick, kHeldOut),
+      small("lanyard", {}, kPick, kHeldOut),
+      small("highlighter", {}, kPick, kHeldOut),
+      small("paper clip", {}, kPick, kHeldOut),
+      small("rubber stamp", {}, kPick, kHeldOut),
+      small("caliper", {}, kPick, kHeldOut),
+      small("spirit level", {}, kPick, kHeldOut),
+      small("headset", {}, kPick, kHeldOut),
+      small("logbook", {}, kBook, kHeldOut),
+      small("graduated cylinder", {}, kPour, kHeldOut),
+      small("hot glue gun", {}, kPick, kHeldOut),
+  };
+  return k;
+}
+
+}  // namespace
+
+const std::vector<RoomKind>& rooms(Domain d) {
+  return d == Domain::kWorkplace ? workRooms() : homeRooms();
+}
+const std::vector<LargeKind>& largeKinds(Domain d) {
+  return d == Domain::kWorkplace ? workLarge() : homeLarge();
+}
+const std::vector<SmallKind>& smallKinds(Domain d) {
+  return d == Domain::kWorkplace ? workSmall() : homeSmall();
+}
+const std::vector<Domain>& domains() {
+  static const std::vector<Domain> k = {Domain::kHome, Domain::kWorkplace};
   return k;
 }
 

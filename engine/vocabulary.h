@@ -6,6 +6,12 @@
 // GRID quirks: a window with operation [""], books and notebooks offering
 // revolute_open / revolute_close without a state) and more of the same kind.
 //
+// A second domain, the workplace (a campus building: laboratory, office,
+// meeting room, corridor ...; tables, workbenches, paper cups, multimeters),
+// holds the rooms and objects of the GRID paper's real-robot demo and more of
+// that kind.  The generator draws a scene from one domain
+// (SceneOptions::workplace); a label may occur in both (mug, desk, cabinet).
+//
 // Entries come in two partitions:
 //   main      used by ordinary generation;
 //   held-out  used only for scenes with an unseen object vocabulary
@@ -24,9 +30,13 @@ namespace sgdb::engine::vocab {
 
 enum class Joint { kNone, kRevolute, kLongitudinal };
 
+enum class Domain { kHome, kWorkplace };
+
 struct RoomKind {
   std::string_view label;
-  bool in_grid;  // occurs in the GRID scene
+  // Occurs in the GRID scene (home) or the paper's campus demo (workplace);
+  // the generator prefers such rooms.
+  bool in_grid;
 };
 
 struct LargeKind {
@@ -51,9 +61,12 @@ struct SmallKind {
 
 // The 10 colours of the GRID data.
 const std::vector<std::string_view>& colors();
-const std::vector<RoomKind>& rooms();
-const std::vector<LargeKind>& largeKinds();
-const std::vector<SmallKind>& smallKinds();
+// The tables of a domain; each domain has 20 room kinds.
+const std::vector<RoomKind>& rooms(Domain d = Domain::kHome);
+const std::vector<LargeKind>& largeKinds(Domain d = Domain::kHome);
+const std::vector<SmallKind>& smallKinds(Domain d = Domain::kHome);
+// Both domains, home first.
+const std::vector<Domain>& domains();
 
 // GRID's operation and state names for a joint.
 std::string_view openOperation(Joint j);   // "revolute_open" | "longitudinal_open"

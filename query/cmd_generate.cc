@@ -158,6 +158,12 @@ void setupGenerate(CLI::App& app) {
                   "room, so that only the room tells them apart")
       ->check(CLI::Range(0.0, 1.0))
       ->capture_default_str();
+  sub->add_option("--workplace", a->o.scene.workplace,
+                  "share of the scenes drawn from the workplace vocabulary (laboratory, "
+                  "office, meeting room ...; tables, workbenches, paper cups) instead of the "
+                  "home one")
+      ->check(CLI::Range(0.0, 1.0))
+      ->capture_default_str();
   sub->add_flag("--long-horizon", a->o.tasks.long_horizon,
                 "long-horizon tasks: 2-4 goals across >= 3 rooms, >= 12 subtasks");
   sub->add_option("--min-goals", a->o.tasks.min_goals, "long-horizon: fewest goals")

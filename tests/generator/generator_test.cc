@@ -13,6 +13,7 @@
 #include "engine/generator.h"
 #include "engine/grid_json.h"
 #include "engine/replay.h"
+#include "engine/vocabulary.h"
 #include "tests/fixtures.h"
 #include "tests/test_util.h"
 
@@ -343,6 +344,88 @@ TEST_CASE("--look-alikes: large objects that only their room tells apart") {
   bad.look_alikes = 2;
   engine::Rng r(1);
   CHECK_THROWS_AS(engine::generateScene(bad, r), engine::Error);
+}
+
+TEST_CASE("--workplace: scenes from the workplace vocabulary, valid tasks on them") {
+  namespace vocab = engine::vocab;
+  auto labelsOfDomain = [](vocab::Domain d, bool rooms) {
+    std::set<std::string> out;
+    if (rooms) {
+      for (const auto& r : vocab::rooms(d)) out.emplace(r.label);
+      return out;
+    }
+    for (const auto& k : vocab::largeKinds(d)) out.emplace(k.label);
+    for (const auto& k : vocab::smallKinds(d)) out.emplace(k.label);
+    return out;
+  };
+  const auto work_rooms = labelsOfDomain(vocab::Domain::kWorkplace, true);
+  const auto work_objects = labelsOfDomain(vocab::Domain::kWorkplace, false);
+  const auto home_rooms = labelsOfDomain(vocab::Domain::kHome, true);
+  CHECK(work_rooms.size() == home_rooms.size());  // --rooms' range holds for both
+  // A workplace label never is a held-out home label (unseen-vocabulary sets
+  // stay unseen when the training set has workplace scenes), and vice versa.
+  for (auto d : vocab::domains()) {
+    const auto other = d == vocab::Domain::kHome ? vocab::Domain::kWorkplace : vocab::Domain::kHome;
+    std::set<std::string> main_other;
+    for (const auto& k : vocab::largeKinds(other))
+      if (!k.held_out) main_other.emplace(k.label);
+    for (const auto& k : vocab::smallKinds(other))
+      if (!k.held_out) main_other.emplace(k.label);
+    for (const auto& k : vocab::largeKinds(d))
+      if (k.held_out) CHECK_MESSAGE(!main_other.count(std::string(k.label)), k.label);
+    for (const auto& k : vocab::smallKinds(d))
+      if (k.held_out) CHECK_MESSAGE(!main_other.count(std::string(k.label)), k.label);
+  }
+
+  int work_scenes = 0, home_scenes = 0;
+  for (std::uint64_t seed = 1; seed <= 12; ++seed) {
+    engine::SceneOptions so;
+    so.objects = 50;
+    engine::Rng r0(seed);
+    const auto plain = engine::generateScene(so, r0);
+    so.workplace = 0.5;
+    engine::Rng r1(seed);
+    const auto g = engine::generateScene(so, r1);
+    grid::validateSceneGraph(g, "workplace");
+    std::set<std::string> rooms, objects;
+    for (const auto& n : g.nodes()) {
+      if (n.type == "room") rooms.insert(n.label);
+      if (n.type == "large_object" || n.type == "small_object") objects.insert(n.label);
+    }
+    const bool work = std::includes(work_rooms.begin(), work_rooms.end(), rooms.begin(),
+                                    rooms.end());
+    const bool home = std::includes(home_rooms.begin(), home_rooms.end(), rooms.begin(),
+                                    rooms.end());
+    CHECK(work != home);  // one domain per scene
+    if (work) {
+      ++work_scenes;
+      for (const auto& l : objects) CHECK_MESSAGE(work_objects.count(l), l);
+    } else {
+      ++home_scenes;
+    }
+  }
+  INFO(work_scenes, " workplace and ", home_scenes, " home scenes of 12");
+  CHECK(work_scenes >= 3);
+  CHECK(home_scenes >= 3);
+
+  // Every task on workplace scenes applies and reaches its goal.
+  testing::TempDir d;
+  auto o = smallOptions(d.path());
+  o.scene.workplace = 1;
+  o.tasks_per_scene = 30;
+  auto rep = engine::generateDataset(o);
+  CHECK(rep.tasks == 60);
+  for (const auto& l : labelsOf(d.path())) CHECK_MESSAGE(work_objects.count(l), l);
+  auto chk = engine::checkEffects(d.path(), engine::profile("grid"));
+  CHECK(chk.tasks == rep.tasks);
+  CHECK(chk.matched == chk.transitions);
+  CHECK(chk.violations == 0);
+
+  engine::SceneOptions bad;
+  bad.workplace = -0.5;
+  engine::Rng r(1);
+  CHECK(errorText([&] { engine::generateScene(bad, r); }).find("--workplace") !=
+        std::string::npos);
 }
 
 TEST_CASE("task types can be restricted") {
