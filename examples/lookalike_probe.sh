@@ -19,7 +19,7 @@ right=0
 while IFS='|' read -r table object text; do
   out=$("$SGDB" plan --db "$DB" --scene campus "${ARGS[@]}" --json "$text" 2>/dev/null || true)
   verdict=wrong
-  if grep -q "\"pick $object " <<<"$out" && grep -q "\"place_to table $table\"" <<<"$out" &&
+  if grep -Eq "\"pick $object[ \"]" <<<"$out" && grep -q "\"place_to table $table\"" <<<"$out" &&
      grep -q '"finished": *true' <<<"$out"; then
     verdict=right
     right=$((right + 1))

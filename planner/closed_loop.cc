@@ -203,6 +203,7 @@ std::string LoopResult::json() const {
   if (!detail.empty()) j["detail"] = detail;
   j["masked"] = masked;
   j["undo_avoided"] = undo_avoided;
+  j["moved_first"] = moved_first;
   if (parts.size() > 1) j["parts"] = parts;
   j["total_ms"] = total_ms;
   return j.dump();
@@ -258,6 +259,19 @@ LoopResult runLoop(storage::Store& store, storage::EpisodeId ep, const Planner& 
         if (ls.undo_avoided || (no_finish && best->action == engine::Action::kFinish))
           best = bestFeasible(p, w, profile, engine::kActionCount, opt.top_objects, allowed);
       }
+      // place_to onto an object in another room: go there first.
+      if (best && opt.place_in_room && placesInOtherRoom(w, *best)) {
+        engine::Subtask go = engine::makeSubtask(w, engine::Action::kMove, best->object);
+        if (profile.violations(w, go).empty()) {
+          best = go;
+          ls.moved_first = true;
+        } else {
+          best = bestFeasible(p, w, profile, engine::kActionCount, opt.top_objects,
+                              [&](const engine::Subtask& s) {
+                                return allowed(s) && !placesInOtherRoom(w, s);
+                              });
+        }
+      }
       if (!best) {
         r.reason = StopReason::kNoFeasible;
         r.detail = fmt::format("no executable subtask among the network's top choices at stage {}",
@@ -282,6 +296,7 @@ LoopResult runLoop(storage::Store& store, storage::EpisodeId ep, const Planner& 
       r.masked += ls.masked ? 1 : 0;
       ++part_steps;
       r.undo_avoided += ls.undo_avoided ? 1 : 0;
+      r.moved_first += ls.moved_first ? 1 : 0;
       r.steps.push_back(ls);
       if (opt.on_step) opt.on_step(r.steps.back());
       if (ar.finished) {
@@ -309,6 +324,18 @@ LoopResult runLoop(storage::Store& store, storage::EpisodeId ep, const Planner& 
   }
   r.total_ms = ms(t_start, Clock::now());
   return r;
+}
+
+bool placesInOtherRoom(const World& w, const engine::Subtask& s) {
+  if (s.action != engine::Action::kPlaceTo) return false;
+  const engine::Node& room = w.robot.slot(engine::Slot::kRoom);
+  if (room.blank()) return false;
+  auto target_room = w.scene.roomOf(s.object);
+  if (!target_room) return false;
+  const engine::Node* tr = w.scene.findNode(*target_room);
+  if (!tr) return false;
+  // Uids where both carry one (the store assigns them); room labels otherwise.
+  return room.uid != 0 && tr->uid != 0 ? tr->uid != room.uid : tr->label != room.label;
 }
 
 bool sameGoalState(const World& got, const World& want, std::string* why) {
@@ -356,7 +383,7 @@ std::string runClosedLoopEvaluation(const Planner& planner, const ClosedLoopRequ
   };
   std::map<std::size_t, Acc> by_len;
   std::map<std::string, Acc> by_type;
-  std::int64_t success = 0, finished = 0, masked = 0, undo_avoided = 0, steps = 0;
+  std::int64_t success = 0, finished = 0, masked = 0, undo_avoided = 0, moved_first = 0, steps = 0;
   double total_ms = 0;
   auto store = storage::Store::open(":memory:");
   std::map<std::pair<std::string, int>, storage::SceneId> scenes;
@@ -382,11 +409,29 @@ std::string runClosedLoopEvaluation(const Planner& planner, const ClosedLoopRequ
     ne.origin = "plan";
     auto ep = store->createEpisode(ne, w0);
     LoopResult r = runLoop(*store, ep, planner, it.task.instruction, req.loop);
-    bool ok = r.finished && sameGoalState(store->current(ep), goal);
+    std::string why;
+    bool ok = r.finished && sameGoalState(store->current(ep), goal, &why);
+    if (!ok && req.on_failure) {
+      nlohmann::ordered_json f;
+      f["dataset"] = it.dir;
+      f["scene"] = it.scene;
+      f["task"] = it.task.id;
+      f["type"] = it.task.type;
+      f["instruction"] = it.task.instruction;
+      auto& want = f["expected"] = nlohmann::ordered_json::array();
+      for (const auto& s : it.task.subtasks) want.push_back(s.str());
+      auto& got = f["planned"] = nlohmann::ordered_json::array();
+      for (const auto& s : r.steps) got.push_back(s.subtask.str());
+      f["finished"] = r.finished;
+      f["stop"] = std::string(stopReasonName(r.reason));
+      f["why"] = r.finished ? why : r.detail;
+      req.on_failure(f.dump());
+    }
     success += ok;
     finished += r.finished;
     masked += r.masked;
     undo_avoided += r.undo_avoided;
+    moved_first += r.moved_first;
     steps += static_cast<std::int64_t>(r.steps.size());
     total_ms += r.total_ms;
     auto& l = by_len[it.task.subtasks.size()];
@@ -407,6 +452,7 @@ std::string runClosedLoopEvaluation(const Planner& planner, const ClosedLoopRequ
   j["steps"] = steps;
   j["masked_steps"] = masked;
   j["undo_avoided_steps"] = undo_avoided;
+  j["moved_first_steps"] = moved_first;
   j["masked_rate"] = steps ? static_cast<double>(masked) / static_cast<double>(steps) : 0.0;
   j["mean_task_ms"] = n ? total_ms / n : 0.0;
   auto& bl = j["by_length"] = nlohmann::ordered_json::object();

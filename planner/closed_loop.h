@@ -12,7 +12,8 @@
 // With LoopOptions::avoid_undo (default) it also refuses a subtask that undoes
 // the previous one (putting back what was just picked up, closing what was just
 // opened, picking up what was just put down): the next most probable pair is
-// taken instead.
+// taken instead.  With LoopOptions::place_in_room (default) a place_to onto an
+// object in another room than the robot's becomes a move to that object.
 // A step limit and loop detection (a world state seen before) stop a runaway
 // plan with a clear stop reason; the loop never hangs.
 #pragma once
@@ -41,6 +42,12 @@ struct LoopOptions {
   // 530, the 5 that ask to carry an object to where it already lies do
   // (tests/planner/closed_loop_test.cc).  Needs mask_infeasible.
   bool avoid_undo = true;
+  // A place_to onto an object in another room than the robot's becomes a move
+  // to that object (the place_to can follow at the next step): a robot puts
+  // things down where it is.  GRID's stage rules allow the far place_to
+  // (place_to has no nearness precondition), but no ground-truth task does it,
+  // generated or the authors' (tests/planner/closed_loop_test.cc).
+  bool place_in_room = true;
   // An instruction longer than the network reads (ModelInfo::max_words tokens)
   // is planned a part at a time (splitInstruction): when the network answers
   // finish for a part that is not the last, the loop goes on with the next one;
@@ -57,6 +64,7 @@ struct LoopStep {
   engine::Subtask network_choice;  // the network's own first choice
   bool masked = false;             // subtask != network_choice
   bool undo_avoided = false;       // the network's best executable pair undid the previous step
+  bool moved_first = false;        // a place_to in another room became a move there
   int part = 0;                    // the instruction part planned (0 unless split)
   double predict_ms = 0;           // network time
   double step_ms = 0;              // predict + mask + apply + store write
@@ -73,10 +81,11 @@ struct LoopResult {
   engine::StageIndex final_stage = 0;
   int masked = 0;            // steps where masking changed the network's choice
   int undo_avoided = 0;      // of those, steps where an undoing subtask was refused
+  int moved_first = 0;       // of those, steps where a place_to in another room became a move
   std::vector<std::string> parts;  // the instruction as planned: one part unless split
   double total_ms = 0;
   // {"subtasks": [...], "finished": bool, "stages": N, "stop": "...", "masked": M,
-  //  "undo_avoided": U, "total_ms": T, "parts": [...] (only when split)}
+  //  "undo_avoided": U, "moved_first": F, "total_ms": T, "parts": [...] (only when split)}
   std::string json() const;
 };
 
@@ -108,6 +117,10 @@ std::vector<std::string> splitInstruction(std::string_view text, int max_tokens)
 bool undoes(const engine::World& w, const engine::Subtask& s, const engine::EffectProfile& profile,
             const std::string& before);
 
+// Whether `s` is a place_to onto an object outside the robot's room (false
+// when the robot is in no room, and for every other action).
+bool placesInOtherRoom(const engine::World& w, const engine::Subtask& s);
+
 bool sameGoalState(const engine::World& got, const engine::World& want, std::string* why = nullptr);
 
 struct ClosedLoopRequest {
@@ -115,6 +128,12 @@ struct ClosedLoopRequest {
   LoopOptions loop;
   std::size_t max_tasks = 0;  // 0 = all
   std::function<void(std::size_t, std::size_t)> progress;
+  // Called with one JSON object per task that does not succeed, for auditing
+  // (sgdb eval --closed-loop --failures F):
+  // {"dataset", "scene", "task", "type", "instruction", "expected": [...],
+  //  "planned": [...], "finished", "stop", "why"} ("why": the first object
+  // whose final state differs from the goal's, when the loop finished).
+  std::function<void(const std::string&)> on_failure;
 };
 
 // Closed-loop evaluation: each task of the datasets runs from its stage 0 in

@@ -1,5 +1,6 @@
 // sgdb eval [--model MODEL.pt] DATASET_DIR [DATASET_DIR...] [--json] [--variant V]
 //           [--batch-size B] [--threads T] [--latency N] [--encoder-path P]
+#include <fstream>
 #include <iostream>
 #include <memory>
 
@@ -25,8 +26,10 @@ struct Options {
   bool json = false;
   std::string row;  // --markdown-row NAME
   bool closed_loop = false, no_mask = false, allow_undo = false, no_split = false, quiet = false;
+  bool place_anywhere = false;
   std::size_t max_tasks = 0;
   int max_steps = 40;
+  std::string failures;  // closed loop: JSON lines of the tasks that fail
 };
 
 #ifdef SGDB_HAVE_PLANNER
@@ -48,13 +51,27 @@ void runClosedLoop(const Options& o) {
   r.loop.max_steps = o.max_steps;
   r.loop.mask_infeasible = !o.no_mask;
   r.loop.avoid_undo = !o.allow_undo;
+  r.loop.place_in_room = !o.place_anywhere;
   r.loop.split_long = !o.no_split;
   if (!o.quiet)
     r.progress = [](std::size_t done, std::size_t total) {
       if (done % 10 == 0 || done == total) fmt::print(stderr, "\rclosed loop: {}/{} tasks", done, total);
       if (done == total) fmt::print(stderr, "\n");
     };
+  std::ofstream fail_out;
+  if (!o.failures.empty()) {
+    fail_out.open(o.failures, std::ios::binary | std::ios::trunc);
+    if (!fail_out)
+      throw engine::Error(engine::Code::kStorage,
+                          fmt::format("--failures {}: cannot open the file for writing", o.failures));
+    r.on_failure = [&](const std::string& line) { fail_out << line << "\n"; };
+  }
   auto j = nlohmann::ordered_json::parse(planner::runClosedLoopEvaluation(*p, r));
+  if (fail_out.is_open()) {
+    fail_out.close();
+    if (!fail_out)
+      throw engine::Error(engine::Code::kStorage, fmt::format("--failures {}: write failed", o.failures));
+  }
   j["model"] = p->info().path;
   if (!o.row.empty()) {
     std::cout << fmt::format("| {} | {} | {:.1f}% | {} | {} of {} |\n", o.row,
@@ -88,6 +105,9 @@ void runClosedLoop(const Options& o) {
 void run(const Options& o) {
 #ifdef SGDB_HAVE_PLANNER
   if (o.closed_loop) return runClosedLoop(o);
+  if (!o.failures.empty())
+    throw engine::Error(engine::Code::kInvalidArgument,
+                        "--failures needs --closed-loop (teacher-forced evaluation has no plans)");
   planner::EvalRequest r;
   r.model = o.model;
   r.variant = o.variant;
@@ -138,9 +158,15 @@ void setup(CLI::App& app) {
   sub->add_option("--max-tasks", o->max_tasks, "closed loop: at most this many tasks (0 = all)");
   sub->add_option("--max-steps", o->max_steps, "closed loop: step limit per task")
       ->capture_default_str();
+  sub->add_option("--failures", o->failures,
+                  "closed loop: write each task that fails as one JSON line to this file "
+                  "(instruction, expected and planned subtasks, why)");
   sub->add_flag("--no-mask", o->no_mask, "closed loop: execute the network's raw choices");
   sub->add_flag("--allow-undo", o->allow_undo,
                 "closed loop: let a subtask undo the previous one (default: refused)");
+  sub->add_flag("--place-anywhere", o->place_anywhere,
+                "closed loop: let place_to target an object in another room than the robot's "
+                "(default: refused)");
   sub->add_flag("--no-split", o->no_split,
                 "closed loop: feed a long instruction whole (default: a part at a time)");
   sub->add_flag("--quiet", o->quiet, "closed loop: no progress on stderr");

@@ -31,6 +31,7 @@ void setupPlan(CLI::App& app) {
     std::string db, scene, scene_graph, robot, instruction, model, profile = "grid";
     std::optional<std::int64_t> episode, near, holding;
     bool json = false, quiet = false, no_mask = false, allow_undo = false, no_split = false;
+    bool place_anywhere = false;
     int max_steps = 40;
   };
   auto o = std::make_shared<O>();
@@ -50,6 +51,9 @@ void setupPlan(CLI::App& app) {
   sub->add_flag("--no-mask", o->no_mask, "execute the network's raw choice (no safe decoding)");
   sub->add_flag("--allow-undo", o->allow_undo,
                 "let a subtask undo the previous one (default: refused, the next best is taken)");
+  sub->add_flag("--place-anywhere", o->place_anywhere,
+                "let place_to target an object in another room than the robot's (default: "
+                "refused, the robot moves there first)");
   sub->add_flag("--no-split", o->no_split,
                 "feed an instruction longer than the model reads whole (default: a part at a time)");
   sub->add_flag("--json", o->json, "print one JSON object");
@@ -99,13 +103,16 @@ void setupPlan(CLI::App& app) {
     lo.max_steps = o->max_steps;
     lo.mask_infeasible = !o->no_mask;
     lo.avoid_undo = !o->allow_undo;
+    lo.place_in_room = !o->place_anywhere;
     lo.split_long = !o->no_split;
     if (!o->json && !o->quiet)
       lo.on_step = [](const planner::LoopStep& s) {
         fmt::print("  stage {:>2}: {:<32}{}{}  ({:.1f} ms)\n", s.stage, s.subtask.str(),
                    s.part ? fmt::format(" [part {}]", s.part + 1) : "",
                    s.masked ? fmt::format(" [network said: {}{}]", s.network_choice.str(),
-                                          s.undo_avoided ? "; refused an undo" : "")
+                                          std::string(s.undo_avoided ? "; refused an undo" : "") +
+                                              (s.moved_first ? "; in another room: went there first"
+                                                             : ""))
                             : "",
                    s.step_ms);
       };
@@ -128,9 +135,13 @@ void setupPlan(CLI::App& app) {
       fmt::print("{} after {} subtask(s), {} stage(s), {:.1f} ms{}{}\n",
                  r.finished ? "finished" : "stopped", r.steps.size(), r.final_stage + 1,
                  r.total_ms,
-                 r.masked ? fmt::format("; masking changed {} choice(s){}", r.masked,
+                 r.masked ? fmt::format("; masking changed {} choice(s){}{}", r.masked,
                                         r.undo_avoided
                                             ? fmt::format(", {} of them refusing an undo", r.undo_avoided)
+                                            : "",
+                                        r.moved_first
+                                            ? fmt::format(", {} going to another room before placing",
+                                                          r.moved_first)
                                             : "")
                           : "",
                  r.detail.empty() ? "" : "; " + r.detail);

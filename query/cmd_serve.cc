@@ -101,13 +101,24 @@ PlanHandler planHandler(SharedPlanner& shared) {
       throw Error(Code::kInvalidArgument, fmt::format("episode {} is finished", call.episode));
     auto w = store.current(call.episode);
     auto pred = p.predict(w, text);
-    auto best = planner::bestFeasible(pred, w, engine::profile(info.profile));
+    const auto& profile = engine::profile(info.profile);
+    auto best = planner::bestFeasible(pred, w, profile);
     if (!best)
       throw Error(Code::kPrecondition, "no executable subtask among the network's choices");
+    // The loop's room rule: a place_to in another room becomes a move there.
+    bool moved_first = false;
+    if (planner::placesInOtherRoom(w, *best)) {
+      auto go = engine::makeSubtask(w, engine::Action::kMove, best->object);
+      if (profile.violations(w, go).empty()) {
+        best = go;
+        moved_first = true;
+      }
+    }
     return json{{"stage", info.latest},
                 {"subtask", best->str()},
                 {"network_choice", pred.subtask.str()},
-                {"masked", !(*best == pred.subtask)}}
+                {"masked", !(*best == pred.subtask)},
+                {"moved_first", moved_first}}
         .dump();
   };
 #else

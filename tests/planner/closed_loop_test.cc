@@ -2,7 +2,9 @@
 // undo, and that ground-truth tasks do not undo their previous step — none of
 // the generator's (long-horizon ones included), and of the authors' scene only
 // the few that ask to put an object where it already lies — so the rule
-// refuses subtasks that make no progress.
+// refuses subtasks that make no progress.  Likewise the room rule
+// (LoopOptions::place_in_room): no ground-truth task places an object in
+// another room than the robot's.
 #include <doctest/doctest.h>
 
 #include <fmt/format.h>
@@ -36,6 +38,49 @@ std::string firstUndo(World w, const std::vector<Subtask>& subtasks) {
     }
   }
   return "";
+}
+
+// Replays `subtasks` from `w`; returns "" or the first place_to onto an object
+// in another room than the robot's.
+std::string firstFarPlace(World w, const std::vector<Subtask>& subtasks) {
+  const auto& grid = engine::profile("grid");
+  for (std::size_t i = 0; i < subtasks.size(); ++i) {
+    if (placesInOtherRoom(w, subtasks[i]))
+      return fmt::format("subtask {} '{}'", i, subtasks[i].str());
+    engine::apply(w, subtasks[i], grid, {.check_preconditions = false});
+  }
+  return "";
+}
+
+TEST_CASE("placesInOtherRoom: place_to only where the robot is") {
+  engine::TaskGenerator gen(testing::generatedScene(40, 5), {}, 5);
+  int checked = 0;
+  for (int i = 0; i < 200 && checked == 0; ++i) {
+    auto t = gen.next(i);
+    World w = t.stages.at(0);
+    const auto& grid = engine::profile("grid");
+    for (const auto& s : t.task.subtasks) {
+      if (s.action == engine::Action::kPlaceTo && !w.robot.slot(engine::Slot::kRoom).blank()) {
+        CHECK_FALSE(placesInOtherRoom(w, s));  // the ground truth places in the robot's room
+        const auto here = w.scene.roomOf(s.object);
+        REQUIRE(here);
+        int other = 0;
+        for (const auto& n : w.scene.nodes()) {
+          if (!n.hasOperation("place_to") || n.blank()) continue;
+          const Subtask p = engine::makeSubtask(w, engine::Action::kPlaceTo, n.id);
+          CHECK(placesInOtherRoom(w, p) == (w.scene.roomOf(n.id) != here));
+          other += w.scene.roomOf(n.id) != here;
+        }
+        CHECK(other > 0);
+        // Other actions are never refused by this rule.
+        CHECK_FALSE(placesInOtherRoom(w, engine::makeSubtask(w, engine::Action::kMove, s.object)));
+        ++checked;
+        break;
+      }
+      engine::apply(w, s, grid, {.check_preconditions = false});
+    }
+  }
+  CHECK(checked == 1);
 }
 
 TEST_CASE("undoes: putting back what was just picked up, closing what was just opened") {
@@ -88,14 +133,15 @@ TEST_CASE("undoes: putting back what was just picked up, closing what was just o
   CHECK(checked_open == 1);
 }
 
-TEST_CASE("no ground-truth task undoes its previous step: generated, long-horizon included") {
+TEST_CASE("no ground-truth task undoes its previous step or places in another room: generated, "
+          "long-horizon included") {
   for (bool long_horizon : {false, true}) {
     const auto bp = testing::generatedScene(long_horizon ? 50 : 40, long_horizon ? 21 : 20);
     engine::TaskOptions to;
     to.long_horizon = long_horizon;
     engine::TaskGenerator gen(bp, to, 7);
     const int n = long_horizon ? 120 : 600;
-    int undos = 0;
+    int undos = 0, far = 0;
     for (int i = 0; i < n; ++i) {
       auto t = gen.next(i);
       auto u = firstUndo(t.stages.at(0), t.task.subtasks);
@@ -104,15 +150,23 @@ TEST_CASE("no ground-truth task undoes its previous step: generated, long-horizo
         MESSAGE(fmt::format("{} task {} ({}): {}", long_horizon ? "long" : "regular", i,
                             t.task.type, u));
       }
+      auto f = firstFarPlace(t.stages.at(0), t.task.subtasks);
+      if (!f.empty()) {
+        ++far;
+        MESSAGE(fmt::format("{} task {} ({}) places in another room: {}",
+                            long_horizon ? "long" : "regular", i, t.task.type, f));
+      }
     }
     CHECK(undos == 0);
+    CHECK(far == 0);
   }
 }
 
 // The authors' data has a few degenerate tasks that ask to carry an object to
 // the container it already lies on (5 of grid-mini's 530): their last
 // place_to puts it back, which the undo rule refuses.  Nothing else undoes.
-TEST_CASE("GRID scene: only put-it-back-where-it-lies tasks undo their previous step") {
+TEST_CASE("GRID scene: only put-it-back-where-it-lies tasks undo their previous step; none "
+          "places in another room") {
   SGDB_REQUIRE_GRID_MINI(dir);
   int tasks = 0, undos = 0;
   for (int sc : engine::grid::listScenes(dir)) {
@@ -124,6 +178,8 @@ TEST_CASE("GRID scene: only put-it-back-where-it-lies tasks undo their previous 
       w0.robot = engine::grid::readRobotGraph(engine::grid::stagePath(dir, sc, t.id, 0, true));
       engine::assignStageUids(w0, bp);
       CHECK(placementKey(w0).size() > 100);  // objects carry uids: the key is not vacuous
+      CHECK_MESSAGE(firstFarPlace(w0, t.subtasks).empty(),
+                    fmt::format("scene {} task {} places in another room", sc, t.id));
       auto u = firstUndo(w0, t.subtasks);
       ++tasks;
       if (u.empty()) continue;

@@ -254,11 +254,22 @@ TEST_CASE("train + evaluate + plan end to end on generated data") {
     // Closed-loop evaluation over the data set: goal states, not subtask matches.
     ClosedLoopRequest cr;
     cr.datasets = {(tmp / "data").string()};
+    std::vector<nlohmann::json> failures;
+    cr.on_failure = [&](const std::string& line) { failures.push_back(nlohmann::json::parse(line)); };
     auto cj = nlohmann::json::parse(runClosedLoopEvaluation(*planner, cr));
     CHECK(cj["tasks"] == 40);
     CHECK(cj["success_rate"].get<double>() >= 0.75);
     CHECK(cj["success"].get<std::int64_t>() <= cj["finished"].get<std::int64_t>());
     CHECK(cj["by_length"].contains("3"));
+    // One failure record per failed task, naming what was expected and planned.
+    CHECK(static_cast<std::int64_t>(failures.size()) ==
+          cj["tasks"].get<std::int64_t>() - cj["success"].get<std::int64_t>());
+    for (const auto& f : failures) {
+      CHECK_FALSE(f["instruction"].get<std::string>().empty());
+      CHECK_FALSE(f["expected"].empty());
+      CHECK(f["expected"] != f["planned"]);
+      CHECK((!f["finished"].get<bool>() || !f["why"].get<std::string>().empty()));
+    }
   }
 
   // With a persistent embedding store: the same predictions, and the store is filled.
