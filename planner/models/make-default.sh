@@ -2,7 +2,7 @@
 # Remakes the shipped planner model, planner/models/grid-default.pt, and its
 # evaluation report, planner/models/grid-default.eval.md.
 #
-#   planner/models/make-default.sh            # train + evaluate (about 20 min on 2 cores)
+#   planner/models/make-default.sh            # train + evaluate (about 25 min on 2 cores)
 #   planner/models/make-default.sh --eval     # evaluate the committed model only
 #   planner/models/make-default.sh --data     # make the data sets only
 #   planner/models/make-default.sh --ablation # the paper's ablation: the four variants trained
@@ -12,14 +12,16 @@
 # Data (all made by the project's own commands, seeds fixed below):
 #   * generated training scenes: 8 scenes x 60 tasks at each of 30, 50 and 70
 #     objects (sgdb generate, seeds 30, 50, 70, with $TRAIN_FLAGS below: start
-#     states GRID never has, and large objects only their room tells apart);
+#     states GRID never has, and large objects only their room tells apart),
+#     and 8 workplace scenes x 60 tasks at 70 objects (seed 270, $WORK_FLAGS);
 #   * the tasks of ../shared/datasets/grid-mini (the GRID authors' scene) minus a
 #     held-out 20% (sgdb dataset-split, seed 2024), when that directory exists.
 # Evaluation: the held-out grid-mini tasks, and generated scenes whose scene and
 # room layouts do not occur in the training set (--unseen-from): at 40 and 70
 # objects, with object labels never seen in training (--unseen-vocabulary), with
-# look-alike large objects in other rooms (--look-alikes 0.3), and long-horizon
-# tasks of 12+ subtasks across 3+ rooms (--long-horizon).
+# look-alike large objects in other rooms (--look-alikes 0.3), long-horizon
+# tasks of 12+ subtasks across 3+ rooms (--long-horizon), and workplace scenes
+# with look-alikes (--workplace 1 --look-alikes 0.3).
 # Training: planner/models/grid-default.json (seed 0, 1 torch thread: the same
 # data and config give the same weights).
 set -euo pipefail
@@ -49,6 +51,11 @@ for n in 30 50 70; do
   gen "gen-train-$n" "$n" 8 60 "$n" "${TRAIN_FLAGS[@]}"
   TRAIN+=("$WORK/gen-train-$n")
 done
+# Workplace scenes (laboratory, office, meeting room ...: the paper's campus demo)
+# with more look-alikes, in addition to the home ones.
+WORK_FLAGS=(${WORK_FLAGS:---start-near 0.5 --start-away 0.5 --look-alikes 0.3 --workplace 1})
+gen gen-train-work-70 70 8 60 270 "${WORK_FLAGS[@]}"
+TRAIN+=("$WORK/gen-train-work-70")
 TEST=()
 if [ -d "$GRID_MINI" ]; then
   "$SGDB" dataset-split "$GRID_MINI" --out-a "$WORK/gm-train" --out-b "$WORK/gm-test" \
@@ -67,6 +74,8 @@ test_set gen-unseen-70 70 4 50 170 --unseen-from "$WORK/gen-train-70"
 test_set gen-unseen-vocab 50 4 50 77 --unseen-vocabulary
 test_set gen-look-alikes 70 4 50 190 --look-alikes 0.3 --unseen-from "$WORK/gen-train-70"
 test_set gen-long 70 2 40 303 --long-horizon --unseen-from "$WORK/gen-train-70"
+test_set gen-workplace 50 4 50 210 --workplace 1 --look-alikes 0.3 \
+  --unseen-from "$WORK/gen-train-work-70"
 DATA="$(IFS=,; echo "${TRAIN[*]}")"
 [ "$MODE" = "--data" ] && { echo "make-default: data sets in $WORK"; exit 0; }
 
