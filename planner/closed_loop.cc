@@ -261,8 +261,7 @@ LoopResult runLoop(storage::Store& store, storage::EpisodeId ep, const Planner& 
       }
       // place_to onto an object in another room: go there first.
       if (best && opt.place_in_room && placesInOtherRoom(w, *best)) {
-        engine::Subtask go = engine::makeSubtask(w, engine::Action::kMove, best->object);
-        if (profile.violations(w, go).empty()) {
+        if (auto go = moveBeforePlace(w, *best, profile)) {
           best = go;
           ls.moved_first = true;
         } else {
@@ -336,6 +335,14 @@ bool placesInOtherRoom(const World& w, const engine::Subtask& s) {
   if (!tr) return false;
   // Uids where both carry one (the store assigns them); room labels otherwise.
   return room.uid != 0 && tr->uid != 0 ? tr->uid != room.uid : tr->label != room.label;
+}
+
+std::optional<engine::Subtask> moveBeforePlace(const World& w, const engine::Subtask& s,
+                                               const engine::EffectProfile& profile) {
+  if (!placesInOtherRoom(w, s)) return std::nullopt;
+  engine::Subtask go = engine::makeSubtask(w, engine::Action::kMove, s.object);
+  if (!profile.violations(w, go).empty()) return std::nullopt;
+  return go;
 }
 
 bool sameGoalState(const World& got, const World& want, std::string* why) {

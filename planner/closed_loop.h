@@ -21,6 +21,7 @@
 #include <cstdint>
 #include <filesystem>
 #include <functional>
+#include <optional>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -120,6 +121,11 @@ bool undoes(const engine::World& w, const engine::Subtask& s, const engine::Effe
 // Whether `s` is a place_to onto an object outside the robot's room (false
 // when the robot is in no room, and for every other action).
 bool placesInOtherRoom(const engine::World& w, const engine::Subtask& s);
+
+// The room rule for one step: the move to the target of `s` when `s` is a
+// place_to in another room and that move passes `profile`; nullopt otherwise.
+std::optional<engine::Subtask> moveBeforePlace(const engine::World& w, const engine::Subtask& s,
+                                               const engine::EffectProfile& profile);
 
 bool sameGoalState(const engine::World& got, const engine::World& want, std::string* why = nullptr);
 

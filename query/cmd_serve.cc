@@ -107,12 +107,9 @@ PlanHandler planHandler(SharedPlanner& shared) {
       throw Error(Code::kPrecondition, "no executable subtask among the network's choices");
     // The loop's room rule: a place_to in another room becomes a move there.
     bool moved_first = false;
-    if (planner::placesInOtherRoom(w, *best)) {
-      auto go = engine::makeSubtask(w, engine::Action::kMove, best->object);
-      if (profile.violations(w, go).empty()) {
-        best = go;
-        moved_first = true;
-      }
+    if (auto go = planner::moveBeforePlace(w, *best, profile)) {
+      best = go;
+      moved_first = true;
     }
     return json{{"stage", info.latest},
                 {"subtask", best->str()},

@@ -39,11 +39,21 @@ int main(int argc, char** argv) {
 
     auto planner = planner::Planner::load({.threads = 1});  // the shipped model
     const auto& profile = engine::profile("grid");
-    // Robot-side loop: plan one step, execute it, record it, repeat.
+    // Robot-side loop: plan one step, execute it, record it, repeat.  Each step
+    // takes the safe decoding of planner::runLoop (planner/closed_loop.h): only
+    // executable subtasks, none that undoes the previous non-move one, and a
+    // place_to in another room becomes the move there.
+    std::string before_previous, placement_now = planner::placementKey(store->current(ep));
     for (int step = 0; step < 20; ++step) {
       engine::World now = store->current(ep);
       auto pred = planner->predict(now, instruction);
-      auto next = planner::bestFeasible(pred, now, profile);  // only executable subtasks
+      auto progress = [&](const engine::Subtask& s) {
+        return !planner::undoes(now, s, profile, before_previous);
+      };
+      auto next = planner::bestFeasible(pred, now, profile, engine::kActionCount, 16, progress);
+      if (next) {
+        if (auto go = planner::moveBeforePlace(now, *next, profile)) next = go;
+      }
       if (!next) {
         std::printf("no executable subtask\n");
         return 1;
@@ -52,6 +62,10 @@ int main(int argc, char** argv) {
       // ... the real robot moves here ...
       auto r = store->applySubtask(ep, *next);  // one transaction
       if (r.finished) break;
+      if (next->action != engine::Action::kMove) {
+        before_previous = placement_now;
+        placement_now = planner::placementKey(store->current(ep));
+      }
     }
 
     // The recorded history, with sgdb's SQL functions.

@@ -68,8 +68,16 @@ TEST_CASE("placesInOtherRoom: place_to only where the robot is") {
         for (const auto& n : w.scene.nodes()) {
           if (!n.hasOperation("place_to") || n.blank()) continue;
           const Subtask p = engine::makeSubtask(w, engine::Action::kPlaceTo, n.id);
-          CHECK(placesInOtherRoom(w, p) == (w.scene.roomOf(n.id) != here));
-          other += w.scene.roomOf(n.id) != here;
+          const bool far = w.scene.roomOf(n.id) != here;
+          CHECK(placesInOtherRoom(w, p) == far);
+          // The loop's substitute: a move to the same object, only for a far one.
+          auto go = moveBeforePlace(w, p, grid);
+          CHECK(go.has_value() == far);
+          if (go) {
+            CHECK(go->action == engine::Action::kMove);
+            CHECK(go->object == n.id);
+          }
+          other += far;
         }
         CHECK(other > 0);
         // Other actions are never refused by this rule.
