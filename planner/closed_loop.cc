@@ -209,6 +209,73 @@ std::string LoopResult::json() const {
   return j.dump();
 }
 
+StepDecoder::StepDecoder(const engine::EffectProfile& profile, const LoopOptions& opt)
+    : profile_(profile), opt_(opt) {}
+
+void StepDecoder::start(const World& w) {
+  before_previous_.clear();
+  placement_now_ = opt_.avoid_undo ? placementKey(w) : "";
+}
+
+void StepDecoder::resume(const storage::Store& store, storage::EpisodeId ep) {
+  before_previous_.clear();
+  placement_now_.clear();
+  if (!opt_.avoid_undo) return;
+  const auto stages = store.stages(ep);
+  // The subtask recorded at stage i was executed there and produced stage i+1.
+  for (std::size_t i = stages.size(); i-- > 1;) {
+    if (stages[i].cause != storage::StageCause::kSubtask) break;  // an observation: no memory
+    const auto& done = stages[i - 1].subtask;
+    if (!done) break;
+    if (done->action == engine::Action::kMove) continue;
+    before_previous_ = placementKey(store.snapshot(ep, stages[i - 1].stage));
+    break;
+  }
+  placement_now_ = placementKey(store.current(ep));
+}
+
+void StepDecoder::executed(const engine::Subtask& s, const World& after) {
+  if (!opt_.avoid_undo || s.action == engine::Action::kMove) return;
+  before_previous_ = std::move(placement_now_);
+  placement_now_ = placementKey(after);
+}
+
+StepDecoder::Choice StepDecoder::choose(const Prediction& p, const World& w,
+                                        bool allow_finish) const {
+  Choice c;
+  c.network_choice = p.subtask;
+  if (!opt_.mask_infeasible) {
+    c.subtask = p.subtask;
+    return c;
+  }
+  auto isUndo = [&](const engine::Subtask& s) {
+    return opt_.avoid_undo && undoes(w, s, profile_, before_previous_);
+  };
+  auto allowed = [&](const engine::Subtask& s) {
+    return (allow_finish || s.action != engine::Action::kFinish) && !isUndo(s);
+  };
+  auto best = bestFeasible(p, w, profile_, engine::kActionCount, opt_.top_objects);
+  if (best) {
+    c.undo_avoided = isUndo(*best);
+    if (!allowed(*best))
+      best = bestFeasible(p, w, profile_, engine::kActionCount, opt_.top_objects, allowed);
+  }
+  // place_to onto an object in another room: go there first.
+  if (best && opt_.place_in_room && placesInOtherRoom(w, *best)) {
+    if (auto go = moveBeforePlace(w, *best, profile_)) {
+      best = go;
+      c.moved_first = true;
+    } else {
+      best = bestFeasible(p, w, profile_, engine::kActionCount, opt_.top_objects,
+                          [&](const engine::Subtask& s) {
+                            return allowed(s) && !placesInOtherRoom(w, s);
+                          });
+    }
+  }
+  c.subtask = best;
+  return c;
+}
+
 LoopResult runLoop(storage::Store& store, storage::EpisodeId ep, const Planner& planner,
                    std::string_view instruction, const LoopOptions& opt) {
   auto t_start = Clock::now();
@@ -220,8 +287,8 @@ LoopResult runLoop(storage::Store& store, storage::EpisodeId ep, const Planner& 
   const engine::EffectProfile& profile = engine::profile(info.profile);
   World w = store.current(ep);
   std::set<std::string> seen{worldKey(w)};
-  // Placement before the previous non-move subtask ("" = none yet) and now.
-  std::string before_previous, placement_now = opt.avoid_undo ? placementKey(w) : "";
+  StepDecoder decoder(profile, opt);
+  decoder.resume(store, ep);  // a subtask recorded before this call counts for the undo rule
   r.final_stage = info.latest;
   r.parts = opt.split_long ? splitInstruction(instruction, planner.info().max_words)
                            : std::vector<std::string>{std::string(instruction)};
@@ -241,46 +308,21 @@ LoopResult runLoop(storage::Store& store, storage::EpisodeId ep, const Planner& 
     ls.part = static_cast<int>(part);
     ls.network_choice = p.subtask;
     ls.predict_ms = ms(t0, t1);
-    if (opt.mask_infeasible) {
-      auto best = bestFeasible(p, w, profile, engine::kActionCount, opt.top_objects);
-      // A part of a split instruction that names an object is not done before
-      // it has done something: a network answers finish right after a goal is
-      // reached, before it has read the next part.
-      const bool no_finish =
-          r.parts.size() > 1 && part_steps == 0 && namesAnObject(r.parts[part], w.scene);
-      auto isUndo = [&](const engine::Subtask& s) {
-        return opt.avoid_undo && undoes(w, s, profile, before_previous);
-      };
-      auto allowed = [&](const engine::Subtask& s) {
-        return !(no_finish && s.action == engine::Action::kFinish) && !isUndo(s);
-      };
-      if (best) {
-        ls.undo_avoided = isUndo(*best);
-        if (ls.undo_avoided || (no_finish && best->action == engine::Action::kFinish))
-          best = bestFeasible(p, w, profile, engine::kActionCount, opt.top_objects, allowed);
-      }
-      // place_to onto an object in another room: go there first.
-      if (best && opt.place_in_room && placesInOtherRoom(w, *best)) {
-        if (auto go = moveBeforePlace(w, *best, profile)) {
-          best = go;
-          ls.moved_first = true;
-        } else {
-          best = bestFeasible(p, w, profile, engine::kActionCount, opt.top_objects,
-                              [&](const engine::Subtask& s) {
-                                return allowed(s) && !placesInOtherRoom(w, s);
-                              });
-        }
-      }
-      if (!best) {
-        r.reason = StopReason::kNoFeasible;
-        r.detail = fmt::format("no executable subtask among the network's top choices at stage {}",
-                               r.final_stage);
-        break;
-      }
-      ls.subtask = *best;
-    } else {
-      ls.subtask = p.subtask;
+    // A part of a split instruction that names an object is not done before
+    // it has done something: a network answers finish right after a goal is
+    // reached, before it has read the next part.
+    const bool no_finish =
+        r.parts.size() > 1 && part_steps == 0 && namesAnObject(r.parts[part], w.scene);
+    StepDecoder::Choice c = decoder.choose(p, w, !no_finish);
+    if (!c.subtask) {
+      r.reason = StopReason::kNoFeasible;
+      r.detail = fmt::format("no executable subtask among the network's top choices at stage {}",
+                             r.final_stage);
+      break;
     }
+    ls.subtask = *c.subtask;
+    ls.undo_avoided = c.undo_avoided;
+    ls.moved_first = c.moved_first;
     // Finish of a part that is not the last: plan the next part from here.
     if (ls.subtask.action == engine::Action::kFinish && part + 1 < r.parts.size()) {
       ++part;
@@ -311,10 +353,7 @@ LoopResult runLoop(storage::Store& store, storage::EpisodeId ep, const Planner& 
       break;
     }
     w = store.current(ep);
-    if (opt.avoid_undo && ls.subtask.action != engine::Action::kMove) {
-      before_previous = std::move(placement_now);
-      placement_now = placementKey(w);
-    }
+    decoder.executed(ls.subtask, w);
     if (opt.detect_loops && !seen.insert(worldKey(w)).second) {
       r.reason = StopReason::kLoop;
       r.detail = fmt::format("stage {} repeats an earlier world state", r.final_stage);

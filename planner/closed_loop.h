@@ -90,6 +90,59 @@ struct LoopResult {
   std::string json() const;
 };
 
+// The loop's safe decoding for one step, for a caller that executes the
+// subtasks itself: a robot-side loop (examples/plan_loop) or serve's plan_step.
+// runLoop decodes every step with one.  It keeps what the undo rule needs (the
+// placement before the previous non-move subtask), so one StepDecoder follows
+// one episode; executed() tells it what was done.
+//
+//   planner::StepDecoder dec(engine::profile(info.profile));
+//   dec.resume(store, ep);                    // or start(world) for a new episode
+//   auto c = dec.choose(planner.predict(w, text), w);
+//   if (c.subtask) {
+//     store.applySubtask(ep, *c.subtask);
+//     dec.executed(*c.subtask, store.current(ep));
+//   }
+//
+// Uses LoopOptions' mask_infeasible, top_objects, avoid_undo and place_in_room.
+// REQUIRES: `profile` outlives the decoder.
+class StepDecoder {
+ public:
+  explicit StepDecoder(const engine::EffectProfile& profile, const LoopOptions& opt = {});
+
+  // A new episode at world `w`: no previous step to undo.
+  void start(const engine::World& w);
+  // Takes the undo memory from the recorded history of episode `ep`: the
+  // placement before its latest non-move subtask, unless an observation was
+  // written after that subtask (then there is nothing to undo).
+  void resume(const storage::Store& store, storage::EpisodeId ep);
+
+  struct Choice {
+    std::optional<engine::Subtask> subtask;  // nullopt: nothing executable was found
+    engine::Subtask network_choice;          // the network's own first choice
+    bool undo_avoided = false;  // the best executable pair undid the previous step
+    bool moved_first = false;   // a place_to in another room became a move there
+    bool masked() const { return !subtask || !(*subtask == network_choice); }
+  };
+  // The subtask to execute at world `w` for prediction `p`.  With
+  // `allow_finish` false, finish is not taken (the loop's rule for a part of a
+  // split instruction that has done nothing yet).  Without mask_infeasible the
+  // network's raw choice is returned.
+  Choice choose(const Prediction& p, const engine::World& w, bool allow_finish = true) const;
+
+  // Records that `s` was executed and produced world `after`.
+  void executed(const engine::Subtask& s, const engine::World& after);
+
+  // The placement (placementKey) the undo rule refuses to go back to; "" = none.
+  const std::string& undoTarget() const { return before_previous_; }
+
+ private:
+  const engine::EffectProfile& profile_;
+  LoopOptions opt_;
+  std::string before_previous_;  // placement before the previous non-move subtask
+  std::string placement_now_;    // placement now (before the next non-move subtask)
+};
+
 // Runs the loop on episode `ep` from its latest stage.  Each executed subtask
 // is written by Store::applySubtask (one transaction per step).
 // REQUIRES: the episode is not finished.

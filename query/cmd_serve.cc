@@ -85,7 +85,7 @@ struct SharedPlanner {
 };
 #endif
 
-// The plan ops: the shared planner, safe decoding (bestFeasible) and the loop.
+// The plan ops: the shared planner, the loop's step decoder and the loop.
 PlanHandler planHandler(SharedPlanner& shared) {
 #ifdef SGDB_HAVE_PLANNER
   return [&shared](storage::Store& store, const PlanCall& call) -> std::string {
@@ -100,22 +100,19 @@ PlanHandler planHandler(SharedPlanner& shared) {
     if (info.finished)
       throw Error(Code::kInvalidArgument, fmt::format("episode {} is finished", call.episode));
     auto w = store.current(call.episode);
-    auto pred = p.predict(w, text);
-    const auto& profile = engine::profile(info.profile);
-    auto best = planner::bestFeasible(pred, w, profile);
-    if (!best)
+    // The loop's safe decoding (planner::StepDecoder), its undo memory taken
+    // from the episode's recorded history.
+    planner::StepDecoder decoder(engine::profile(info.profile));
+    decoder.resume(store, call.episode);
+    auto c = decoder.choose(p.predict(w, text), w);
+    if (!c.subtask)
       throw Error(Code::kPrecondition, "no executable subtask among the network's choices");
-    // The loop's room rule: a place_to in another room becomes a move there.
-    bool moved_first = false;
-    if (auto go = planner::moveBeforePlace(w, *best, profile)) {
-      best = go;
-      moved_first = true;
-    }
     return json{{"stage", info.latest},
-                {"subtask", best->str()},
-                {"network_choice", pred.subtask.str()},
-                {"masked", !(*best == pred.subtask)},
-                {"moved_first", moved_first}}
+                {"subtask", c.subtask->str()},
+                {"network_choice", c.network_choice.str()},
+                {"masked", c.masked()},
+                {"undo_avoided", c.undo_avoided},
+                {"moved_first", c.moved_first}}
         .dump();
   };
 #else

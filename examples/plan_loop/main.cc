@@ -40,32 +40,24 @@ int main(int argc, char** argv) {
     auto planner = planner::Planner::load({.threads = 1});  // the shipped model
     const auto& profile = engine::profile("grid");
     // Robot-side loop: plan one step, execute it, record it, repeat.  Each step
-    // takes the safe decoding of planner::runLoop (planner/closed_loop.h): only
+    // takes the safe decoding of planner::runLoop (planner::StepDecoder): only
     // executable subtasks, none that undoes the previous non-move one, and a
     // place_to in another room becomes the move there.
-    std::string before_previous, placement_now = planner::placementKey(store->current(ep));
+    planner::StepDecoder decoder(profile);
+    decoder.resume(*store, ep);
     for (int step = 0; step < 20; ++step) {
       engine::World now = store->current(ep);
-      auto pred = planner->predict(now, instruction);
-      auto progress = [&](const engine::Subtask& s) {
-        return !planner::undoes(now, s, profile, before_previous);
-      };
-      auto next = planner::bestFeasible(pred, now, profile, engine::kActionCount, 16, progress);
-      if (next) {
-        if (auto go = planner::moveBeforePlace(now, *next, profile)) next = go;
-      }
-      if (!next) {
+      auto choice = decoder.choose(planner->predict(now, instruction), now);
+      if (!choice.subtask) {
         std::printf("no executable subtask\n");
         return 1;
       }
-      std::printf("robot executes: %s\n", next->str().c_str());
+      const engine::Subtask next = *choice.subtask;
+      std::printf("robot executes: %s\n", next.str().c_str());
       // ... the real robot moves here ...
-      auto r = store->applySubtask(ep, *next);  // one transaction
+      auto r = store->applySubtask(ep, next);  // one transaction
       if (r.finished) break;
-      if (next->action != engine::Action::kMove) {
-        before_previous = placement_now;
-        placement_now = planner::placementKey(store->current(ep));
-      }
+      decoder.executed(next, store->current(ep));
     }
 
     // The recorded history, with sgdb's SQL functions.

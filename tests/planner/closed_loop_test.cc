@@ -14,6 +14,7 @@
 #include "engine/grid_json.h"
 #include "engine/replay.h"
 #include "planner/closed_loop.h"
+#include "storage/store.h"
 #include "tests/fixtures.h"
 #include "tests/test_util.h"
 
@@ -23,19 +24,18 @@ namespace {
 using engine::Subtask;
 using engine::World;
 
-// Replays `subtasks` from `w` as the loop tracks them; returns "" or a
-// description of the first subtask that undoes its previous non-move one.
+// Replays `subtasks` from `w` as the loop tracks them (StepDecoder's undo
+// memory); returns "" or a description of the first subtask that undoes its
+// previous non-move one.
 std::string firstUndo(World w, const std::vector<Subtask>& subtasks) {
   const auto& grid = engine::profile("grid");
-  std::string before_previous, now = placementKey(w);
+  StepDecoder dec(grid);
+  dec.start(w);
   for (std::size_t i = 0; i < subtasks.size(); ++i) {
     const Subtask& s = subtasks[i];
-    if (undoes(w, s, grid, before_previous)) return fmt::format("subtask {} '{}'", i, s.str());
+    if (undoes(w, s, grid, dec.undoTarget())) return fmt::format("subtask {} '{}'", i, s.str());
     engine::apply(w, s, grid, {.check_preconditions = false});
-    if (s.action != engine::Action::kMove) {
-      before_previous = now;
-      now = placementKey(w);
-    }
+    dec.executed(s, w);
   }
   return "";
 }
@@ -139,6 +139,85 @@ TEST_CASE("undoes: putting back what was just picked up, closing what was just o
   }
   CHECK(checked_pick == 1);
   CHECK(checked_open == 1);
+}
+
+TEST_CASE("StepDecoder: the loop's decoding of one step; its undo memory from the history") {
+  using engine::Action;
+  const auto& grid = engine::profile("grid");
+  auto store = storage::Store::open(":memory:");
+  auto sc = store->createScene("tiny", testing::tinyBlueprint());
+  auto ep = store->createEpisode({.scene = sc, .instruction = "Bring the mug to the bedroom."},
+                                 testing::tinyWorld());
+  World w = store->current(ep);
+  StepDecoder fresh(grid);  // follows the steps as they are executed
+  fresh.start(w);
+  CHECK(fresh.undoTarget().empty());
+  for (Action a : {Action::kMove, Action::kPick}) {
+    const Subtask s = engine::makeSubtask(w, a, 6);  // the mug, on the kitchen table 2
+    store->applySubtask(ep, s);
+    w = store->current(ep);
+    fresh.executed(s, w);
+  }
+  // The memory is the placement before the pick; the move before it changed none.
+  CHECK(fresh.undoTarget() == placementKey(store->snapshot(ep, 1)));
+
+  // A network that would put the mug back where it was picked up.
+  Prediction p;
+  p.action_scores.fill(-10.f);
+  p.action_scores[static_cast<int>(Action::kPlaceTo)] = -0.1f;
+  p.action_scores[static_cast<int>(Action::kFinish)] = -5.f;
+  p.object_scores = {{2, -0.1f}, {8, -1.f}, {3, -2.f}};
+  p.subtask = engine::makeSubtask(w, Action::kPlaceTo, 2);
+
+  // Resumed from the store, a decoder has the same memory as one that followed.
+  StepDecoder resumed(grid);
+  resumed.resume(*store, ep);
+  CHECK(resumed.undoTarget() == fresh.undoTarget());
+  auto c = resumed.choose(p, w);
+  REQUIRE(c.subtask);
+  // The undo is refused; the next best pair, the table in the bedroom, is in
+  // another room: the room rule moves there first.
+  CHECK(c.undo_avoided);
+  CHECK(c.moved_first);
+  CHECK(c.subtask->str() == "move table 8");
+  CHECK(c.masked());
+  CHECK(c.network_choice.str() == "place_to table 2");
+
+  // Without the rules the network's choice stands; finish only when allowed.
+  LoopOptions raw;
+  raw.avoid_undo = false;
+  raw.place_in_room = false;
+  StepDecoder plain(grid, raw);
+  plain.resume(*store, ep);
+  CHECK(plain.undoTarget().empty());
+  auto c2 = plain.choose(p, w);
+  REQUIRE(c2.subtask);
+  CHECK(c2.subtask->str() == "place_to table 2");
+  CHECK_FALSE(c2.masked());
+  CHECK_FALSE(c2.undo_avoided);
+  Prediction pf = p;
+  pf.action_scores[static_cast<int>(Action::kFinish)] = 0.f;
+  pf.subtask = engine::makeSubtask(w, Action::kFinish, engine::kFloorId);
+  CHECK(plain.choose(pf, w).subtask->action == Action::kFinish);
+  CHECK(plain.choose(pf, w, /*allow_finish=*/false).subtask->str() == "place_to table 2");
+  // Nothing executable among the considered pairs: no subtask.
+  Prediction none;
+  none.action_scores.fill(-10.f);
+  none.action_scores[static_cast<int>(Action::kFinish)] = -1e9f;
+  none.object_scores = {{99, 0.f}};
+  CHECK_FALSE(plain.choose(none, w, false).subtask.has_value());
+
+  // A move after the pick keeps the memory; an observation after it clears it.
+  store->applySubtask(ep, engine::makeSubtask(w, Action::kMove, 8));
+  resumed.resume(*store, ep);
+  CHECK(resumed.undoTarget() == fresh.undoTarget());
+  store->observe(ep, store->current(ep));
+  resumed.resume(*store, ep);
+  CHECK(resumed.undoTarget().empty());
+  // A new episode has nothing to undo.
+  auto ep2 = store->createEpisode({.scene = sc}, testing::tinyWorld());
+  resumed.resume(*store, ep2);
+  CHECK(resumed.undoTarget().empty());
 }
 
 TEST_CASE("no ground-truth task undoes its previous step or places in another room: generated, "

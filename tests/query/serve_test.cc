@@ -94,6 +94,49 @@ TEST_CASE("sgdb serve --stdio: one response per request, typed errors, read-only
   CHECK(s.output.find("2") != std::string::npos);
 }
 
+TEST_CASE(
+    "sgdb serve --stdio plan_step: the loop's step decoder, its undo memory from the history") {
+  TempDir d;
+  const std::string db = homeDb(d);
+  std::ofstream req(d / "req.jsonl");
+  // The home demo: the teacup 3 lies on the dining table 2.
+  req << R"({"id": 1, "op": "open_episode", "scene": "home", "near": 20, "instruction": )"
+      << R"("Please help me take the teacup from the dining table to the kitchen table"})"
+      << "\n"
+      << R"({"id": 2, "op": "apply", "episode": 1, "subtask": "move teacup 3"})"
+      << "\n"
+      << R"({"id": 3, "op": "apply", "episode": 1, "subtask": "pick teacup 3"})"
+      << "\n"
+      << R"({"id": 4, "op": "plan_step", "episode": 1})"
+      << "\n"
+      << R"({"id": 5, "op": "apply", "episode": 1, "subtask": "move dining table 2"})"
+      << "\n"
+      << R"({"id": 6, "op": "plan_step", "episode": 1})"
+      << "\n";
+  req.close();
+  auto r = runCommand(std::string(SGDB_CLI) + " serve --db " + shellQuote(db) + " --stdio < " +
+                      shellQuote((d / "req.jsonl").string()));
+  REQUIRE(r.status == 0);
+  auto v = lines(r.output);
+  REQUIRE(v.size() == 6);
+  if (v[3]["ok"] == false && v[3]["error"]["message"].get<std::string>().find(
+                                 "without the planner") != std::string::npos) {
+    MESSAGE("skipped: this sgdb was built without the planner");
+    return;
+  }
+  // Each answer is one step of the loop's decoding, from the recorded history:
+  // right after the pick, putting the teacup back on the dining table undoes it
+  // and is refused, with or without a move in between.
+  for (int i : {3, 5}) {
+    INFO("response ", i + 1, ": ", v[i].dump());
+    REQUIRE(v[i]["ok"] == true);
+    CHECK(v[i]["subtask"] != "place_to dining table 2");
+    CHECK(v[i]["undo_avoided"] == (v[i]["network_choice"] == "place_to dining table 2"));
+    CHECK(v[i]["masked"] == (v[i]["subtask"] != v[i]["network_choice"]));
+    CHECK(v[i]["stage"] == (i == 3 ? 2 : 3));
+  }
+}
+
 int connectTo(int port) {
   int fd = ::socket(AF_INET, SOCK_STREAM, 0);
   sockaddr_in a{};
