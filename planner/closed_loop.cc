@@ -27,8 +27,25 @@ double ms(Clock::time_point a, Clock::time_point b) {
   return std::chrono::duration<double, std::milli>(b - a).count();
 }
 
-// A canonical text of a world (normalised: what the comparison counts).
-std::string worldKey(const World& w) {
+// uid -> (container uid, state) for every object.
+std::map<engine::ObjectUid, std::pair<engine::ObjectUid, std::string>> placements(const World& w) {
+  std::map<engine::ObjectUid, std::pair<engine::ObjectUid, std::string>> m;
+  for (const auto& n : w.scene.nodes()) {
+    if (n.blank() || n.uid == 0) continue;
+    auto c = w.scene.containerOf(n.id);
+    engine::ObjectUid cu = 0;
+    if (c) {
+      const engine::Node* cn = w.scene.findNode(*c);
+      cu = cn ? cn->uid : 0;
+    }
+    m[n.uid] = {cu, n.state};
+  }
+  return m;
+}
+
+}  // namespace
+
+std::string stateKey(const World& w) {
   std::string k;
   auto node = [&](const engine::Node& n) {
     std::vector<std::string> ops;
@@ -47,24 +64,6 @@ std::string worldKey(const World& w) {
   for (const auto& [s, t, d] : edges) k += fmt::format("{}{}{};", s, t, d);
   return k;
 }
-
-// uid -> (container uid, state) for every object.
-std::map<engine::ObjectUid, std::pair<engine::ObjectUid, std::string>> placements(const World& w) {
-  std::map<engine::ObjectUid, std::pair<engine::ObjectUid, std::string>> m;
-  for (const auto& n : w.scene.nodes()) {
-    if (n.blank() || n.uid == 0) continue;
-    auto c = w.scene.containerOf(n.id);
-    engine::ObjectUid cu = 0;
-    if (c) {
-      const engine::Node* cn = w.scene.findNode(*c);
-      cu = cn ? cn->uid : 0;
-    }
-    m[n.uid] = {cu, n.state};
-  }
-  return m;
-}
-
-}  // namespace
 
 std::string placementKey(const World& w) {
   std::string k = fmt::format("held {};", w.robot.slot(engine::Slot::kHeld).uid);
@@ -204,6 +203,7 @@ std::string LoopResult::json() const {
   j["masked"] = masked;
   j["undo_avoided"] = undo_avoided;
   j["moved_first"] = moved_first;
+  j["noop_avoided"] = noop_avoided;
   if (parts.size() > 1) j["parts"] = parts;
   j["total_ms"] = total_ms;
   return j.dump();
@@ -240,21 +240,24 @@ void StepDecoder::executed(const engine::Subtask& s, const World& after) {
   placement_now_ = placementKey(after);
 }
 
-StepDecoder::Choice StepDecoder::choose(const Prediction& p, const World& w,
-                                        bool allow_finish) const {
-  Choice c;
-  c.network_choice = p.subtask;
-  if (!opt_.mask_infeasible) {
-    c.subtask = p.subtask;
-    return c;
-  }
+std::optional<engine::Subtask> StepDecoder::decode(const Prediction& p, const World& w,
+                                                   bool allow_finish,
+                                                   const std::vector<engine::Subtask>& veto,
+                                                   Choice& c,
+                                                   std::optional<engine::Subtask>& source) const {
   auto isUndo = [&](const engine::Subtask& s) {
     return opt_.avoid_undo && undoes(w, s, profile_, before_previous_);
   };
+  auto vetoed = [&](const engine::Subtask& s) {
+    return std::find(veto.begin(), veto.end(), s) != veto.end();
+  };
   auto allowed = [&](const engine::Subtask& s) {
-    return (allow_finish || s.action != engine::Action::kFinish) && !isUndo(s);
+    return (allow_finish || s.action != engine::Action::kFinish) && !isUndo(s) && !vetoed(s);
   };
   auto best = bestFeasible(p, w, profile_, engine::kActionCount, opt_.top_objects);
+  c.undo_avoided = false;
+  c.moved_first = false;
+  source.reset();
   if (best) {
     c.undo_avoided = isUndo(*best);
     if (!allowed(*best))
@@ -262,7 +265,9 @@ StepDecoder::Choice StepDecoder::choose(const Prediction& p, const World& w,
   }
   // place_to onto an object in another room: go there first.
   if (best && opt_.place_in_room && placesInOtherRoom(w, *best)) {
-    if (auto go = moveBeforePlace(w, *best, profile_)) {
+    auto go = moveBeforePlace(w, *best, profile_);
+    if (go && !vetoed(*go)) {
+      source = best;
       best = go;
       c.moved_first = true;
     } else {
@@ -272,6 +277,47 @@ StepDecoder::Choice StepDecoder::choose(const Prediction& p, const World& w,
                           });
     }
   }
+  return best;
+}
+
+StepDecoder::Choice StepDecoder::choose(const Prediction& p, const World& w,
+                                        bool allow_finish) const {
+  Choice c;
+  c.network_choice = p.subtask;
+  if (!opt_.mask_infeasible) {
+    c.subtask = p.subtask;
+    return c;
+  }
+  // A subtask after which the world is exactly as before (moving to where the
+  // robot stands, say).  Opening is never refused: it always changes a state.
+  std::string here;
+  auto changesNothing = [&](const engine::Subtask& s) {
+    if (!opt_.avoid_noop || s.action == engine::Action::kFinish) return false;
+    World after = w;
+    try {
+      engine::apply(after, s, profile_);
+    } catch (const Error&) {
+      return false;
+    }
+    if (here.empty()) here = stateKey(w);
+    return stateKey(after) == here;
+  };
+  std::vector<engine::Subtask> veto;
+  std::optional<engine::Subtask> source;
+  auto best = decode(p, w, allow_finish, veto, c, source);
+  // A few retries: each refuses the pair that changed nothing (and the
+  // network's pair a room-rule move replaced).  When every retry changes
+  // nothing, the last pair is kept and the loop's detect_loops stops the plan.
+  const bool undo_first = c.undo_avoided;
+  for (int k = 0; k < 8 && best && changesNothing(*best); ++k) {
+    c.noop_avoided = true;
+    veto.push_back(*best);
+    if (source) veto.push_back(*source);
+    auto next = decode(p, w, allow_finish, veto, c, source);
+    if (!next) break;
+    best = next;
+  }
+  c.undo_avoided = undo_first;  // what the network's best executable pair did
   c.subtask = best;
   return c;
 }
@@ -286,7 +332,7 @@ LoopResult runLoop(storage::Store& store, storage::EpisodeId ep, const Planner& 
                 fmt::format("episode {} is already finished; start a new episode", ep));
   const engine::EffectProfile& profile = engine::profile(info.profile);
   World w = store.current(ep);
-  std::set<std::string> seen{worldKey(w)};
+  std::set<std::string> seen{stateKey(w)};
   StepDecoder decoder(profile, opt);
   decoder.resume(store, ep);  // a subtask recorded before this call counts for the undo rule
   r.final_stage = info.latest;
@@ -323,6 +369,7 @@ LoopResult runLoop(storage::Store& store, storage::EpisodeId ep, const Planner& 
     ls.subtask = *c.subtask;
     ls.undo_avoided = c.undo_avoided;
     ls.moved_first = c.moved_first;
+    ls.noop_avoided = c.noop_avoided;
     // Finish of a part that is not the last: plan the next part from here.
     if (ls.subtask.action == engine::Action::kFinish && part + 1 < r.parts.size()) {
       ++part;
@@ -338,6 +385,7 @@ LoopResult runLoop(storage::Store& store, storage::EpisodeId ep, const Planner& 
       ++part_steps;
       r.undo_avoided += ls.undo_avoided ? 1 : 0;
       r.moved_first += ls.moved_first ? 1 : 0;
+      r.noop_avoided += ls.noop_avoided ? 1 : 0;
       r.steps.push_back(ls);
       if (opt.on_step) opt.on_step(r.steps.back());
       if (ar.finished) {
@@ -354,7 +402,7 @@ LoopResult runLoop(storage::Store& store, storage::EpisodeId ep, const Planner& 
     }
     w = store.current(ep);
     decoder.executed(ls.subtask, w);
-    if (opt.detect_loops && !seen.insert(worldKey(w)).second) {
+    if (opt.detect_loops && !seen.insert(stateKey(w)).second) {
       r.reason = StopReason::kLoop;
       r.detail = fmt::format("stage {} repeats an earlier world state", r.final_stage);
       break;
@@ -429,7 +477,8 @@ std::string runClosedLoopEvaluation(const Planner& planner, const ClosedLoopRequ
   };
   std::map<std::size_t, Acc> by_len;
   std::map<std::string, Acc> by_type;
-  std::int64_t success = 0, finished = 0, masked = 0, undo_avoided = 0, moved_first = 0, steps = 0;
+  std::int64_t success = 0, finished = 0, masked = 0, undo_avoided = 0, moved_first = 0,
+               noop_avoided = 0, steps = 0;
   double total_ms = 0;
   auto store = storage::Store::open(":memory:");
   std::map<std::pair<std::string, int>, storage::SceneId> scenes;
@@ -478,6 +527,7 @@ std::string runClosedLoopEvaluation(const Planner& planner, const ClosedLoopRequ
     masked += r.masked;
     undo_avoided += r.undo_avoided;
     moved_first += r.moved_first;
+    noop_avoided += r.noop_avoided;
     steps += static_cast<std::int64_t>(r.steps.size());
     total_ms += r.total_ms;
     auto& l = by_len[it.task.subtasks.size()];
@@ -499,6 +549,7 @@ std::string runClosedLoopEvaluation(const Planner& planner, const ClosedLoopRequ
   j["masked_steps"] = masked;
   j["undo_avoided_steps"] = undo_avoided;
   j["moved_first_steps"] = moved_first;
+  j["noop_avoided_steps"] = noop_avoided;
   j["masked_rate"] = steps ? static_cast<double>(masked) / static_cast<double>(steps) : 0.0;
   j["mean_task_ms"] = n ? total_ms / n : 0.0;
   auto& bl = j["by_length"] = nlohmann::ordered_json::object();

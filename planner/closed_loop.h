@@ -49,6 +49,13 @@ struct LoopOptions {
   // (place_to has no nearness precondition), but no ground-truth task does it,
   // generated or the authors' (tests/planner/closed_loop_test.cc).
   bool place_in_room = true;
+  // Refuse a subtask that changes nothing (the world state after it, robot
+  // included, is the one before it: "move X" when the robot already stands
+  // at X); the next most probable executable pair is taken instead.  A
+  // network stuck on one subtask moves on instead of being stopped by
+  // detect_loops.  No ground-truth task has such a step, generated or the
+  // authors' (tests/planner/closed_loop_test.cc).  Needs mask_infeasible.
+  bool avoid_noop = true;
   // An instruction longer than the network reads (ModelInfo::max_words tokens)
   // is planned a part at a time (splitInstruction): when the network answers
   // finish for a part that is not the last, the loop goes on with the next one;
@@ -66,6 +73,7 @@ struct LoopStep {
   bool masked = false;             // subtask != network_choice
   bool undo_avoided = false;       // the network's best executable pair undid the previous step
   bool moved_first = false;        // a place_to in another room became a move there
+  bool noop_avoided = false;       // the best pair changed nothing
   int part = 0;                    // the instruction part planned (0 unless split)
   double predict_ms = 0;           // network time
   double step_ms = 0;              // predict + mask + apply + store write
@@ -83,10 +91,12 @@ struct LoopResult {
   int masked = 0;            // steps where masking changed the network's choice
   int undo_avoided = 0;      // of those, steps where an undoing subtask was refused
   int moved_first = 0;       // of those, steps where a place_to in another room became a move
+  int noop_avoided = 0;      // of those, steps where a subtask that changes nothing was refused
   std::vector<std::string> parts;  // the instruction as planned: one part unless split
   double total_ms = 0;
   // {"subtasks": [...], "finished": bool, "stages": N, "stop": "...", "masked": M,
-  //  "undo_avoided": U, "moved_first": F, "total_ms": T, "parts": [...] (only when split)}
+  //  "undo_avoided": U, "moved_first": F, "noop_avoided": N, "total_ms": T,
+  //  "parts": [...] (only when split)}
   std::string json() const;
 };
 
@@ -104,7 +114,8 @@ struct LoopResult {
 //     dec.executed(*c.subtask, store.current(ep));
 //   }
 //
-// Uses LoopOptions' mask_infeasible, top_objects, avoid_undo and place_in_room.
+// Uses LoopOptions' mask_infeasible, top_objects, avoid_undo, place_in_room and
+// avoid_noop.
 // REQUIRES: `profile` outlives the decoder.
 class StepDecoder {
  public:
@@ -122,6 +133,7 @@ class StepDecoder {
     engine::Subtask network_choice;          // the network's own first choice
     bool undo_avoided = false;  // the best executable pair undid the previous step
     bool moved_first = false;   // a place_to in another room became a move there
+    bool noop_avoided = false;  // the best pair changed nothing
     bool masked() const { return !subtask || !(*subtask == network_choice); }
   };
   // The subtask to execute at world `w` for prediction `p`.  With
@@ -141,6 +153,13 @@ class StepDecoder {
   LoopOptions opt_;
   std::string before_previous_;  // placement before the previous non-move subtask
   std::string placement_now_;    // placement now (before the next non-move subtask)
+
+  // The choice without the no-op rule, among pairs `veto` does not refuse;
+  // `source` is the network's pair a room-rule move replaced.
+  std::optional<engine::Subtask> decode(const Prediction& p, const engine::World& w,
+                                        bool allow_finish,
+                                        const std::vector<engine::Subtask>& veto, Choice& c,
+                                        std::optional<engine::Subtask>& source) const;
 };
 
 // Runs the loop on episode `ep` from its latest stage.  Each executed subtask
@@ -149,14 +168,15 @@ class StepDecoder {
 LoopResult runLoop(storage::Store& store, storage::EpisodeId ep, const Planner& planner,
                    std::string_view instruction, const LoopOptions& opt = {});
 
-// Whether `got` reaches the goal of `want` (the state the ground-truth subtasks
-// reach): every object (by uid) is in the same container object with the same
-// state, and the robot holds the same object.  Node ids may differ (GRID
-// re-numbers placed objects).
 // The placement of every object (by uid: its container object and state) and
 // what the robot holds, as text; where the robot is (near, room) is left out.
 // Two worlds with equal keys differ only in the robot's position.
 std::string placementKey(const engine::World& w);
+
+// The whole world state as text (every node's id, type, attributes and state,
+// the robot's slots, the edges; normalised as the GRID comparison counts):
+// what loop detection and the no-op rule compare.
+std::string stateKey(const engine::World& w);
 
 // Splits an instruction of more than `max_tokens` tokens (text_encoder's
 // tokenize) into parts the network can read: sentences, and a sentence still
@@ -180,6 +200,10 @@ bool placesInOtherRoom(const engine::World& w, const engine::Subtask& s);
 std::optional<engine::Subtask> moveBeforePlace(const engine::World& w, const engine::Subtask& s,
                                                const engine::EffectProfile& profile);
 
+// Whether `got` reaches the goal of `want` (the state the ground-truth subtasks
+// reach): every object (by uid) is in the same container object with the same
+// state, and the robot holds the same object.  Node ids may differ (GRID
+// re-numbers placed objects).  `why`, when given, gets the first difference.
 bool sameGoalState(const engine::World& got, const engine::World& want, std::string* why = nullptr);
 
 struct ClosedLoopRequest {

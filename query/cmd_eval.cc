@@ -4,8 +4,8 @@
 #include <iostream>
 #include <memory>
 
-#include <CLI/CLI.hpp>
 #include <fmt/format.h>
+#include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
 
 #include "engine/error.h"
@@ -25,7 +25,8 @@ struct Options {
   int batch_size = 32, threads = 2, latency = 0;
   bool json = false;
   std::string row;  // --markdown-row NAME
-  bool closed_loop = false, no_mask = false, allow_undo = false, no_split = false, quiet = false;
+  bool closed_loop = false, no_mask = false, allow_undo = false, allow_noop = false,
+       no_split = false, quiet = false;
   bool place_anywhere = false;
   std::size_t max_tasks = 0;
   int max_steps = 40;
@@ -42,42 +43,46 @@ void runClosedLoop(const Options& o) {
   po.threads = 1;
   auto p = planner::Planner::load(po);
   if (!o.variant.empty() && p->info().variant != o.variant)
-    throw engine::Error(engine::Code::kModel,
-                        fmt::format("{} is variant '{}', not '{}'", p->info().path,
-                                    p->info().variant, o.variant));
+    throw engine::Error(
+        engine::Code::kModel,
+        fmt::format("{} is variant '{}', not '{}'", p->info().path, p->info().variant, o.variant));
   planner::ClosedLoopRequest r;
   r.datasets = o.datasets;
   r.max_tasks = o.max_tasks;
   r.loop.max_steps = o.max_steps;
   r.loop.mask_infeasible = !o.no_mask;
   r.loop.avoid_undo = !o.allow_undo;
+  r.loop.avoid_noop = !o.allow_noop;
   r.loop.place_in_room = !o.place_anywhere;
   r.loop.split_long = !o.no_split;
   if (!o.quiet)
     r.progress = [](std::size_t done, std::size_t total) {
-      if (done % 10 == 0 || done == total) fmt::print(stderr, "\rclosed loop: {}/{} tasks", done, total);
+      if (done % 10 == 0 || done == total)
+        fmt::print(stderr, "\rclosed loop: {}/{} tasks", done, total);
       if (done == total) fmt::print(stderr, "\n");
     };
   std::ofstream fail_out;
   if (!o.failures.empty()) {
     fail_out.open(o.failures, std::ios::binary | std::ios::trunc);
     if (!fail_out)
-      throw engine::Error(engine::Code::kStorage,
-                          fmt::format("--failures {}: cannot open the file for writing", o.failures));
+      throw engine::Error(
+          engine::Code::kStorage,
+          fmt::format("--failures {}: cannot open the file for writing", o.failures));
     r.on_failure = [&](const std::string& line) { fail_out << line << "\n"; };
   }
   auto j = nlohmann::ordered_json::parse(planner::runClosedLoopEvaluation(*p, r));
   if (fail_out.is_open()) {
     fail_out.close();
     if (!fail_out)
-      throw engine::Error(engine::Code::kStorage, fmt::format("--failures {}: write failed", o.failures));
+      throw engine::Error(engine::Code::kStorage,
+                          fmt::format("--failures {}: write failed", o.failures));
   }
   j["model"] = p->info().path;
   if (!o.row.empty()) {
     std::cout << fmt::format("| {} | {} | {:.1f}% | {} | {} of {} |\n", o.row,
                              j["tasks"].get<std::int64_t>(), 100 * j["success_rate"].get<double>(),
-                             j["finished"].get<std::int64_t>(), j["masked_steps"].get<std::int64_t>(),
-                             j["steps"].get<std::int64_t>());
+                             j["finished"].get<std::int64_t>(),
+                             j["masked_steps"].get<std::int64_t>(), j["steps"].get<std::int64_t>());
     return;
   }
   if (o.json) {
@@ -140,7 +145,9 @@ void setup(CLI::App& app) {
       "eval",
       "teacher-forced evaluation of a GRID model on GRID-layout directories (the tasks listed in "
       "scene.N.instr.json): action, object, subtask and task accuracy, by task length and type");
-  sub->add_option("DATASET_DIR", o->datasets, "GRID-layout directories or sgdb databases (imported tasks)")->required();
+  sub->add_option("DATASET_DIR", o->datasets,
+                  "GRID-layout directories or sgdb databases (imported tasks)")
+      ->required();
   sub->add_option("--model", o->model, "checkpoint (default: the shipped model)");
   sub->add_option("--variant", o->variant,
                   "ablation variant the model must be (full, no-gat, no-enhancer, "
@@ -164,6 +171,9 @@ void setup(CLI::App& app) {
   sub->add_flag("--no-mask", o->no_mask, "closed loop: execute the network's raw choices");
   sub->add_flag("--allow-undo", o->allow_undo,
                 "closed loop: let a subtask undo the previous one (default: refused)");
+  sub->add_flag("--allow-noop", o->allow_noop,
+                "closed loop: let a subtask that changes nothing be executed (default: "
+                "refused)");
   sub->add_flag("--place-anywhere", o->place_anywhere,
                 "closed loop: let place_to target an object in another room than the robot's "
                 "(default: refused)");

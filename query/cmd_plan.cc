@@ -7,8 +7,8 @@
 #include <memory>
 #include <optional>
 
-#include <CLI/CLI.hpp>
 #include <fmt/format.h>
+#include <CLI/CLI.hpp>
 
 #include "engine/effects.h"
 #include "engine/error.h"
@@ -30,13 +30,14 @@ void setupPlan(CLI::App& app) {
   struct O {
     std::string db, scene, scene_graph, robot, instruction, model, profile = "grid";
     std::optional<std::int64_t> episode, near, holding;
-    bool json = false, quiet = false, no_mask = false, allow_undo = false, no_split = false;
+    bool json = false, quiet = false, no_mask = false, allow_undo = false, allow_noop = false,
+         no_split = false;
     bool place_anywhere = false;
     int max_steps = 40;
   };
   auto o = std::make_shared<O>();
-  auto* sub = app.add_subcommand(
-      "plan", "run the planning loop (predict, apply, record) until finish");
+  auto* sub =
+      app.add_subcommand("plan", "run the planning loop (predict, apply, record) until finish");
   sub->add_option("INSTRUCTION", o->instruction, "what the robot should do")->required();
   sub->add_option("--db", o->db, "database file (default: a temporary in-memory one)");
   sub->add_option("--episode", o->episode, "continue this episode");
@@ -46,25 +47,32 @@ void setupPlan(CLI::App& app) {
   sub->add_option("--scene-graph", o->scene_graph, "scene graph JSON (no database needed)");
   sub->add_option("--robot", o->robot, "robot graph JSON for --scene-graph");
   sub->add_option("--model", o->model, "planner checkpoint (default: the shipped model)");
-  sub->add_option("--profile", o->profile, "effect profile for a new episode")->capture_default_str();
+  sub->add_option("--profile", o->profile, "effect profile for a new episode")
+      ->capture_default_str();
   sub->add_option("--max-steps", o->max_steps, "step limit")->capture_default_str();
   sub->add_flag("--no-mask", o->no_mask, "execute the network's raw choice (no safe decoding)");
   sub->add_flag("--allow-undo", o->allow_undo,
                 "let a subtask undo the previous one (default: refused, the next best is taken)");
+  sub->add_flag("--allow-noop", o->allow_noop,
+                "let a subtask that changes nothing be executed (default: refused, the next "
+                "best is taken)");
   sub->add_flag("--place-anywhere", o->place_anywhere,
                 "let place_to target an object in another room than the robot's (default: "
                 "refused, the robot moves there first)");
-  sub->add_flag("--no-split", o->no_split,
-                "feed an instruction longer than the model reads whole (default: a part at a time)");
+  sub->add_flag(
+      "--no-split", o->no_split,
+      "feed an instruction longer than the model reads whole (default: a part at a time)");
   sub->add_flag("--json", o->json, "print one JSON object");
   sub->add_flag("--quiet", o->quiet, "do not print each step");
   sub->callback([o] {
-    std::unique_ptr<storage::Store> store = storage::Store::open(o->db.empty() ? ":memory:" : o->db);
+    std::unique_ptr<storage::Store> store =
+        storage::Store::open(o->db.empty() ? ":memory:" : o->db);
     planner::PlannerOptions po;
     po.model = o->model;
     po.threads = 1;
     // Text encodings are kept in the database (keyed by encoder id + text hash).
-    if (!o->db.empty()) po.embedding_store = std::make_shared<planner::SqliteEmbeddingStore>(*store);
+    if (!o->db.empty())
+      po.embedding_store = std::make_shared<planner::SqliteEmbeddingStore>(*store);
     auto planner = planner::Planner::load(po);
     storage::EpisodeId ep = 0;
     if (o->episode) {
@@ -103,18 +111,20 @@ void setupPlan(CLI::App& app) {
     lo.max_steps = o->max_steps;
     lo.mask_infeasible = !o->no_mask;
     lo.avoid_undo = !o->allow_undo;
+    lo.avoid_noop = !o->allow_noop;
     lo.place_in_room = !o->place_anywhere;
     lo.split_long = !o->no_split;
     if (!o->json && !o->quiet)
       lo.on_step = [](const planner::LoopStep& s) {
-        fmt::print("  stage {:>2}: {:<32}{}{}  ({:.1f} ms)\n", s.stage, s.subtask.str(),
-                   s.part ? fmt::format(" [part {}]", s.part + 1) : "",
-                   s.masked ? fmt::format(" [network said: {}{}]", s.network_choice.str(),
-                                          std::string(s.undo_avoided ? "; refused an undo" : "") +
-                                              (s.moved_first ? "; in another room: went there first"
-                                                             : ""))
-                            : "",
-                   s.step_ms);
+        std::string why;  // which loop rule changed the network's choice
+        if (s.undo_avoided) why += "; refused an undo";
+        if (s.noop_avoided) why += "; refused a subtask that changes nothing";
+        if (s.moved_first) why += "; in another room: went there first";
+        fmt::print(
+            "  stage {:>2}: {:<32}{}{}  ({:.1f} ms)\n", s.stage, s.subtask.str(),
+            s.part ? fmt::format(" [part {}]", s.part + 1) : "",
+            s.masked ? fmt::format(" [network said: {}{}]", s.network_choice.str(), why) : "",
+            s.step_ms);
       };
     if (!o->json) {
       fmt::print("episode {}: \"{}\"\n", ep, o->instruction);
@@ -132,27 +142,24 @@ void setupPlan(CLI::App& app) {
     if (o->json) {
       std::cout << r.json() << "\n";
     } else {
+      std::string masking;
+      if (r.masked) {
+        masking = fmt::format("; masking changed {} choice(s)", r.masked);
+        if (r.undo_avoided) masking += fmt::format(", {} of them refusing an undo", r.undo_avoided);
+        if (r.noop_avoided)
+          masking += fmt::format(", {} refusing a subtask that changes nothing", r.noop_avoided);
+        if (r.moved_first)
+          masking += fmt::format(", {} going to another room before placing", r.moved_first);
+      }
       fmt::print("{} after {} subtask(s), {} stage(s), {:.1f} ms{}{}\n",
-                 r.finished ? "finished" : "stopped", r.steps.size(), r.final_stage + 1,
-                 r.total_ms,
-                 r.masked ? fmt::format("; masking changed {} choice(s){}{}", r.masked,
-                                        r.undo_avoided
-                                            ? fmt::format(", {} of them refusing an undo", r.undo_avoided)
-                                            : "",
-                                        r.moved_first
-                                            ? fmt::format(", {} going to another room before placing",
-                                                          r.moved_first)
-                                            : "")
-                          : "",
-                 r.detail.empty() ? "" : "; " + r.detail);
+                 r.finished ? "finished" : "stopped", r.steps.size(), r.final_stage + 1, r.total_ms,
+                 masking, r.detail.empty() ? "" : "; " + r.detail);
     }
     if (!r.finished) cli::setExitCode(1);
   });
 }
 
-void setupAll(CLI::App& app) {
-  setupPlan(app);
-}
+void setupAll(CLI::App& app) { setupPlan(app); }
 
 }  // namespace
 }  // namespace sgdb::query

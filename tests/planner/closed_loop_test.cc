@@ -7,6 +7,8 @@
 // another room than the robot's.
 #include <doctest/doctest.h>
 
+#include <set>
+
 #include <fmt/format.h>
 
 #include "engine/effects.h"
@@ -36,6 +38,20 @@ std::string firstUndo(World w, const std::vector<Subtask>& subtasks) {
     if (undoes(w, s, grid, dec.undoTarget())) return fmt::format("subtask {} '{}'", i, s.str());
     engine::apply(w, s, grid, {.check_preconditions = false});
     dec.executed(s, w);
+  }
+  return "";
+}
+
+// Replays `subtasks` from `w`; returns "" or the first subtask (finish aside)
+// after which the world is exactly as before it, which the no-op rule refuses.
+std::string firstNoop(World w, const std::vector<Subtask>& subtasks) {
+  const auto& grid = engine::profile("grid");
+  for (std::size_t i = 0; i < subtasks.size(); ++i) {
+    const Subtask& s = subtasks[i];
+    if (s.action == engine::Action::kFinish) break;
+    const std::string before = stateKey(w);
+    engine::apply(w, s, grid, {.check_preconditions = false});
+    if (stateKey(w) == before) return fmt::format("subtask {} '{}'", i, s.str());
   }
   return "";
 }
@@ -220,17 +236,68 @@ TEST_CASE("StepDecoder: the loop's decoding of one step; its undo memory from th
   CHECK(resumed.undoTarget().empty());
 }
 
-TEST_CASE("no ground-truth task undoes its previous step or places in another room: generated, "
-          "long-horizon included") {
+TEST_CASE("StepDecoder: the no-op rule refuses a subtask that changes nothing") {
+  using engine::Action;
+  const auto& grid = engine::profile("grid");
+  auto store = storage::Store::open(":memory:");
+  auto sc = store->createScene("tiny", testing::tinyBlueprint());
+  auto ep = store->createEpisode({.scene = sc}, testing::tinyWorld());
+  World w = store->current(ep);
+  const Subtask to_mug = engine::makeSubtask(w, Action::kMove, 6);
+  store->applySubtask(ep, to_mug);
+  w = store->current(ep);
+  // A network stuck on "move mug 6" although the robot stands there.
+  Prediction p;
+  p.action_scores.fill(-10.f);
+  p.action_scores[static_cast<int>(Action::kMove)] = -0.1f;
+  p.action_scores[static_cast<int>(Action::kPick)] = -1.f;
+  p.object_scores = {{6, -0.1f}, {5, -3.f}};
+  p.subtask = to_mug;
+  StepDecoder dec(grid);
+  dec.resume(*store, ep);
+  auto c = dec.choose(p, w);
+  REQUIRE(c.subtask);
+  CHECK(c.noop_avoided);
+  CHECK(c.masked());
+  CHECK(c.subtask->str() == "pick mug 6");  // the next best pair
+  LoopOptions loose;
+  loose.avoid_noop = false;
+  StepDecoder plain(grid, loose);
+  plain.resume(*store, ep);
+  auto c2 = plain.choose(p, w);
+  CHECK(c2.subtask->str() == "move mug 6");
+  CHECK_FALSE(c2.noop_avoided);
+  // Going back to where the robot stood before changes the state: allowed.
+  Prediction back = p;
+  back.object_scores = {{2, -0.1f}, {6, -3.f}};
+  back.subtask = engine::makeSubtask(w, Action::kMove, 2);
+  auto c3 = dec.choose(back, w);
+  CHECK(c3.subtask->str() == "move table 2");
+  CHECK_FALSE(c3.noop_avoided);
+  // The loop with the rule never executes a step that changes nothing.
+  CHECK(stateKey(w) != "");
+  World after = w;
+  engine::apply(after, *c.subtask, grid);
+  CHECK(stateKey(after) != stateKey(w));
+}
+
+TEST_CASE("no ground-truth task undoes its previous step, places in another room or has a step "
+          "that changes nothing: generated, long-horizon included") {
   for (bool long_horizon : {false, true}) {
     const auto bp = testing::generatedScene(long_horizon ? 50 : 40, long_horizon ? 21 : 20);
     engine::TaskOptions to;
     to.long_horizon = long_horizon;
     engine::TaskGenerator gen(bp, to, 7);
     const int n = long_horizon ? 120 : 600;
-    int undos = 0, far = 0;
+    int undos = 0, far = 0, noops = 0;
     for (int i = 0; i < n; ++i) {
       auto t = gen.next(i);
+      auto nop = firstNoop(t.stages.at(0), t.task.subtasks);
+      if (!nop.empty()) {
+        ++noops;
+        MESSAGE(fmt::format("{} task {} ({}) has a step that changes nothing: {}",
+                            long_horizon ? "long" : "regular", i, t.task.type, nop));
+      }
       auto u = firstUndo(t.stages.at(0), t.task.subtasks);
       if (!u.empty()) {
         ++undos;
@@ -246,6 +313,7 @@ TEST_CASE("no ground-truth task undoes its previous step or places in another ro
     }
     CHECK(undos == 0);
     CHECK(far == 0);
+    CHECK(noops == 0);
   }
 }
 
@@ -253,9 +321,9 @@ TEST_CASE("no ground-truth task undoes its previous step or places in another ro
 // the container it already lies on (5 of grid-mini's 530): their last
 // place_to puts it back, which the undo rule refuses.  Nothing else undoes.
 TEST_CASE("GRID scene: only put-it-back-where-it-lies tasks undo their previous step; none "
-          "places in another room") {
+          "places in another room or has a step that changes nothing") {
   SGDB_REQUIRE_GRID_MINI(dir);
-  int tasks = 0, undos = 0;
+  int tasks = 0, undos = 0, noops = 0;
   for (int sc : engine::grid::listScenes(dir)) {
     auto bp = engine::grid::readSceneGraph(engine::grid::blueprintPath(dir, sc));
     engine::assignBlueprintUids(bp);
@@ -268,7 +336,13 @@ TEST_CASE("GRID scene: only put-it-back-where-it-lies tasks undo their previous 
       CHECK_MESSAGE(firstFarPlace(w0, t.subtasks).empty(),
                     fmt::format("scene {} task {} places in another room", sc, t.id));
       auto u = firstUndo(w0, t.subtasks);
+      auto nop = firstNoop(w0, t.subtasks);
       ++tasks;
+      if (!nop.empty()) {
+        ++noops;
+        MESSAGE(fmt::format("scene {} task {} ({}) has a step that changes nothing: {}", sc, t.id,
+                            t.type, nop));
+      }
       if (u.empty()) continue;
       ++undos;
       INFO(fmt::format("scene {} task {} ({}): {}", sc, t.id, t.type, u));
@@ -285,6 +359,7 @@ TEST_CASE("GRID scene: only put-it-back-where-it-lies tasks undo their previous 
   }
   CHECK(tasks > 100);
   CHECK(undos * 100 <= tasks);  // at most 1 %
+  CHECK(noops == 0);
 }
 
 TEST_CASE("splitInstruction: whole when it fits, else sentences, then clauses") {
