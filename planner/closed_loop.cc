@@ -181,6 +181,13 @@ std::vector<std::string> splitInstruction(std::string_view text, int max_tokens)
   return parts;
 }
 
+std::size_t firstPlannedPart(const std::vector<std::string>& parts,
+                             const engine::SceneGraph& scene) {
+  std::size_t i = 0;
+  while (i + 1 < parts.size() && !namesAnObject(parts[i], scene)) ++i;
+  return i;
+}
+
 std::string_view stopReasonName(StopReason r) {
   switch (r) {
     case StopReason::kFinished: return "finished";
@@ -339,6 +346,7 @@ LoopResult runLoop(storage::Store& store, storage::EpisodeId ep, const Planner& 
   r.parts = opt.split_long ? splitInstruction(instruction, planner.info().max_words)
                            : std::vector<std::string>{std::string(instruction)};
   std::size_t part = 0;
+  if (r.parts.size() > 1) part = firstPlannedPart(r.parts, w.scene);  // skip a preamble
   int part_steps = 0;  // subtasks executed for the current part
   for (int step = 0;; ++step) {
     if (step >= opt.max_steps) {

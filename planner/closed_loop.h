@@ -60,7 +60,8 @@ struct LoopOptions {
   // is planned a part at a time (splitInstruction): when the network answers
   // finish for a part that is not the last, the loop goes on with the next one;
   // a part that names an object of the scene must execute a subtask before its
-  // finish counts.  An instruction that fits is planned whole, as before.
+  // finish counts, and leading parts that name none are skipped
+  // (firstPlannedPart).  An instruction that fits is planned whole, as before.
   bool split_long = true;
   // Called after each executed step (for printing as the robot goes).
   std::function<void(const struct LoopStep&)> on_step;
@@ -184,6 +185,14 @@ std::string stateKey(const engine::World& w);
 // the connective starts the next part).  A part may still be too long when no
 // connective splits it.  An instruction that fits is returned whole.
 std::vector<std::string> splitInstruction(std::string_view text, int max_tokens);
+
+// The part of a split instruction the loop plans first: leading parts that
+// name no object of the scene ("I have some tasks for you.", "Here is the
+// plan.") are a preamble and are skipped.  Planned alone, such a part makes
+// the network act on some object of its own choosing.  The last part is
+// planned even when no part names an object.  0 for an empty `parts`.
+std::size_t firstPlannedPart(const std::vector<std::string>& parts,
+                             const engine::SceneGraph& scene);
 
 // Whether applying `s` to `w` puts the world back in the placement `before`
 // (a placementKey).  False for move and finish, which place nothing, and for

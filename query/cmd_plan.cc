@@ -133,8 +133,10 @@ void setupPlan(CLI::App& app) {
         if (parts.size() > 1) {
           fmt::print("  longer than the model reads ({} tokens): planned in {} parts\n",
                      planner->info().max_words, parts.size());
+          const std::size_t first = planner::firstPlannedPart(parts, store->current(ep).scene);
           for (std::size_t i = 0; i < parts.size(); ++i)
-            fmt::print("    part {}: {}\n", i + 1, parts[i]);
+            fmt::print("    part {}: {}{}\n", i + 1, parts[i],
+                       i < first ? "  (names no object: a preamble, skipped)" : "");
         }
       }
     }

@@ -362,6 +362,21 @@ TEST_CASE("GRID scene: only put-it-back-where-it-lies tasks undo their previous 
   CHECK(noops == 0);
 }
 
+TEST_CASE("firstPlannedPart: a leading preamble that names no object is skipped") {
+  const auto scene = testing::tinyBlueprint();  // table, cabinet, apple, mug, cup, drawer, pen
+  using V = std::vector<std::string>;
+  CHECK(firstPlannedPart(V{"I have some tasks for you.", "Here is the plan.",
+                           "Bring the yellow mug to the white table.", "Then rest."},
+                         scene) == 2);
+  CHECK(firstPlannedPart(V{"Bring the Mug here.", "I have some tasks for you."}, scene) == 0);
+  // Whole words only: "cupboard" is not the cup, "pens" not the pen.
+  CHECK(firstPlannedPart(V{"Open the cupboard with the pens.", "Take the cup."}, scene) == 1);
+  // No part names an object: the last one is planned.
+  CHECK(firstPlannedPart(V{"Hello.", "Do something."}, scene) == 1);
+  CHECK(firstPlannedPart(V{"Take the apple."}, scene) == 0);
+  CHECK(firstPlannedPart(V{}, scene) == 0);
+}
+
 TEST_CASE("splitInstruction: whole when it fits, else sentences, then clauses") {
   const std::string short_text = "Take the teacup to the kitchen table. Then come back.";
   CHECK(splitInstruction(short_text, 40) == std::vector<std::string>{short_text});
