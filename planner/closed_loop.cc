@@ -181,11 +181,29 @@ std::vector<std::string> splitInstruction(std::string_view text, int max_tokens)
   return parts;
 }
 
-std::size_t firstPlannedPart(const std::vector<std::string>& parts,
-                             const engine::SceneGraph& scene) {
-  std::size_t i = 0;
-  while (i + 1 < parts.size() && !namesAnObject(parts[i], scene)) ++i;
-  return i;
+std::vector<std::string> partsToPlan(const std::vector<std::string>& parts,
+                                     const engine::SceneGraph& scene) {
+  // Leading parts that name nothing are a preamble ("I have some tasks for you.").
+  std::size_t first = 0;
+  while (first < parts.size() && !namesAnObject(parts[first], scene)) ++first;
+  if (first == parts.size()) return parts;  // no part names an object: as split
+  std::vector<std::string> out{parts[first]};
+  for (std::size_t i = first + 1; i < parts.size(); ++i) {
+    const std::string& p = parts[i];
+    if (namesAnObject(p, scene)) {
+      out.push_back(p);
+      continue;
+    }
+    // A later part that names nothing ("then close it.") is the rest of the
+    // part before it: a clause split ("..., then close it") is rejoined with
+    // its comma, a sentence split with its full stop.
+    std::string& prev = out.back();
+    if (!p.empty() && std::islower(static_cast<unsigned char>(p[0])) && !prev.empty() &&
+        prev.back() == '.')
+      prev.back() = ',';
+    prev += ' ' + p;
+  }
+  return out;
 }
 
 std::string_view stopReasonName(StopReason r) {
@@ -343,10 +361,10 @@ LoopResult runLoop(storage::Store& store, storage::EpisodeId ep, const Planner& 
   StepDecoder decoder(profile, opt);
   decoder.resume(store, ep);  // a subtask recorded before this call counts for the undo rule
   r.final_stage = info.latest;
-  r.parts = opt.split_long ? splitInstruction(instruction, planner.info().max_words)
-                           : std::vector<std::string>{std::string(instruction)};
+  r.parts = opt.split_long
+                ? partsToPlan(splitInstruction(instruction, planner.info().max_words), w.scene)
+                : std::vector<std::string>{std::string(instruction)};
   std::size_t part = 0;
-  if (r.parts.size() > 1) part = firstPlannedPart(r.parts, w.scene);  // skip a preamble
   int part_steps = 0;  // subtasks executed for the current part
   for (int step = 0;; ++step) {
     if (step >= opt.max_steps) {

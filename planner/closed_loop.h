@@ -60,8 +60,9 @@ struct LoopOptions {
   // is planned a part at a time (splitInstruction): when the network answers
   // finish for a part that is not the last, the loop goes on with the next one;
   // a part that names an object of the scene must execute a subtask before its
-  // finish counts, and leading parts that name none are skipped
-  // (firstPlannedPart).  An instruction that fits is planned whole, as before.
+  // finish counts; parts that name none are dropped (a leading preamble) or
+  // joined to the part before (partsToPlan).  An instruction that fits is
+  // planned whole, as before.
   bool split_long = true;
   // Called after each executed step (for printing as the robot goes).
   std::function<void(const struct LoopStep&)> on_step;
@@ -186,13 +187,15 @@ std::string stateKey(const engine::World& w);
 // connective splits it.  An instruction that fits is returned whole.
 std::vector<std::string> splitInstruction(std::string_view text, int max_tokens);
 
-// The part of a split instruction the loop plans first: leading parts that
-// name no object of the scene ("I have some tasks for you.", "Here is the
-// plan.") are a preamble and are skipped.  Planned alone, such a part makes
-// the network act on some object of its own choosing.  The last part is
-// planned even when no part names an object.  0 for an empty `parts`.
-std::size_t firstPlannedPart(const std::vector<std::string>& parts,
-                             const engine::SceneGraph& scene);
+// The parts the loop plans, from splitInstruction's, given the scene: leading
+// parts that name no object of the scene are a preamble ("I have some tasks
+// for you.", "Here is the plan.") and are dropped; a later part that names
+// none ("then close it.") is joined to the part before it, whose goal it
+// finishes.  Planned alone, such a part makes the network act on an object of
+// its own choosing, or finish the previous goal early.  Parts of which none
+// names an object are returned as they are.
+std::vector<std::string> partsToPlan(const std::vector<std::string>& parts,
+                                     const engine::SceneGraph& scene);
 
 // Whether applying `s` to `w` puts the world back in the placement `before`
 // (a placementKey).  False for move and finish, which place nothing, and for

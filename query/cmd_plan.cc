@@ -129,14 +129,18 @@ void setupPlan(CLI::App& app) {
     if (!o->json) {
       fmt::print("episode {}: \"{}\"\n", ep, o->instruction);
       if (lo.split_long) {
-        auto parts = planner::splitInstruction(o->instruction, planner->info().max_words);
-        if (parts.size() > 1) {
-          fmt::print("  longer than the model reads ({} tokens): planned in {} parts\n",
-                     planner->info().max_words, parts.size());
-          const std::size_t first = planner::firstPlannedPart(parts, store->current(ep).scene);
+        const auto split = planner::splitInstruction(o->instruction, planner->info().max_words);
+        if (split.size() > 1) {
+          // As runLoop plans them: parts that name no object dropped or joined.
+          const auto parts = planner::partsToPlan(split, store->current(ep).scene);
+          fmt::print("  longer than the model reads ({} tokens): planned in {} part(s){}\n",
+                     planner->info().max_words, parts.size(),
+                     parts.size() == split.size()
+                         ? ""
+                         : fmt::format(" (of {}; those naming no object dropped or joined)",
+                                       split.size()));
           for (std::size_t i = 0; i < parts.size(); ++i)
-            fmt::print("    part {}: {}{}\n", i + 1, parts[i],
-                       i < first ? "  (names no object: a preamble, skipped)" : "");
+            fmt::print("    part {}: {}\n", i + 1, parts[i]);
         }
       }
     }

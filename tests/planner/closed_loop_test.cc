@@ -362,19 +362,26 @@ TEST_CASE("GRID scene: only put-it-back-where-it-lies tasks undo their previous 
   CHECK(noops == 0);
 }
 
-TEST_CASE("firstPlannedPart: a leading preamble that names no object is skipped") {
+TEST_CASE("partsToPlan: a preamble that names no object is dropped, a later such part joined") {
   const auto scene = testing::tinyBlueprint();  // table, cabinet, apple, mug, cup, drawer, pen
   using V = std::vector<std::string>;
-  CHECK(firstPlannedPart(V{"I have some tasks for you.", "Here is the plan.",
-                           "Bring the yellow mug to the white table.", "Then rest."},
-                         scene) == 2);
-  CHECK(firstPlannedPart(V{"Bring the Mug here.", "I have some tasks for you."}, scene) == 0);
+  CHECK(partsToPlan(V{"I have some tasks for you.", "Here is the plan.",
+                      "Bring the yellow mug to the white table.", "Then take the Apple away."},
+                    scene) == V{"Bring the yellow mug to the white table.",
+                                "Then take the Apple away."});
+  // A clause that names nothing finishes the goal of the part before it.
+  CHECK(partsToPlan(V{"Take the pen to the drawer.", "then close it.", "Next, go to the cup."},
+                    scene) ==
+        V{"Take the pen to the drawer, then close it.", "Next, go to the cup."});
+  CHECK(partsToPlan(V{"Take the pen to the drawer.", "Close it."}, scene) ==
+        V{"Take the pen to the drawer. Close it."});
   // Whole words only: "cupboard" is not the cup, "pens" not the pen.
-  CHECK(firstPlannedPart(V{"Open the cupboard with the pens.", "Take the cup."}, scene) == 1);
-  // No part names an object: the last one is planned.
-  CHECK(firstPlannedPart(V{"Hello.", "Do something."}, scene) == 1);
-  CHECK(firstPlannedPart(V{"Take the apple."}, scene) == 0);
-  CHECK(firstPlannedPart(V{}, scene) == 0);
+  CHECK(partsToPlan(V{"Open the cupboard with the pens.", "Take the cup."}, scene) ==
+        V{"Take the cup."});
+  // No part names an object: as split.
+  CHECK(partsToPlan(V{"Hello.", "Do something."}, scene) == V{"Hello.", "Do something."});
+  CHECK(partsToPlan(V{"Take the apple."}, scene) == V{"Take the apple."});
+  CHECK(partsToPlan(V{}, scene).empty());
 }
 
 TEST_CASE("splitInstruction: whole when it fits, else sentences, then clauses") {
