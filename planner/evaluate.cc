@@ -218,6 +218,7 @@ EvalReport evaluate(const EvalOptions& opt) {
   fo.max_words = static_cast<int>(meta.model.max_words);
   fo.node_fields = static_cast<int>(meta.model.node_fields);
   fo.mention_profiles = meta.model.mention_profiles;
+  fo.room_profile = meta.model.room_profile;
   fo.skip_blank = meta.model.skip_blank;
   fo.small_object_operations = meta.model.small_object_operations;
   for (auto& s : samples) {

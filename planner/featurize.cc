@@ -300,16 +300,28 @@ SampleFeatures featurize(const engine::World& w, std::string_view instruction,
     acc.div_(static_cast<double>(k));
     return out;
   };
-  auto profiles = [&](const Node& node) {
-    if (node.blank()) return torch::zeros({2 * opt.max_words});
-    return torch::cat({profile(node.label), profile(node.color)});
+  const std::int64_t n_prof = opt.room_profile ? 3 : 2;
+  // The label of the room `node` is in ("" when none; a room: its own label).
+  auto roomLabel = [&](const Node& node) -> std::string {
+    if (node.type == engine::node_type::kRoom) return node.label;
+    auto r = w.scene.roomOf(node.id);
+    const Node* rn = r ? w.scene.findNode(*r) : nullptr;
+    return rn ? rn->label : std::string();
+  };
+  // `room`: the room label for the third profile (unused without room_profile).
+  auto profiles = [&](const Node& node, const std::string& room) {
+    if (node.blank()) return torch::zeros({n_prof * opt.max_words});
+    if (!opt.room_profile) return torch::cat({profile(node.label), profile(node.color)});
+    return torch::cat({profile(node.label), profile(node.color), profile(room)});
   };
   if (opt.mention_profiles) {
     std::vector<torch::Tensor> prof;
     for (int i = 0; i < engine::kSlotCount; ++i) {
       const auto slot = static_cast<engine::Slot>(i);
-      prof.push_back(slot == engine::Slot::kRobot ? torch::zeros({2 * opt.max_words})
-                                                  : profiles(w.robot.slot(slot)));
+      // Robot slots are copies, not scene nodes: their room profile stays zero.
+      prof.push_back(slot == engine::Slot::kRobot
+                         ? torch::zeros({n_prof * opt.max_words})
+                         : profiles(w.robot.slot(slot), std::string()));
     }
     f.robot = torch::cat({f.robot, torch::stack(prof)}, 1);
   }
@@ -331,9 +343,14 @@ SampleFeatures featurize(const engine::World& w, std::string_view instruction,
     } else {
       key = nodeSentence(w.scene, nodes[i]);
     }
+    std::string room;
     if (opt.mention_profiles) {
       key += '\x1e';
       key += nodes[i].blank() ? std::string("\x1d") : nodes[i].label + '\x1f' + nodes[i].color;
+      if (opt.room_profile) {
+        room = roomLabel(nodes[i]);
+        key += "\x1f\x1c" + room;
+      }
       key += '\x1e';
       key += instruction;
       key += '\x1e' + std::to_string(opt.max_words);
@@ -341,7 +358,7 @@ SampleFeatures featurize(const engine::World& w, std::string_view instruction,
     torch::Tensor t = cache.findToken(key);
     if (!t.defined()) {
       t = fields ? token(fs) : cache.sentence(key.substr(0, key.find('\x1e')));
-      if (opt.mention_profiles) t = torch::cat({t, profiles(nodes[i])});
+      if (opt.mention_profiles) t = torch::cat({t, profiles(nodes[i], room)});
       cache.putToken(key, t);
     }
     row_of[nodes[i].id] = static_cast<std::int64_t>(rows.size());

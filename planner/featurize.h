@@ -120,6 +120,11 @@ struct FeaturizeOptions {
   // the k words of the label of cos(label word j, instruction word p - k + 1 + j),
   // i.e. how well the phrase ending at p says the label; 0 past the end.
   bool mention_profiles = false;
+  // With mention_profiles: a third profile of max_words floats, for the label of
+  // the room the node is in (a room node: its own label; robot slots: zeros), so
+  // "the table in the office" can be matched word by word against the room as
+  // the label is ("table") and the colour are.
+  bool room_profile = false;
   // Leave blank scene nodes (GRID's left-behind node of a placed object, which
   // says nothing about the world) out of SampleFeatures::scene.
   bool skip_blank = false;

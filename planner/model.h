@@ -63,6 +63,8 @@ struct ModelConfig {
   bool gat_skip = false;
   // Node tokens carry two mention profiles (FeaturizeOptions::mention_profiles).
   bool mention_profiles = false;
+  // With mention_profiles, a third one for the node's room (FeaturizeOptions::room_profile).
+  bool room_profile = false;
   // Leave blank scene nodes out of the network's input (FeaturizeOptions::skip_blank).
   // GRID blanks a placed object's old node; a network that sees those blanks learns
   // "a blank exists -> finish", which is wrong as soon as a task has a second goal.
@@ -70,10 +72,11 @@ struct ModelConfig {
   // Small objects' operations in their node tokens (FeaturizeOptions::small_object_operations).
   bool small_object_operations = true;
 
-  // Width of a node token: node_fields * text_dim (+ 2 * max_words with profiles).
+  // Width of a node token: node_fields * text_dim (+ 2 or 3 * max_words with profiles).
   std::int64_t nodeWidth() const {
-    return node_fields * text_dim + (mention_profiles ? 2 * max_words : 0);
+    return node_fields * text_dim + (mention_profiles ? profileCount() * max_words : 0);
   }
+  std::int64_t profileCount() const { return room_profile ? 3 : 2; }
 
   // The paper's ablation variant name: "full", "no-gat", "no-enhancer", "no-gat-no-enhancer".
   std::string variant() const;

@@ -60,6 +60,7 @@ std::unique_ptr<Planner> Planner::load(const PlannerOptions& opts) {
   impl->fo.max_words = static_cast<int>(impl->meta.model.max_words);
   impl->fo.node_fields = static_cast<int>(impl->meta.model.node_fields);
   impl->fo.mention_profiles = impl->meta.model.mention_profiles;
+  impl->fo.room_profile = impl->meta.model.room_profile;
   impl->fo.skip_blank = impl->meta.model.skip_blank;
   impl->fo.small_object_operations = impl->meta.model.small_object_operations;
   impl->info.path = path.string();

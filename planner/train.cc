@@ -231,6 +231,7 @@ TrainResult train(const TrainOptions& opt) {
   fo.max_words = static_cast<int>(cfg.model.max_words);
   fo.node_fields = static_cast<int>(cfg.model.node_fields);
   fo.mention_profiles = cfg.model.mention_profiles;
+  fo.room_profile = cfg.model.room_profile;
   fo.skip_blank = cfg.model.skip_blank;
   fo.small_object_operations = cfg.model.small_object_operations;
   std::vector<std::int64_t> keys;

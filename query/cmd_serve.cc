@@ -112,6 +112,7 @@ PlanHandler planHandler(SharedPlanner& shared) {
                 {"network_choice", c.network_choice.str()},
                 {"masked", c.masked()},
                 {"undo_avoided", c.undo_avoided},
+                {"noop_avoided", c.noop_avoided},
                 {"moved_first", c.moved_first}}
         .dump();
   };

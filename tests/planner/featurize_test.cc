@@ -232,6 +232,30 @@ TEST_CASE("featurize: three field sentences and mention profiles") {
   CHECK(table[4].item<float>() == doctest::Approx(1.0).epsilon(1e-4));
   CHECK(table[8].item<float>() < 0.9f);
   CHECK(table.argmax().item<std::int64_t>() == 4);
+  // The room profile: a third one, for the label of the node's room.  Two white
+  // tables, node 2 in the kitchen and node 8 in the bedroom, differ only there.
+  fo.room_profile = true;
+  const std::string in_bedroom = "Put the mug on the white table in the bedroom.";
+  auto r = featurize(w, in_bedroom, cache, fo);
+  CHECK(r.scene.sizes() == torch::IntArrayRef({n, 48 + 36}));
+  CHECK(r.robot.sizes() == torch::IntArrayRef({4, 48 + 36}));
+  auto plain = featurize(w, in_bedroom, cache, [&] {
+    auto o = fo;
+    o.room_profile = false;
+    return o;
+  }());
+  CHECK(torch::equal(r.scene.narrow(1, 0, 72), plain.scene));  // label and colour as before
+  // put the mug on the white table in the bedroom . -> "bedroom" is word 9
+  auto room8 = r.scene[8].narrow(0, 72, 12), room2 = r.scene[2].narrow(0, 72, 12);
+  CHECK(room8[9].item<float>() == doctest::Approx(1.0).epsilon(1e-4));
+  CHECK(room8.argmax().item<std::int64_t>() == 9);
+  CHECK(room2[9].item<float>() < 0.9f);
+  CHECK(torch::equal(r.scene[2].narrow(0, 48, 24), r.scene[8].narrow(0, 48, 24)));
+  // A room node's room is itself; the small objects of the bedroom share its profile.
+  CHECK(torch::equal(r.scene[4].narrow(0, 72, 12), room8));
+  CHECK(torch::equal(r.scene[10].narrow(0, 72, 12), room8));
+  // Robot slots carry no room profile.
+  for (int i = 0; i < 4; ++i) CHECK(r.robot[i].narrow(0, 72, 12).abs().sum().item<float>() == 0.0f);
   fo.node_fields = 2;
   CHECK_THROWS_AS(featurize(w, text, cache, fo), engine::Error);
 }

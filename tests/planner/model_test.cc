@@ -200,6 +200,11 @@ TEST_CASE("GridNet: field tokens, mention profiles, GAT skip and word positions"
   cfg.gat_skip = true;
   const auto nw = cfg.nodeWidth();
   CHECK(nw == 3 * cfg.text_dim + 12);
+  auto with_room = cfg;
+  with_room.room_profile = true;
+  CHECK(with_room.nodeWidth() == 3 * cfg.text_dim + 18);
+  CHECK(ModelConfig::fromJson(with_room.toJson()).room_profile);
+  CHECK_FALSE(ModelConfig::fromJson(cfg.toJson()).room_profile);
   GridNet net(cfg);
   net->eval();
   CHECK(net->word_pe.sizes() == torch::IntArrayRef({6, cfg.d_model}));

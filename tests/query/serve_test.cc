@@ -133,6 +133,7 @@ TEST_CASE(
     CHECK(v[i]["subtask"] != "place_to dining table 2");
     CHECK(v[i]["undo_avoided"] == (v[i]["network_choice"] == "place_to dining table 2"));
     CHECK(v[i]["masked"] == (v[i]["subtask"] != v[i]["network_choice"]));
+    CHECK(v[i]["noop_avoided"].is_boolean());
     CHECK(v[i]["stage"] == (i == 3 ? 2 : 3));
   }
 }
