@@ -229,6 +229,7 @@ std::string LoopResult::json() const {
   j["undo_avoided"] = undo_avoided;
   j["moved_first"] = moved_first;
   j["noop_avoided"] = noop_avoided;
+  if (revisit_avoided) j["revisit_avoided"] = revisit_avoided;
   if (parts.size() > 1) j["parts"] = parts;
   j["total_ms"] = total_ms;
   return j.dump();
@@ -240,13 +241,27 @@ StepDecoder::StepDecoder(const engine::EffectProfile& profile, const LoopOptions
 void StepDecoder::start(const World& w) {
   before_previous_.clear();
   placement_now_ = opt_.avoid_undo ? placementKey(w) : "";
+  leg_.clear();
+  if (opt_.avoid_revisit) leg_.insert(stateKey(w));
 }
 
 void StepDecoder::resume(const storage::Store& store, storage::EpisodeId ep) {
   before_previous_.clear();
   placement_now_.clear();
-  if (!opt_.avoid_undo) return;
+  leg_.clear();
+  if (!opt_.avoid_undo && !opt_.avoid_revisit) return;
   const auto stages = store.stages(ep);
+  if (opt_.avoid_revisit) {
+    // Back from the latest stage over the moves that led to it, to the stage
+    // after the last non-move subtask (or an observation, or stage 0).
+    for (std::size_t i = stages.size(); i-- > 0;) {
+      leg_.insert(stateKey(store.snapshot(ep, stages[i].stage)));
+      if (i == 0 || stages[i].cause != storage::StageCause::kSubtask) break;
+      const auto& done = stages[i - 1].subtask;
+      if (!done || done->action != engine::Action::kMove) break;
+    }
+  }
+  if (!opt_.avoid_undo) return;
   // The subtask recorded at stage i was executed there and produced stage i+1.
   for (std::size_t i = stages.size(); i-- > 1;) {
     if (stages[i].cause != storage::StageCause::kSubtask) break;  // an observation: no memory
@@ -260,6 +275,10 @@ void StepDecoder::resume(const storage::Store& store, storage::EpisodeId ep) {
 }
 
 void StepDecoder::executed(const engine::Subtask& s, const World& after) {
+  if (opt_.avoid_revisit) {
+    if (s.action != engine::Action::kMove) leg_.clear();
+    leg_.insert(stateKey(after));
+  }
   if (!opt_.avoid_undo || s.action == engine::Action::kMove) return;
   before_previous_ = std::move(placement_now_);
   placement_now_ = placementKey(after);
@@ -327,6 +346,17 @@ StepDecoder::Choice StepDecoder::choose(const Prediction& p, const World& w,
     if (here.empty()) here = stateKey(w);
     return stateKey(after) == here;
   };
+  // A move back to a state of this leg (avoid_revisit).
+  auto movesBack = [&](const engine::Subtask& s) {
+    if (!opt_.avoid_revisit || s.action != engine::Action::kMove) return false;
+    World after = w;
+    try {
+      engine::apply(after, s, profile_);
+    } catch (const Error&) {
+      return false;
+    }
+    return leg_.count(stateKey(after)) > 0;
+  };
   std::vector<engine::Subtask> veto;
   std::optional<engine::Subtask> source;
   auto best = decode(p, w, allow_finish, veto, c, source);
@@ -334,8 +364,12 @@ StepDecoder::Choice StepDecoder::choose(const Prediction& p, const World& w,
   // network's pair a room-rule move replaced).  When every retry changes
   // nothing, the last pair is kept and the loop's detect_loops stops the plan.
   const bool undo_first = c.undo_avoided;
-  for (int k = 0; k < 8 && best && changesNothing(*best); ++k) {
-    c.noop_avoided = true;
+  for (int k = 0; k < 8 && best; ++k) {
+    const bool noop = changesNothing(*best);
+    const bool back = !noop && movesBack(*best);
+    if (!noop && !back) break;
+    c.noop_avoided = c.noop_avoided || noop;
+    c.revisit_avoided = c.revisit_avoided || back;
     veto.push_back(*best);
     if (source) veto.push_back(*source);
     auto next = decode(p, w, allow_finish, veto, c, source);
@@ -396,6 +430,7 @@ LoopResult runLoop(storage::Store& store, storage::EpisodeId ep, const Planner& 
     ls.undo_avoided = c.undo_avoided;
     ls.moved_first = c.moved_first;
     ls.noop_avoided = c.noop_avoided;
+    ls.revisit_avoided = c.revisit_avoided;
     // Finish of a part that is not the last: plan the next part from here.
     if (ls.subtask.action == engine::Action::kFinish && part + 1 < r.parts.size()) {
       ++part;
@@ -412,6 +447,7 @@ LoopResult runLoop(storage::Store& store, storage::EpisodeId ep, const Planner& 
       r.undo_avoided += ls.undo_avoided ? 1 : 0;
       r.moved_first += ls.moved_first ? 1 : 0;
       r.noop_avoided += ls.noop_avoided ? 1 : 0;
+      r.revisit_avoided += ls.revisit_avoided ? 1 : 0;
       r.steps.push_back(ls);
       if (opt.on_step) opt.on_step(r.steps.back());
       if (ar.finished) {
@@ -504,7 +540,7 @@ std::string runClosedLoopEvaluation(const Planner& planner, const ClosedLoopRequ
   std::map<std::size_t, Acc> by_len;
   std::map<std::string, Acc> by_type;
   std::int64_t success = 0, finished = 0, masked = 0, undo_avoided = 0, moved_first = 0,
-               noop_avoided = 0, steps = 0;
+               noop_avoided = 0, revisit_avoided = 0, steps = 0;
   double total_ms = 0;
   auto store = storage::Store::open(":memory:");
   std::map<std::pair<std::string, int>, storage::SceneId> scenes;
@@ -554,6 +590,7 @@ std::string runClosedLoopEvaluation(const Planner& planner, const ClosedLoopRequ
     undo_avoided += r.undo_avoided;
     moved_first += r.moved_first;
     noop_avoided += r.noop_avoided;
+    revisit_avoided += r.revisit_avoided;
     steps += static_cast<std::int64_t>(r.steps.size());
     total_ms += r.total_ms;
     auto& l = by_len[it.task.subtasks.size()];
@@ -576,6 +613,7 @@ std::string runClosedLoopEvaluation(const Planner& planner, const ClosedLoopRequ
   j["undo_avoided_steps"] = undo_avoided;
   j["moved_first_steps"] = moved_first;
   j["noop_avoided_steps"] = noop_avoided;
+  j["revisit_avoided_steps"] = revisit_avoided;
   j["masked_rate"] = steps ? static_cast<double>(masked) / static_cast<double>(steps) : 0.0;
   j["mean_task_ms"] = n ? total_ms / n : 0.0;
   auto& bl = j["by_length"] = nlohmann::ordered_json::object();

@@ -22,6 +22,7 @@
 #include <filesystem>
 #include <functional>
 #include <optional>
+#include <set>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -56,6 +57,14 @@ struct LoopOptions {
   // detect_loops.  No ground-truth task has such a step, generated or the
   // authors' (tests/planner/closed_loop_test.cc).  Needs mask_infeasible.
   bool avoid_noop = true;
+  // Also refuse a move that brings back a state seen since the last non-move
+  // subtask: walking back and forth between the same places with nothing done
+  // in between (after the undo rule refused putting an object back where it
+  // came from, the network walks back to that place instead).  It would also
+  // refuse "go to the sofa and come back", which no GRID task asks: no
+  // ground-truth task makes such a move (tests/planner/closed_loop_test.cc).
+  // Needs mask_infeasible.
+  bool avoid_revisit = true;
   // An instruction longer than the network reads (ModelInfo::max_words tokens)
   // is planned a part at a time (splitInstruction): when the network answers
   // finish for a part that is not the last, the loop goes on with the next one;
@@ -76,6 +85,7 @@ struct LoopStep {
   bool undo_avoided = false;       // the network's best executable pair undid the previous step
   bool moved_first = false;        // a place_to in another room became a move there
   bool noop_avoided = false;       // the best pair changed nothing
+  bool revisit_avoided = false;    // the best pair walked back to a state of this leg
   int part = 0;                    // the instruction part planned (0 unless split)
   double predict_ms = 0;           // network time
   double step_ms = 0;              // predict + mask + apply + store write
@@ -94,10 +104,12 @@ struct LoopResult {
   int undo_avoided = 0;      // of those, steps where an undoing subtask was refused
   int moved_first = 0;       // of those, steps where a place_to in another room became a move
   int noop_avoided = 0;      // of those, steps where a subtask that changes nothing was refused
+  int revisit_avoided = 0;   // of those, steps where a move back (avoid_revisit) was refused
   std::vector<std::string> parts;  // the instruction as planned: one part unless split
   double total_ms = 0;
   // {"subtasks": [...], "finished": bool, "stages": N, "stop": "...", "masked": M,
-  //  "undo_avoided": U, "moved_first": F, "noop_avoided": N, "total_ms": T,
+  //  "undo_avoided": U, "moved_first": F, "noop_avoided": N,
+  //  "revisit_avoided": R, "total_ms": T,
   //  "parts": [...] (only when split)}
   std::string json() const;
 };
@@ -116,8 +128,8 @@ struct LoopResult {
 //     dec.executed(*c.subtask, store.current(ep));
 //   }
 //
-// Uses LoopOptions' mask_infeasible, top_objects, avoid_undo, place_in_room and
-// avoid_noop.
+// Uses LoopOptions' mask_infeasible, top_objects, avoid_undo, place_in_room,
+// avoid_noop and avoid_revisit.
 // REQUIRES: `profile` outlives the decoder.
 class StepDecoder {
  public:
@@ -127,7 +139,8 @@ class StepDecoder {
   void start(const engine::World& w);
   // Takes the undo memory from the recorded history of episode `ep`: the
   // placement before its latest non-move subtask, unless an observation was
-  // written after that subtask (then there is nothing to undo).
+  // written after that subtask (then there is nothing to undo); and, for
+  // avoid_revisit, the states of the stages since then.
   void resume(const storage::Store& store, storage::EpisodeId ep);
 
   struct Choice {
@@ -136,6 +149,7 @@ class StepDecoder {
     bool undo_avoided = false;  // the best executable pair undid the previous step
     bool moved_first = false;   // a place_to in another room became a move there
     bool noop_avoided = false;  // the best pair changed nothing
+    bool revisit_avoided = false;  // the best pair was a move back (avoid_revisit)
     bool masked() const { return !subtask || !(*subtask == network_choice); }
   };
   // The subtask to execute at world `w` for prediction `p`.  With
@@ -155,6 +169,7 @@ class StepDecoder {
   LoopOptions opt_;
   std::string before_previous_;  // placement before the previous non-move subtask
   std::string placement_now_;    // placement now (before the next non-move subtask)
+  std::set<std::string> leg_;    // states since the last non-move subtask (avoid_revisit)
 
   // The choice without the no-op rule, among pairs `veto` does not refuse;
   // `source` is the network's pair a room-rule move replaced.

@@ -26,7 +26,7 @@ struct Options {
   bool json = false;
   std::string row;  // --markdown-row NAME
   bool closed_loop = false, no_mask = false, allow_undo = false, allow_noop = false,
-       no_split = false, quiet = false;
+       allow_revisit = false, no_split = false, quiet = false;
   bool place_anywhere = false;
   std::size_t max_tasks = 0;
   int max_steps = 40;
@@ -53,6 +53,7 @@ void runClosedLoop(const Options& o) {
   r.loop.mask_infeasible = !o.no_mask;
   r.loop.avoid_undo = !o.allow_undo;
   r.loop.avoid_noop = !o.allow_noop;
+  r.loop.avoid_revisit = !o.allow_revisit;
   r.loop.place_in_room = !o.place_anywhere;
   r.loop.split_long = !o.no_split;
   if (!o.quiet)
@@ -171,6 +172,9 @@ void setup(CLI::App& app) {
   sub->add_flag("--no-mask", o->no_mask, "closed loop: execute the network's raw choices");
   sub->add_flag("--allow-undo", o->allow_undo,
                 "closed loop: let a subtask undo the previous one (default: refused)");
+  sub->add_flag("--allow-revisit", o->allow_revisit,
+                "closed loop: let a move go back to a state seen since the last non-move "
+                "subtask (default: refused)");
   sub->add_flag("--allow-noop", o->allow_noop,
                 "closed loop: let a subtask that changes nothing be executed (default: "
                 "refused)");

@@ -31,7 +31,7 @@ void setupPlan(CLI::App& app) {
     std::string db, scene, scene_graph, robot, instruction, model, profile = "grid";
     std::optional<std::int64_t> episode, near, holding;
     bool json = false, quiet = false, no_mask = false, allow_undo = false, allow_noop = false,
-         no_split = false;
+         allow_revisit = false, no_split = false;
     bool place_anywhere = false;
     int max_steps = 40;
   };
@@ -53,6 +53,9 @@ void setupPlan(CLI::App& app) {
   sub->add_flag("--no-mask", o->no_mask, "execute the network's raw choice (no safe decoding)");
   sub->add_flag("--allow-undo", o->allow_undo,
                 "let a subtask undo the previous one (default: refused, the next best is taken)");
+  sub->add_flag("--allow-revisit", o->allow_revisit,
+                "let a move go back to a state seen since the last non-move subtask (default: "
+                "refused, the next best is taken)");
   sub->add_flag("--allow-noop", o->allow_noop,
                 "let a subtask that changes nothing be executed (default: refused, the next "
                 "best is taken)");
@@ -112,6 +115,7 @@ void setupPlan(CLI::App& app) {
     lo.mask_infeasible = !o->no_mask;
     lo.avoid_undo = !o->allow_undo;
     lo.avoid_noop = !o->allow_noop;
+    lo.avoid_revisit = !o->allow_revisit;
     lo.place_in_room = !o->place_anywhere;
     lo.split_long = !o->no_split;
     if (!o->json && !o->quiet)
@@ -119,6 +123,7 @@ void setupPlan(CLI::App& app) {
         std::string why;  // which loop rule changed the network's choice
         if (s.undo_avoided) why += "; refused an undo";
         if (s.noop_avoided) why += "; refused a subtask that changes nothing";
+        if (s.revisit_avoided) why += "; refused a move back";
         if (s.moved_first) why += "; in another room: went there first";
         fmt::print(
             "  stage {:>2}: {:<32}{}{}  ({:.1f} ms)\n", s.stage, s.subtask.str(),
@@ -154,6 +159,8 @@ void setupPlan(CLI::App& app) {
         if (r.undo_avoided) masking += fmt::format(", {} of them refusing an undo", r.undo_avoided);
         if (r.noop_avoided)
           masking += fmt::format(", {} refusing a subtask that changes nothing", r.noop_avoided);
+        if (r.revisit_avoided)
+          masking += fmt::format(", {} refusing a move back", r.revisit_avoided);
         if (r.moved_first)
           masking += fmt::format(", {} going to another room before placing", r.moved_first);
       }

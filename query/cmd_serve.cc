@@ -113,6 +113,7 @@ PlanHandler planHandler(SharedPlanner& shared) {
                 {"masked", c.masked()},
                 {"undo_avoided", c.undo_avoided},
                 {"noop_avoided", c.noop_avoided},
+                {"revisit_avoided", c.revisit_avoided},
                 {"moved_first", c.moved_first}}
         .dump();
   };

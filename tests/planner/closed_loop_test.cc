@@ -56,6 +56,24 @@ std::string firstNoop(World w, const std::vector<Subtask>& subtasks) {
   return "";
 }
 
+// Replays `subtasks` from `w`; returns "" or the first move that brings back a
+// state seen since the last non-move subtask (what avoid_revisit refuses).
+std::string firstMoveBack(World w, const std::vector<Subtask>& subtasks) {
+  const auto& grid = engine::profile("grid");
+  std::set<std::string> leg{stateKey(w)};
+  for (std::size_t i = 0; i < subtasks.size(); ++i) {
+    const Subtask& s = subtasks[i];
+    if (s.action == engine::Action::kFinish) break;
+    engine::apply(w, s, grid, {.check_preconditions = false});
+    if (s.action != engine::Action::kMove) {
+      leg = {stateKey(w)};
+      continue;
+    }
+    if (!leg.insert(stateKey(w)).second) return fmt::format("subtask {} '{}'", i, s.str());
+  }
+  return "";
+}
+
 // Replays `subtasks` from `w`; returns "" or the first place_to onto an object
 // in another room than the robot's.
 std::string firstFarPlace(World w, const std::vector<Subtask>& subtasks) {
@@ -236,7 +254,7 @@ TEST_CASE("StepDecoder: the loop's decoding of one step; its undo memory from th
   CHECK(resumed.undoTarget().empty());
 }
 
-TEST_CASE("StepDecoder: the no-op rule refuses a subtask that changes nothing") {
+TEST_CASE("StepDecoder: the no-op rule and the move-back rule") {
   using engine::Action;
   const auto& grid = engine::profile("grid");
   auto store = storage::Store::open(":memory:");
@@ -262,34 +280,47 @@ TEST_CASE("StepDecoder: the no-op rule refuses a subtask that changes nothing") 
   CHECK(c.subtask->str() == "pick mug 6");  // the next best pair
   LoopOptions loose;
   loose.avoid_noop = false;
+  loose.avoid_revisit = false;  // a move that changes nothing is a move back too
   StepDecoder plain(grid, loose);
   plain.resume(*store, ep);
   auto c2 = plain.choose(p, w);
   CHECK(c2.subtask->str() == "move mug 6");
   CHECK_FALSE(c2.noop_avoided);
-  // Going back to where the robot stood before changes the state: allowed.
+  // Going back to where the robot stood before, with nothing done since, is a
+  // move back: refused (avoid_revisit), the next best pair taken; allowed
+  // without the rule, and after a non-move subtask.
   Prediction back = p;
   back.object_scores = {{2, -0.1f}, {6, -3.f}};
   back.subtask = engine::makeSubtask(w, Action::kMove, 2);
   auto c3 = dec.choose(back, w);
-  CHECK(c3.subtask->str() == "move table 2");
-  CHECK_FALSE(c3.noop_avoided);
-  // The loop with the rule never executes a step that changes nothing.
-  CHECK(stateKey(w) != "");
-  World after = w;
-  engine::apply(after, *c.subtask, grid);
-  CHECK(stateKey(after) != stateKey(w));
+  CHECK(c3.subtask->str() == "pick mug 6");  // after "move mug 6", which changes nothing
+  CHECK(c3.revisit_avoided);
+  LoopOptions no_back;
+  no_back.avoid_revisit = false;
+  StepDecoder walker(grid, no_back);
+  walker.resume(*store, ep);
+  CHECK(walker.choose(back, w).subtask->str() == "move table 2");
+  const Subtask pick = engine::makeSubtask(w, Action::kPick, 6);
+  store->applySubtask(ep, pick);
+  World held = store->current(ep);
+  dec.executed(pick, held);
+  Prediction back2 = back;
+  back2.subtask = engine::makeSubtask(held, Action::kMove, 2);
+  CHECK(dec.choose(back2, held).subtask->str() == "move table 2");  // a new leg
+  StepDecoder resumed(grid);
+  resumed.resume(*store, ep);  // from the history: the same
+  CHECK(resumed.choose(back2, held).subtask->str() == "move table 2");
 }
 
-TEST_CASE("no ground-truth task undoes its previous step, places in another room or has a step "
-          "that changes nothing: generated, long-horizon included") {
+TEST_CASE("no ground-truth task undoes its previous step, places in another room, has a step "
+          "that changes nothing or moves back: generated, long-horizon included") {
   for (bool long_horizon : {false, true}) {
     const auto bp = testing::generatedScene(long_horizon ? 50 : 40, long_horizon ? 21 : 20);
     engine::TaskOptions to;
     to.long_horizon = long_horizon;
     engine::TaskGenerator gen(bp, to, 7);
     const int n = long_horizon ? 120 : 600;
-    int undos = 0, far = 0, noops = 0;
+    int undos = 0, far = 0, noops = 0, backs = 0;
     for (int i = 0; i < n; ++i) {
       auto t = gen.next(i);
       auto nop = firstNoop(t.stages.at(0), t.task.subtasks);
@@ -297,6 +328,12 @@ TEST_CASE("no ground-truth task undoes its previous step, places in another room
         ++noops;
         MESSAGE(fmt::format("{} task {} ({}) has a step that changes nothing: {}",
                             long_horizon ? "long" : "regular", i, t.task.type, nop));
+      }
+      auto back = firstMoveBack(t.stages.at(0), t.task.subtasks);
+      if (!back.empty()) {
+        ++backs;
+        MESSAGE(fmt::format("{} task {} ({}) moves back: {}", long_horizon ? "long" : "regular", i,
+                            t.task.type, back));
       }
       auto u = firstUndo(t.stages.at(0), t.task.subtasks);
       if (!u.empty()) {
@@ -314,6 +351,7 @@ TEST_CASE("no ground-truth task undoes its previous step, places in another room
     CHECK(undos == 0);
     CHECK(far == 0);
     CHECK(noops == 0);
+    CHECK(backs == 0);
   }
 }
 
@@ -323,7 +361,7 @@ TEST_CASE("no ground-truth task undoes its previous step, places in another room
 TEST_CASE("GRID scene: only put-it-back-where-it-lies tasks undo their previous step; none "
           "places in another room or has a step that changes nothing") {
   SGDB_REQUIRE_GRID_MINI(dir);
-  int tasks = 0, undos = 0, noops = 0;
+  int tasks = 0, undos = 0, noops = 0, backs = 0;
   for (int sc : engine::grid::listScenes(dir)) {
     auto bp = engine::grid::readSceneGraph(engine::grid::blueprintPath(dir, sc));
     engine::assignBlueprintUids(bp);
@@ -337,6 +375,9 @@ TEST_CASE("GRID scene: only put-it-back-where-it-lies tasks undo their previous 
                     fmt::format("scene {} task {} places in another room", sc, t.id));
       auto u = firstUndo(w0, t.subtasks);
       auto nop = firstNoop(w0, t.subtasks);
+      auto back = firstMoveBack(w0, t.subtasks);
+      backs += !back.empty();
+      CHECK_MESSAGE(back.empty(), fmt::format("scene {} task {} moves back: {}", sc, t.id, back));
       ++tasks;
       if (!nop.empty()) {
         ++noops;
@@ -360,6 +401,7 @@ TEST_CASE("GRID scene: only put-it-back-where-it-lies tasks undo their previous 
   CHECK(tasks > 100);
   CHECK(undos * 100 <= tasks);  // at most 1 %
   CHECK(noops == 0);
+  CHECK(backs == 0);
 }
 
 TEST_CASE("partsToPlan: a preamble that names no object is dropped, a later such part joined") {
