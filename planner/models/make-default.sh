@@ -2,7 +2,7 @@
 # Remakes the shipped planner model, planner/models/grid-default.pt, and its
 # evaluation report, planner/models/grid-default.eval.md.
 #
-#   planner/models/make-default.sh            # train + evaluate (about 25 min on 2 cores)
+#   planner/models/make-default.sh            # train + evaluate (about 35 min on 2 cores)
 #   planner/models/make-default.sh --eval     # evaluate the committed model only
 #   planner/models/make-default.sh --data     # make the data sets only
 #   planner/models/make-default.sh --ablation # the paper's ablation: the four variants trained
