@@ -332,31 +332,19 @@ StepDecoder::Choice StepDecoder::choose(const Prediction& p, const World& w,
     c.subtask = p.subtask;
     return c;
   }
-  // A subtask after which the world is exactly as before (moving to where the
-  // robot stands, say).  Opening is never refused: it always changes a state.
+  // The state after `s`, applied once per candidate for both rules below;
+  // nullopt for finish and for a subtask that does not apply.
+  auto stateAfter = [&](const engine::Subtask& s) -> std::optional<std::string> {
+    if (s.action == engine::Action::kFinish) return std::nullopt;
+    World after = w;
+    try {
+      engine::apply(after, s, profile_);
+    } catch (const Error&) {
+      return std::nullopt;
+    }
+    return stateKey(after);
+  };
   std::string here;
-  auto changesNothing = [&](const engine::Subtask& s) {
-    if (!opt_.avoid_noop || s.action == engine::Action::kFinish) return false;
-    World after = w;
-    try {
-      engine::apply(after, s, profile_);
-    } catch (const Error&) {
-      return false;
-    }
-    if (here.empty()) here = stateKey(w);
-    return stateKey(after) == here;
-  };
-  // A move back to a state of this leg (avoid_revisit).
-  auto movesBack = [&](const engine::Subtask& s) {
-    if (!opt_.avoid_revisit || s.action != engine::Action::kMove) return false;
-    World after = w;
-    try {
-      engine::apply(after, s, profile_);
-    } catch (const Error&) {
-      return false;
-    }
-    return leg_.count(stateKey(after)) > 0;
-  };
   std::vector<engine::Subtask> veto;
   std::optional<engine::Subtask> source;
   auto best = decode(p, w, allow_finish, veto, c, source);
@@ -365,8 +353,15 @@ StepDecoder::Choice StepDecoder::choose(const Prediction& p, const World& w,
   // nothing, the last pair is kept and the loop's detect_loops stops the plan.
   const bool undo_first = c.undo_avoided;
   for (int k = 0; k < 8 && best; ++k) {
-    const bool noop = changesNothing(*best);
-    const bool back = !noop && movesBack(*best);
+    if (!opt_.avoid_noop && !(opt_.avoid_revisit && best->action == engine::Action::kMove)) break;
+    const auto key = stateAfter(*best);
+    if (!key) break;
+    if (here.empty()) here = stateKey(w);
+    // No-op: the world exactly as before (moving to where the robot stands).
+    // Move back: a move to a state of this leg (avoid_revisit).
+    const bool noop = opt_.avoid_noop && *key == here;
+    const bool back = !noop && opt_.avoid_revisit && best->action == engine::Action::kMove &&
+                      leg_.count(*key) > 0;
     if (!noop && !back) break;
     c.noop_avoided = c.noop_avoided || noop;
     c.revisit_avoided = c.revisit_avoided || back;
