@@ -229,7 +229,7 @@ std::string LoopResult::json() const {
   j["undo_avoided"] = undo_avoided;
   j["moved_first"] = moved_first;
   j["noop_avoided"] = noop_avoided;
-  if (revisit_avoided) j["revisit_avoided"] = revisit_avoided;
+  j["revisit_avoided"] = revisit_avoided;
   if (parts.size() > 1) j["parts"] = parts;
   j["total_ms"] = total_ms;
   return j.dump();

@@ -14,6 +14,7 @@
 #ifdef SGDB_HAVE_PLANNER
 #include "planner/closed_loop.h"
 #include "planner/planner.h"
+#include "query/loop_flags.h"
 #endif
 
 namespace sgdb::query {
@@ -25,11 +26,11 @@ struct Options {
   int batch_size = 32, threads = 2, latency = 0;
   bool json = false;
   std::string row;  // --markdown-row NAME
-  bool closed_loop = false, no_mask = false, allow_undo = false, allow_noop = false,
-       allow_revisit = false, no_split = false, quiet = false;
-  bool place_anywhere = false;
+  bool closed_loop = false, quiet = false;
   std::size_t max_tasks = 0;
-  int max_steps = 40;
+#ifdef SGDB_HAVE_PLANNER
+  planner::LoopOptions loop;  // closed loop: --max-steps, --no-mask, ... (addLoopFlags)
+#endif
   std::string failures;  // closed loop: JSON lines of the tasks that fail
 };
 
@@ -49,13 +50,7 @@ void runClosedLoop(const Options& o) {
   planner::ClosedLoopRequest r;
   r.datasets = o.datasets;
   r.max_tasks = o.max_tasks;
-  r.loop.max_steps = o.max_steps;
-  r.loop.mask_infeasible = !o.no_mask;
-  r.loop.avoid_undo = !o.allow_undo;
-  r.loop.avoid_noop = !o.allow_noop;
-  r.loop.avoid_revisit = !o.allow_revisit;
-  r.loop.place_in_room = !o.place_anywhere;
-  r.loop.split_long = !o.no_split;
+  r.loop = o.loop;
   if (!o.quiet)
     r.progress = [](std::size_t done, std::size_t total) {
       if (done % 10 == 0 || done == total)
@@ -164,25 +159,12 @@ void setup(CLI::App& app) {
                 "until finish; a task succeeds when its final state meets the goal of its "
                 "ground-truth subtasks");
   sub->add_option("--max-tasks", o->max_tasks, "closed loop: at most this many tasks (0 = all)");
-  sub->add_option("--max-steps", o->max_steps, "closed loop: step limit per task")
-      ->capture_default_str();
   sub->add_option("--failures", o->failures,
                   "closed loop: write each task that fails as one JSON line to this file "
                   "(instruction, expected and planned subtasks, why)");
-  sub->add_flag("--no-mask", o->no_mask, "closed loop: execute the network's raw choices");
-  sub->add_flag("--allow-undo", o->allow_undo,
-                "closed loop: let a subtask undo the previous one (default: refused)");
-  sub->add_flag("--allow-revisit", o->allow_revisit,
-                "closed loop: let a move go back to a state seen since the last non-move "
-                "subtask (default: refused)");
-  sub->add_flag("--allow-noop", o->allow_noop,
-                "closed loop: let a subtask that changes nothing be executed (default: "
-                "refused)");
-  sub->add_flag("--place-anywhere", o->place_anywhere,
-                "closed loop: let place_to target an object in another room than the robot's "
-                "(default: refused)");
-  sub->add_flag("--no-split", o->no_split,
-                "closed loop: feed a long instruction whole (default: a part at a time)");
+#ifdef SGDB_HAVE_PLANNER
+  addLoopFlags(*sub, o->loop, "closed loop: ");
+#endif
   sub->add_flag("--quiet", o->quiet, "closed loop: no progress on stderr");
   sub->add_option("--markdown-row", o->row,
                   "print one Markdown table row: | NAME | samples | tasks | action | object | "

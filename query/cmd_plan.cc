@@ -17,6 +17,7 @@
 #include "planner/planner.h"
 #include "planner/sqlite_embedding_store.h"
 #include "query/cli.h"
+#include "query/loop_flags.h"
 #include "storage/store.h"
 
 namespace sgdb::query {
@@ -30,10 +31,8 @@ void setupPlan(CLI::App& app) {
   struct O {
     std::string db, scene, scene_graph, robot, instruction, model, profile = "grid";
     std::optional<std::int64_t> episode, near, holding;
-    bool json = false, quiet = false, no_mask = false, allow_undo = false, allow_noop = false,
-         allow_revisit = false, no_split = false;
-    bool place_anywhere = false;
-    int max_steps = 40;
+    bool json = false, quiet = false;
+    planner::LoopOptions loop;  // --max-steps, --no-mask, --allow-undo, ... (addLoopFlags)
   };
   auto o = std::make_shared<O>();
   auto* sub =
@@ -49,22 +48,7 @@ void setupPlan(CLI::App& app) {
   sub->add_option("--model", o->model, "planner checkpoint (default: the shipped model)");
   sub->add_option("--profile", o->profile, "effect profile for a new episode")
       ->capture_default_str();
-  sub->add_option("--max-steps", o->max_steps, "step limit")->capture_default_str();
-  sub->add_flag("--no-mask", o->no_mask, "execute the network's raw choice (no safe decoding)");
-  sub->add_flag("--allow-undo", o->allow_undo,
-                "let a subtask undo the previous one (default: refused, the next best is taken)");
-  sub->add_flag("--allow-revisit", o->allow_revisit,
-                "let a move go back to a state seen since the last non-move subtask (default: "
-                "refused, the next best is taken)");
-  sub->add_flag("--allow-noop", o->allow_noop,
-                "let a subtask that changes nothing be executed (default: refused, the next "
-                "best is taken)");
-  sub->add_flag("--place-anywhere", o->place_anywhere,
-                "let place_to target an object in another room than the robot's (default: "
-                "refused, the robot moves there first)");
-  sub->add_flag(
-      "--no-split", o->no_split,
-      "feed an instruction longer than the model reads whole (default: a part at a time)");
+  addLoopFlags(*sub, o->loop);
   sub->add_flag("--json", o->json, "print one JSON object");
   sub->add_flag("--quiet", o->quiet, "do not print each step");
   sub->callback([o] {
@@ -110,14 +94,7 @@ void setupPlan(CLI::App& app) {
       }
       ep = store->createEpisode(ne, w0);
     }
-    planner::LoopOptions lo;
-    lo.max_steps = o->max_steps;
-    lo.mask_infeasible = !o->no_mask;
-    lo.avoid_undo = !o->allow_undo;
-    lo.avoid_noop = !o->allow_noop;
-    lo.avoid_revisit = !o->allow_revisit;
-    lo.place_in_room = !o->place_anywhere;
-    lo.split_long = !o->no_split;
+    planner::LoopOptions lo = o->loop;
     if (!o->json && !o->quiet)
       lo.on_step = [](const planner::LoopStep& s) {
         std::string why;  // which loop rule changed the network's choice

@@ -1,0 +1,84 @@
+// `sgdb plan` and `sgdb eval --closed-loop`: the loop's flags (query/loop_flags.h),
+// shared by both commands, reach the loop.
+#include <doctest/doctest.h>
+
+#include <nlohmann/json.hpp>
+
+#include <string>
+
+#include "tests/query/query_fixture.h"
+#include "tests/test_util.h"
+
+namespace sgdb::testing {
+namespace {
+
+using json = nlohmann::json;
+
+const char* kFlags[] = {"--max-steps",  "--no-mask",        "--allow-undo", "--allow-revisit",
+                        "--allow-noop", "--place-anywhere", "--no-split"};
+
+bool havePlanner() {
+  return runCommand(std::string(SGDB_CLI) + " plan --help >/dev/null 2>&1").status == 0;
+}
+
+// The home demo (the paper's simulation demo), planned from the scene graph file.
+// `status`: plan's exit status (0 finished, 1 stopped before finish).
+json planHome(const std::string& flags, int* status = nullptr) {
+  const std::string scene =
+      std::string(SGDB_SOURCE_DIR) + "/examples/data/home/scene.1.scene_graph.json";
+  auto r = runCommand(std::string(SGDB_CLI) + " plan --scene-graph " + shellQuote(scene) +
+                      " --json " + flags +
+                      " 'Please help me take the teacup from the dining table to the kitchen "
+                      "table' 2>&1");
+  INFO(r.output);
+  REQUIRE((r.status == 0 || r.status == 1));
+  if (status) *status = r.status;
+  return json::parse(r.output);
+}
+
+TEST_CASE("sgdb plan / eval: the same loop flags, and each one reaches the loop") {
+  if (!havePlanner()) {
+    MESSAGE("skipped: this sgdb was built without the planner");
+    return;
+  }
+  const auto plan_help = runCommand(std::string(SGDB_CLI) + " plan --help");
+  const auto eval_help = runCommand(std::string(SGDB_CLI) + " eval --help");
+  for (const char* f : kFlags) {
+    INFO(f);
+    CHECK(plan_help.output.find(f) != std::string::npos);
+    CHECK(eval_help.output.find(std::string(f) + " ") != std::string::npos);
+  }
+  CHECK(eval_help.output.find("closed loop: let a subtask undo") != std::string::npos);
+
+  // --max-steps: the loop stops at the limit with its reason; 0 is refused.
+  int status = -1;
+  auto two = planHome("--max-steps 2", &status);
+  CHECK(status == 1);
+  CHECK(two["subtasks"].size() == 2);
+  CHECK(two["stop"] == "step limit");
+  CHECK(two["finished"] == false);
+  auto zero = runCommand(
+      std::string(SGDB_CLI) + " plan --scene-graph " +
+      shellQuote(std::string(SGDB_SOURCE_DIR) + "/examples/data/home/scene.1.scene_graph.json") +
+      " --max-steps 0 x 2>&1");
+  CHECK(zero.status != 0);
+  CHECK(zero.output.find("--max-steps") != std::string::npos);
+
+  // With a rule switched off, it never changes a step; without the mask, nothing is masked.
+  auto off = planHome("--allow-undo --allow-revisit --allow-noop --place-anywhere");
+  CHECK(off["undo_avoided"] == 0);
+  CHECK(off["revisit_avoided"] == 0);
+  CHECK(off["noop_avoided"] == 0);
+  CHECK(off["moved_first"] == 0);
+  CHECK(planHome("--no-mask")["masked"] == 0);
+  // The default loop, on the same task, counts its rules (and answers with every count).
+  auto on = planHome("");
+  for (const char* k :
+       {"masked", "undo_avoided", "revisit_avoided", "noop_avoided", "moved_first"}) {
+    INFO(k);
+    CHECK(on[k].is_number_integer());
+  }
+}
+
+}  // namespace
+}  // namespace sgdb::testing
