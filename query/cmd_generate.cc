@@ -1,6 +1,7 @@
 // sgdb generate --out DIR [--objects N] [--scenes K] [--tasks-per-scene T] [--seed S]
 //               [--rooms R] [--unseen-from DIR[,DIR...] [--unseen-vocabulary]] [--long-horizon]
-//               [--task-types a,b,...] [--respect-closure] [--from-source P] [--force] [--quiet]
+//               [--task-types a,b,...] [--respect-closure] [--from-source P] [--label-only P] [--force]
+//               [--quiet]
 //               [--db FILE]
 // sgdb dataset-stats DIR... [--json | --markdown]
 #include <unistd.h>
@@ -139,6 +140,12 @@ void setupGenerate(CLI::App& app) {
                   "share of the pick tasks whose instruction names where the object lies "
                   "(\"take the teacup from the dining table to ...\"); > 0 also adds \"Please "
                   "help me ...\" wordings")
+      ->check(CLI::Range(0.0, 1.0))
+      ->capture_default_str();
+  sub->add_option("--label-only", a->o.tasks.realiser.label_only,
+                  "share of the object references that drop the colour when the label alone "
+                  "names one object (\"the umbrella\" rather than \"the yellow umbrella\"); "
+                  "the same seed gives the same tasks whatever this share")
       ->check(CLI::Range(0.0, 1.0))
       ->capture_default_str();
   sub->add_option("--start-near", a->o.tasks.start_near,

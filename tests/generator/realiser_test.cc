@@ -231,6 +231,44 @@ TEST_CASE("the realiser can say where the picked object lies: \"from the red she
   CHECK(count(0) == 0);
 }
 
+TEST_CASE("label_only: \"the pear\" when the label alone names one object") {
+  // The pear (8) and the red shelf (3) are the only ones of their label; the
+  // red apples (6, 7) are two.  With label_only = 1 (and no extra qualifiers)
+  // the pear and the shelf lose their colour, the apple keeps what it needs.
+  World w = worldOf(twoTables(false));
+  engine::RealiserOptions opt;
+  opt.extra_room = 0;
+  opt.extra_container = 0;
+  opt.label_only = 1;
+  engine::Realiser r(opt);
+  engine::Realiser plain_r([] {
+    engine::RealiserOptions o;
+    o.extra_room = 0;
+    o.extra_container = 0;
+    o.label_only = 0;
+    return o;
+  }());
+  for (std::uint64_t seed = 0; seed < 30; ++seed) {
+    for (NodeId o : {NodeId{8}, NodeId{6}}) {
+      engine::Rng rng(seed), rng0(seed);
+      const std::vector<engine::Clause> task{
+          {"pick_move_place_to_finish", {{'O', o, 0}, {'T', 3, 0}}}};
+      auto out = r.realise(task, {w}, rng);
+      auto plain = plain_r.realise(task, {w}, rng0);
+      REQUIRE(out);
+      REQUIRE(plain);
+      checkWellFormed(out->text);
+      INFO(out->text);
+      for (const auto& ref : out->references) {
+        CHECK(fits(w, ref) == std::vector<NodeId>{ref.node});
+        if (ref.node == 8 || ref.node == 3) CHECK(ref.color.empty());
+        if (ref.node == 6) CHECK(ref.color == "red");
+      }
+      for (const auto& ref : plain->references) CHECK_FALSE(ref.color.empty());
+    }
+  }
+}
+
 TEST_CASE("an object no expression can single out is refused") {
   // Two red apples on the same white table: nothing tells them apart.
   World w = worldOf(twoTables(true));
