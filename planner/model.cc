@@ -6,6 +6,7 @@
 #include <nlohmann/json.hpp>
 
 #include "engine/error.h"
+#include "planner/config_json.h"
 
 namespace sgdb::planner {
 namespace {
@@ -47,10 +48,11 @@ void ModelConfig::setVariant(std::string_view name) {
 
 #define SGDB_MODEL_CONFIG_FIELDS(X)                                                             \
   X(text_dim)                                                                                   \
-  X(d_model) X(nhead) X(num_encoder_layers) X(num_decoder_layers) X(dim_feedforward) X(dropout) \
+  X(d_model)                                                                                    \
+  X(nhead) X(num_encoder_layers) X(num_decoder_layers) X(dim_feedforward) X(dropout)            \
       X(enhancer_layers) X(enhancer_heads) X(gat_hidden) X(gat_out) X(gat_heads) X(gat_dropout) \
           X(num_robot_nodes) X(num_actions) X(use_gat) X(use_enhancer) X(head_batchnorm)        \
-              X(max_words) X(node_fields) X(word_positions) X(mention_profiles) X(gat_skip) \
+              X(max_words) X(node_fields) X(word_positions) X(mention_profiles) X(gat_skip)     \
                   X(skip_blank) X(small_object_operations) X(room_profile)
 
 std::string ModelConfig::toJson() const {
@@ -62,32 +64,17 @@ std::string ModelConfig::toJson() const {
 }
 
 ModelConfig ModelConfig::fromJson(std::string_view text) {
-  json j;
-  try {
-    j = json::parse(text);
-  } catch (const json::exception& e) {
-    throw Error(Code::kInvalidArgument, fmt::format("model config: bad JSON: {}", e.what()));
-  }
-  if (!j.is_object()) throw Error(Code::kInvalidArgument, "model config: not a JSON object");
   ModelConfig c;
-  for (auto it = j.begin(); it != j.end(); ++it) {
-    const std::string& k = it.key();
-    bool known = false;
-    try {
-#define X(f)                               \
-  if (k == #f) {                           \
-    c.f = it.value().get<decltype(c.f)>(); \
-    known = true;                          \
+  internal::readConfigObject(text, "model config", [&c](const std::string& k, const json& v) {
+#define X(f)                      \
+  if (k == #f) {                  \
+    c.f = v.get<decltype(c.f)>(); \
+    return true;                  \
   }
-      SGDB_MODEL_CONFIG_FIELDS(X)
+    SGDB_MODEL_CONFIG_FIELDS(X)
 #undef X
-    } catch (const json::exception& e) {
-      throw Error(Code::kInvalidArgument,
-                  fmt::format("model config: key '{}' has the wrong type: {}", k, e.what()));
-    }
-    if (!known)
-      throw Error(Code::kInvalidArgument, fmt::format("model config: unknown key '{}'", k));
-  }
+    return false;
+  });
   c.validate();
   return c;
 }
@@ -371,8 +358,8 @@ GridOutput GridNetImpl::forward(const Batch& batch) {
                             cfg_.text_dim, nw, r));
   torch::Tensor robot, scene;
   auto raw = [&](const torch::Tensor& nodes) {
-    return torch::cat(
-        {nodes, batch.instr.unsqueeze(1).expand({b, nodes.size(1), cfg_.text_dim})}, -1);
+    return torch::cat({nodes, batch.instr.unsqueeze(1).expand({b, nodes.size(1), cfg_.text_dim})},
+                      -1);
   };
   if (cfg_.use_gat) {
     robot = robot_encoder(batch.robot, batch.instr, batch.robot_adj);

@@ -15,6 +15,7 @@
 
 #include "engine/error.h"
 #include "engine/grid_json.h"
+#include "planner/config_json.h"
 #include "planner/evaluate.h"
 
 namespace sgdb::planner {
@@ -27,7 +28,8 @@ namespace fs = std::filesystem;
 
 #define SGDB_TRAIN_CONFIG_FIELDS(X)                                                              \
   X(epochs)                                                                                      \
-  X(batch_size) X(max_lr) X(div_factor) X(final_div_factor) X(pct_start) X(adamw_weight_decay)   \
+  X(batch_size)                                                                                  \
+  X(max_lr) X(div_factor) X(final_div_factor) X(pct_start) X(adamw_weight_decay)                 \
       X(action_loss_scale) X(object_loss_scale) X(reg_scale) X(l1) X(l2) X(val_fraction) X(seed) \
           X(threads)
 
@@ -86,49 +88,34 @@ std::string TrainConfig::toJson() const {
 }
 
 TrainConfig TrainConfig::fromJson(std::string_view text) {
-  json j;
-  try {
-    j = json::parse(text);
-  } catch (const json::exception& e) {
-    throw Error(Code::kInvalidArgument, fmt::format("train config: bad JSON: {}", e.what()));
-  }
-  if (!j.is_object()) throw Error(Code::kInvalidArgument, "train config: not a JSON object");
   TrainConfig c;
-  for (auto it = j.begin(); it != j.end(); ++it) {
-    const std::string& k = it.key();
-    bool known = false;
-    try {
-#define X(f)                               \
-  if (k == #f) {                           \
-    c.f = it.value().get<decltype(c.f)>(); \
-    known = true;                          \
+  internal::readConfigObject(text, "train config", [&c](const std::string& k, const json& v) {
+#define X(f)                      \
+  if (k == #f) {                  \
+    c.f = v.get<decltype(c.f)>(); \
+    return true;                  \
   }
-      SGDB_TRAIN_CONFIG_FIELDS(X)
+    SGDB_TRAIN_CONFIG_FIELDS(X)
 #undef X
-      if (k == "model") {
-        c.model = ModelConfig::fromJson(it.value().dump());
-        known = true;
-      } else if (k == "encoder") {
-        for (auto e = it.value().begin(); e != it.value().end(); ++e) {
-          if (e.key() == "kind")
-            c.encoder.kind = e.value().get<std::string>();
-          else if (e.key() == "path")
-            c.encoder.path = e.value().get<std::string>();
-          else if (e.key() == "hashing_dim")
-            c.encoder.hashing_dim = e.value().get<int>();
-          else
-            throw Error(Code::kInvalidArgument,
-                        fmt::format("train config: unknown key 'encoder.{}'", e.key()));
-        }
-        known = true;
-      }
-    } catch (const json::exception& e) {
-      throw Error(Code::kInvalidArgument,
-                  fmt::format("train config: key '{}' has the wrong type: {}", k, e.what()));
+    if (k == "model") {
+      c.model = ModelConfig::fromJson(v.dump());
+      return true;
     }
-    if (!known)
-      throw Error(Code::kInvalidArgument, fmt::format("train config: unknown key '{}'", k));
-  }
+    if (k != "encoder") return false;
+    internal::readConfigObject(v.dump(), "train config: encoder",
+                               [&c](const std::string& ek, const json& ev) {
+                                 if (ek == "kind")
+                                   c.encoder.kind = ev.get<std::string>();
+                                 else if (ek == "path")
+                                   c.encoder.path = ev.get<std::string>();
+                                 else if (ek == "hashing_dim")
+                                   c.encoder.hashing_dim = ev.get<int>();
+                                 else
+                                   return false;
+                                 return true;
+                               });
+    return true;
+  });
   c.validate();
   return c;
 }

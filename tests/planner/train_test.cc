@@ -85,7 +85,8 @@ void smallSetup(TrainConfig& c) {
   c.model.skip_blank = true;
   c.model.small_object_operations = false;
   // SGDB_TRAIN_TEST_SEED=N re-runs the training tests with another seed (robustness checks).
-  if (const char* seed = std::getenv("SGDB_TRAIN_TEST_SEED")) c.seed = std::strtoull(seed, nullptr, 10);
+  if (const char* seed = std::getenv("SGDB_TRAIN_TEST_SEED"))
+    c.seed = std::strtoull(seed, nullptr, 10);
 }
 
 TrainOptions options(const testing::TempDir& tmp, const std::string& out) {
@@ -133,6 +134,29 @@ TEST_CASE("seededPermutation, splitTasks, oneCycleLr") {
   CHECK(TrainConfig::fromJson(j.toJson()).toJson() == j.toJson());
   CHECK_THROWS_AS(TrainConfig::fromJson(R"({"epoch": 3})"), engine::Error);
   CHECK_THROWS_AS(TrainConfig::fromJson(R"({"batch_size": 1})"), engine::Error);
+  // Each bad config is an invalid-argument error naming the config and the key.
+  auto message = [](const char* text) -> std::string {
+    try {
+      TrainConfig::fromJson(text);
+    } catch (const engine::Error& e) {
+      CHECK(e.code() == engine::Code::kInvalidArgument);
+      return e.what();
+    }
+    return "(no error)";
+  };
+  CHECK(message(R"({"epoch": 3})").find("train config: unknown key 'epoch'") != std::string::npos);
+  CHECK(message(R"({"epochs": "3"})").find("train config: key 'epochs' has the wrong type") !=
+        std::string::npos);
+  CHECK(message(R"({"epochs": 3)").find("train config: bad JSON") != std::string::npos);
+  CHECK(message("[1]").find("train config: not a JSON object") != std::string::npos);
+  CHECK(message(R"({"encoder": {"kind": "glove", "dim": 3}})")
+            .find("train config: encoder: unknown key 'dim'") != std::string::npos);
+  CHECK(message(R"({"encoder": {"path": 7}})")
+            .find("train config: encoder: key 'path' has the wrong type") != std::string::npos);
+  CHECK(message(R"({"model": {"d_modle": 64}})").find("model config: unknown key 'd_modle'") !=
+        std::string::npos);
+  CHECK(message(R"({"model": {"d_model": "64"}})")
+            .find("model config: key 'd_model' has the wrong type") != std::string::npos);
 }
 
 TEST_CASE("train + evaluate + plan end to end on generated data") {
@@ -255,7 +279,9 @@ TEST_CASE("train + evaluate + plan end to end on generated data") {
     ClosedLoopRequest cr;
     cr.datasets = {(tmp / "data").string()};
     std::vector<nlohmann::json> failures;
-    cr.on_failure = [&](const std::string& line) { failures.push_back(nlohmann::json::parse(line)); };
+    cr.on_failure = [&](const std::string& line) {
+      failures.push_back(nlohmann::json::parse(line));
+    };
     auto cj = nlohmann::json::parse(runClosedLoopEvaluation(*planner, cr));
     CHECK(cj["tasks"] == 40);
     CHECK(cj["success_rate"].get<double>() >= 0.75);
@@ -342,7 +368,6 @@ TEST_CASE("train: reproducible with a seed, resume continues exactly") {
   e.seed = 5;
   CHECK(train(e).epochs.back().loss != ra.epochs.back().loss);
 }
-
 
 TEST_CASE("eval's by_reference classes: how the object differs from its look-alikes") {
   // tiny: white tables 2 (kitchen) and 8 (bedroom) share label and colour;
