@@ -45,34 +45,33 @@ std::string homeDb(const TempDir& d) {
   return db;
 }
 
-TEST_CASE("sgdb serve --stdio: one response per request, typed errors, read-only SQL") {
-  TempDir d;
-  const std::string db = homeDb(d);
-  std::ofstream req(d / "req.jsonl");
-  req << R"({"id": 1, "op": "ping"})"
-      << "\n"
-      << R"({"id": 2, "op": "open_episode", "scene": "home", "near": 20, "instruction": "x"})"
-      << "\n"
-      << R"({"id": 3, "op": "apply", "episode": 1, "subtask": "move teacup 3"})"
-      << "\n"
-      << R"({"id": 4, "op": "apply", "episode": 1, "subtask": "pick sofa 20"})"
-      << "\n"
-      << R"({"id": 5, "op": "state", "episode": 1})"
-      << "\n"
-      << R"({"id": 6, "op": "sql", "query": "SELECT stage, cause FROM stage WHERE episode_id = 1 ORDER BY stage"})"
-      << "\n"
-      << R"({"id": 7, "op": "sql", "query": "DELETE FROM stage"})"
-      << "\n"
-      << "not json\n"
-      << R"({"id": 9, "op": "fly"})"
-      << "\n"
-      << R"({"id": 10, "op": "observe", "episode": 1, "robot_graph": {"nodes": 3}})"
-      << "\n";
-  req.close();
+// Runs `sgdb serve --db DB --stdio` on `requests`, one line each; its responses.
+std::vector<json> serveStdio(const TempDir& d, const std::string& db,
+                             const std::vector<std::string>& requests) {
+  {
+    std::ofstream req(d / "req.jsonl");
+    for (const auto& r : requests) req << r << "\n";
+  }
   auto r = runCommand(std::string(SGDB_CLI) + " serve --db " + shellQuote(db) + " --stdio < " +
                       shellQuote((d / "req.jsonl").string()));
   REQUIRE(r.status == 0);
-  auto v = lines(r.output);
+  return lines(r.output);
+}
+
+TEST_CASE("sgdb serve --stdio: one response per request, typed errors, read-only SQL") {
+  TempDir d;
+  const std::string db = homeDb(d);
+  auto v = serveStdio(
+      d, db,
+      {R"({"id": 1, "op": "ping"})",
+       R"({"id": 2, "op": "open_episode", "scene": "home", "near": 20, "instruction": "x"})",
+       R"({"id": 3, "op": "apply", "episode": 1, "subtask": "move teacup 3"})",
+       R"({"id": 4, "op": "apply", "episode": 1, "subtask": "pick sofa 20"})",
+       R"({"id": 5, "op": "state", "episode": 1})",
+       R"({"id": 6, "op": "sql", "query": "SELECT stage, cause FROM stage WHERE episode_id = 1 ORDER BY stage"})",
+       R"({"id": 7, "op": "sql", "query": "DELETE FROM stage"})", "not json",
+       R"({"id": 9, "op": "fly"})",
+       R"({"id": 10, "op": "observe", "episode": 1, "robot_graph": {"nodes": 3}})"});
   REQUIRE(v.size() == 10);
   CHECK(v[0]["ok"] == true);
   CHECK(v[1]["episode"] == 1);
@@ -98,26 +97,15 @@ TEST_CASE(
     "sgdb serve --stdio plan_step: the loop's step decoder, its undo memory from the history") {
   TempDir d;
   const std::string db = homeDb(d);
-  std::ofstream req(d / "req.jsonl");
-  // The home demo: the teacup 3 lies on the dining table 2.
-  req << R"({"id": 1, "op": "open_episode", "scene": "home", "near": 20, "instruction": )"
-      << R"("Please help me take the teacup from the dining table to the kitchen table"})"
-      << "\n"
-      << R"({"id": 2, "op": "apply", "episode": 1, "subtask": "move teacup 3"})"
-      << "\n"
-      << R"({"id": 3, "op": "apply", "episode": 1, "subtask": "pick teacup 3"})"
-      << "\n"
-      << R"({"id": 4, "op": "plan_step", "episode": 1})"
-      << "\n"
-      << R"({"id": 5, "op": "apply", "episode": 1, "subtask": "move dining table 2"})"
-      << "\n"
-      << R"({"id": 6, "op": "plan_step", "episode": 1})"
-      << "\n";
-  req.close();
-  auto r = runCommand(std::string(SGDB_CLI) + " serve --db " + shellQuote(db) + " --stdio < " +
-                      shellQuote((d / "req.jsonl").string()));
-  REQUIRE(r.status == 0);
-  auto v = lines(r.output);
+  auto v =
+      serveStdio(d, db,
+                 {R"({"id": 1, "op": "open_episode", "scene": "home", "near": 20, "instruction": )"
+                  R"("Please help me take the teacup from the dining table to the kitchen table"})",
+                  R"({"id": 2, "op": "apply", "episode": 1, "subtask": "move teacup 3"})",
+                  R"({"id": 3, "op": "apply", "episode": 1, "subtask": "pick teacup 3"})",
+                  R"({"id": 4, "op": "plan_step", "episode": 1})",
+                  R"({"id": 5, "op": "apply", "episode": 1, "subtask": "move dining table 2"})",
+                  R"({"id": 6, "op": "plan_step", "episode": 1})"});
   REQUIRE(v.size() == 6);
   if (v[3]["ok"] == false && v[3]["error"]["message"].get<std::string>().find(
                                  "without the planner") != std::string::npos) {
