@@ -23,7 +23,9 @@
 # tasks of 12+ subtasks across 3+ rooms (--long-horizon), and workplace scenes
 # with look-alikes (--workplace 1 --look-alikes 0.3).
 # Training: planner/models/grid-default.json (seed 0, 1 torch thread: the same
-# data and config give the same weights).
+# data and config give the same weights; two trainings side by side wrote
+# byte-identical model tensors, while the checkpoint's optimizer section, which
+# LibTorch keys by tensor address, differs in order and names, not in content).
 set -euo pipefail
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/../.." && pwd)"
 SGDB="${SGDB:-$ROOT/build/query/sgdb}"
