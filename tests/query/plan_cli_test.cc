@@ -17,8 +17,11 @@ using json = nlohmann::json;
 const char* kFlags[] = {"--max-steps",  "--no-mask",        "--allow-undo", "--allow-revisit",
                         "--allow-noop", "--place-anywhere", "--no-split"};
 
+// Without the planner there is no `plan` subcommand: `sgdb plan --help` then prints
+// the top-level help (and exits 0), which has no INSTRUCTION argument.
 bool havePlanner() {
-  return runCommand(std::string(SGDB_CLI) + " plan --help >/dev/null 2>&1").status == 0;
+  const auto r = runCommand(std::string(SGDB_CLI) + " plan --help 2>&1");
+  return r.status == 0 && r.output.find("INSTRUCTION") != std::string::npos;
 }
 
 // The home demo (the paper's simulation demo), planned from the scene graph file.
@@ -43,10 +46,10 @@ TEST_CASE("sgdb plan / eval: the same loop flags, and each one reaches the loop"
   }
   const auto plan_help = runCommand(std::string(SGDB_CLI) + " plan --help");
   const auto eval_help = runCommand(std::string(SGDB_CLI) + " eval --help");
-  for (const char* f : kFlags) {
+  for (const std::string f : kFlags) {
     INFO(f);
     CHECK(plan_help.output.find(f) != std::string::npos);
-    CHECK(eval_help.output.find(std::string(f) + " ") != std::string::npos);
+    CHECK(eval_help.output.find(f + " ") != std::string::npos);
   }
   CHECK(eval_help.output.find("closed loop: let a subtask undo") != std::string::npos);
 
