@@ -251,14 +251,16 @@ void StepDecoder::resume(const storage::Store& store, storage::EpisodeId ep) {
   leg_.clear();
   if (!opt_.avoid_undo && !opt_.avoid_revisit) return;
   const auto stages = store.stages(ep);
+  const World now = store.current(ep);  // the latest stage, read once for both rules
   if (opt_.avoid_revisit) {
     // Back from the latest stage over the moves that led to it, to the stage
     // after the last non-move subtask (or an observation, or stage 0).
-    for (std::size_t i = stages.size(); i-- > 0;) {
-      leg_.insert(stateKey(store.snapshot(ep, stages[i].stage)));
-      if (i == 0 || stages[i].cause != storage::StageCause::kSubtask) break;
+    leg_.insert(stateKey(now));
+    for (std::size_t i = stages.size(); i-- > 1;) {
+      if (stages[i].cause != storage::StageCause::kSubtask) break;
       const auto& done = stages[i - 1].subtask;
       if (!done || done->action != engine::Action::kMove) break;
+      leg_.insert(stateKey(store.snapshot(ep, stages[i - 1].stage)));
     }
   }
   if (!opt_.avoid_undo) return;
@@ -271,7 +273,7 @@ void StepDecoder::resume(const storage::Store& store, storage::EpisodeId ep) {
     before_previous_ = placementKey(store.snapshot(ep, stages[i - 1].stage));
     break;
   }
-  placement_now_ = placementKey(store.current(ep));
+  placement_now_ = placementKey(now);
 }
 
 void StepDecoder::executed(const engine::Subtask& s, const World& after) {
@@ -353,15 +355,15 @@ StepDecoder::Choice StepDecoder::choose(const Prediction& p, const World& w,
   // nothing, the last pair is kept and the loop's detect_loops stops the plan.
   const bool undo_first = c.undo_avoided;
   for (int k = 0; k < 8 && best; ++k) {
-    if (!opt_.avoid_noop && !(opt_.avoid_revisit && best->action == engine::Action::kMove)) break;
+    const bool may_go_back = opt_.avoid_revisit && best->action == engine::Action::kMove;
+    if (!opt_.avoid_noop && !may_go_back) break;
     const auto key = stateAfter(*best);
     if (!key) break;
     if (here.empty()) here = stateKey(w);
     // No-op: the world exactly as before (moving to where the robot stands).
     // Move back: a move to a state of this leg (avoid_revisit).
     const bool noop = opt_.avoid_noop && *key == here;
-    const bool back = !noop && opt_.avoid_revisit && best->action == engine::Action::kMove &&
-                      leg_.count(*key) > 0;
+    const bool back = !noop && may_go_back && leg_.count(*key) > 0;
     if (!noop && !back) break;
     c.noop_avoided = c.noop_avoided || noop;
     c.revisit_avoided = c.revisit_avoided || back;
