@@ -10,6 +10,7 @@
 
 #include <string>
 #include <string_view>
+#include <utility>
 
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
@@ -20,22 +21,16 @@ namespace sgdb::planner::internal {
 
 using ConfigJson = nlohmann::ordered_json;
 
-// Parses `text` as one JSON object and calls `field(key, value)` for each of its
-// keys, in order; `field` returns false for a key it does not know.
-// Throws engine::Error(kInvalidArgument): "WHAT: bad JSON: ...", "WHAT: not a JSON
-// object", "WHAT: key 'K' has the wrong type: ..." (a nlohmann::json exception
-// thrown by `field`), "WHAT: unknown key 'K'".  An engine::Error thrown by `field`
-// passes through unchanged.
+// Calls `field(key, value)` for each key of the JSON object `j`, in order;
+// `field` returns false for a key it does not know.
+// Throws engine::Error(kInvalidArgument): "WHAT: not a JSON object", "WHAT: key
+// 'K' has the wrong type: ..." (a nlohmann::json exception thrown by `field`),
+// "WHAT: unknown key 'K'".  An engine::Error thrown by `field` passes through
+// unchanged.
 template <class Field>
-void readConfigObject(std::string_view text, std::string_view what, Field&& field) {
+void readConfigObject(const ConfigJson& j, std::string_view what, Field&& field) {
   using engine::Code;
   using engine::Error;
-  ConfigJson j;
-  try {
-    j = ConfigJson::parse(text);
-  } catch (const ConfigJson::exception& e) {
-    throw Error(Code::kInvalidArgument, fmt::format("{}: bad JSON: {}", what, e.what()));
-  }
   if (!j.is_object())
     throw Error(Code::kInvalidArgument, fmt::format("{}: not a JSON object", what));
   for (auto it = j.begin(); it != j.end(); ++it) {
@@ -49,6 +44,19 @@ void readConfigObject(std::string_view text, std::string_view what, Field&& fiel
     }
     if (!known) throw Error(Code::kInvalidArgument, fmt::format("{}: unknown key '{}'", what, k));
   }
+}
+
+// The same for JSON text; also "WHAT: bad JSON: ..." when `text` does not parse.
+template <class Field>
+void readConfigObject(std::string_view text, std::string_view what, Field&& field) {
+  ConfigJson j;
+  try {
+    j = ConfigJson::parse(text);
+  } catch (const ConfigJson::exception& e) {
+    throw engine::Error(engine::Code::kInvalidArgument,
+                        fmt::format("{}: bad JSON: {}", what, e.what()));
+  }
+  readConfigObject(j, what, std::forward<Field>(field));
 }
 
 }  // namespace sgdb::planner::internal

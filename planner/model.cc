@@ -46,14 +46,14 @@ void ModelConfig::setVariant(std::string_view name) {
   }
 }
 
-#define SGDB_MODEL_CONFIG_FIELDS(X)                                                             \
-  X(text_dim)                                                                                   \
-  X(d_model)                                                                                    \
-  X(nhead) X(num_encoder_layers) X(num_decoder_layers) X(dim_feedforward) X(dropout)            \
-      X(enhancer_layers) X(enhancer_heads) X(gat_hidden) X(gat_out) X(gat_heads) X(gat_dropout) \
-          X(num_robot_nodes) X(num_actions) X(use_gat) X(use_enhancer) X(head_batchnorm)        \
-              X(max_words) X(node_fields) X(word_positions) X(mention_profiles) X(gat_skip)     \
-                  X(skip_blank) X(small_object_operations) X(room_profile)
+// clang-format off
+#define SGDB_MODEL_CONFIG_FIELDS(X) \
+  X(text_dim) X(d_model) X(nhead) X(num_encoder_layers) X(num_decoder_layers) \
+  X(dim_feedforward) X(dropout) X(enhancer_layers) X(enhancer_heads) X(gat_hidden) \
+  X(gat_out) X(gat_heads) X(gat_dropout) X(num_robot_nodes) X(num_actions) X(use_gat) \
+  X(use_enhancer) X(head_batchnorm) X(max_words) X(node_fields) X(word_positions) \
+  X(mention_profiles) X(gat_skip) X(skip_blank) X(small_object_operations) X(room_profile)
+// clang-format on
 
 std::string ModelConfig::toJson() const {
   json j;

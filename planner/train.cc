@@ -26,12 +26,12 @@ using engine::Error;
 using json = nlohmann::ordered_json;
 namespace fs = std::filesystem;
 
-#define SGDB_TRAIN_CONFIG_FIELDS(X)                                                              \
-  X(epochs)                                                                                      \
-  X(batch_size)                                                                                  \
-  X(max_lr) X(div_factor) X(final_div_factor) X(pct_start) X(adamw_weight_decay)                 \
-      X(action_loss_scale) X(object_loss_scale) X(reg_scale) X(l1) X(l2) X(val_fraction) X(seed) \
-          X(threads)
+// clang-format off
+#define SGDB_TRAIN_CONFIG_FIELDS(X) \
+  X(epochs) X(batch_size) X(max_lr) X(div_factor) X(final_div_factor) X(pct_start) \
+  X(adamw_weight_decay) X(action_loss_scale) X(object_loss_scale) X(reg_scale) X(l1) X(l2) \
+  X(val_fraction) X(seed) X(threads)
+// clang-format on
 
 double cosAnneal(double start, double end, double pct) {
   return end + (start - end) / 2.0 * (std::cos(M_PI * pct) + 1);
@@ -102,7 +102,7 @@ TrainConfig TrainConfig::fromJson(std::string_view text) {
       return true;
     }
     if (k != "encoder") return false;
-    internal::readConfigObject(v.dump(), "train config: encoder",
+    internal::readConfigObject(v, "train config: encoder",
                                [&c](const std::string& ek, const json& ev) {
                                  if (ek == "kind")
                                    c.encoder.kind = ev.get<std::string>();
