@@ -13,27 +13,32 @@ void addLoopFlags(CLI::App& sub, planner::LoopOptions& lo, std::string_view help
   sub.add_option("--max-steps", lo.max_steps, p + "step limit (subtasks per task, finish included)")
       ->check(CLI::Range(1, 100000))
       ->capture_default_str();
-  sub.add_flag_callback(
-      "--no-mask", [&lo] { lo.mask_infeasible = false; },
-      p + "execute the network's raw choice (no safe decoding)");
-  sub.add_flag_callback(
-      "--allow-undo", [&lo] { lo.avoid_undo = false; },
-      p + "let a subtask undo the previous one (default: refused, the next best is taken)");
-  sub.add_flag_callback(
-      "--allow-revisit", [&lo] { lo.avoid_revisit = false; },
-      p + "let a move go back to a state seen since the last non-move subtask (default: "
-          "refused, the next best is taken)");
-  sub.add_flag_callback(
-      "--allow-noop", [&lo] { lo.avoid_noop = false; },
-      p + "let a subtask that changes nothing be executed (default: refused, the next best is "
-          "taken)");
-  sub.add_flag_callback(
-      "--place-anywhere", [&lo] { lo.place_in_room = false; },
-      p + "let place_to target an object in another room than the robot's (default: refused, "
-          "the robot moves there first)");
-  sub.add_flag_callback(
-      "--no-split", [&lo] { lo.split_long = false; },
-      p + "feed an instruction longer than the model reads whole (default: a part at a time)");
+  // Each flag switches one rule of the loop off (they are all on by default).
+  struct Off {
+    const char* name;
+    bool planner::LoopOptions::*rule;
+    const char* help;
+  };
+  static constexpr Off kOff[] = {
+      {"--no-mask", &planner::LoopOptions::mask_infeasible,
+       "execute the network's raw choice (no safe decoding)"},
+      {"--allow-undo", &planner::LoopOptions::avoid_undo,
+       "let a subtask undo the previous one (default: refused, the next best is taken)"},
+      {"--allow-revisit", &planner::LoopOptions::avoid_revisit,
+       "let a move go back to a state seen since the last non-move subtask (default: refused, "
+       "the next best is taken)"},
+      {"--allow-noop", &planner::LoopOptions::avoid_noop,
+       "let a subtask that changes nothing be executed (default: refused, the next best is "
+       "taken)"},
+      {"--place-anywhere", &planner::LoopOptions::place_in_room,
+       "let place_to target an object in another room than the robot's (default: refused, the "
+       "robot moves there first)"},
+      {"--no-split", &planner::LoopOptions::split_long,
+       "feed an instruction longer than the model reads whole (default: a part at a time)"},
+  };
+  for (const Off& f : kOff)
+    sub.add_flag_callback(
+        f.name, [&lo, rule = f.rule] { lo.*rule = false; }, p + f.help);
 }
 
 }  // namespace sgdb::query

@@ -24,15 +24,18 @@ bool havePlanner() {
   return r.status == 0 && r.output.find("INSTRUCTION") != std::string::npos;
 }
 
-// The home demo (the paper's simulation demo), planned from the scene graph file.
-// `status`: plan's exit status (0 finished, 1 stopped before finish).
-json planHome(const std::string& flags, int* status = nullptr) {
+// `sgdb plan` on the home demo (the paper's simulation demo), planned from the scene
+// graph file, with `flags`; stderr joined to stdout.
+std::string planHomeCommand(const std::string& flags) {
   const std::string scene =
       std::string(SGDB_SOURCE_DIR) + "/examples/data/home/scene.1.scene_graph.json";
-  auto r = runCommand(std::string(SGDB_CLI) + " plan --scene-graph " + shellQuote(scene) +
-                      " --json " + flags +
-                      " 'Please help me take the teacup from the dining table to the kitchen "
-                      "table' 2>&1");
+  return std::string(SGDB_CLI) + " plan --scene-graph " + shellQuote(scene) + " --json " + flags +
+         " 'Please help me take the teacup from the dining table to the kitchen table' 2>&1";
+}
+
+// Its JSON answer.  `status`: plan's exit status (0 finished, 1 stopped before finish).
+json planHome(const std::string& flags, int* status = nullptr) {
+  auto r = runCommand(planHomeCommand(flags));
   INFO(r.output);
   REQUIRE((r.status == 0 || r.status == 1));
   if (status) *status = r.status;
@@ -60,10 +63,7 @@ TEST_CASE("sgdb plan / eval: the same loop flags, and each one reaches the loop"
   CHECK(two["subtasks"].size() == 2);
   CHECK(two["stop"] == "step limit");
   CHECK(two["finished"] == false);
-  auto zero = runCommand(
-      std::string(SGDB_CLI) + " plan --scene-graph " +
-      shellQuote(std::string(SGDB_SOURCE_DIR) + "/examples/data/home/scene.1.scene_graph.json") +
-      " --max-steps 0 x 2>&1");
+  auto zero = runCommand(planHomeCommand("--max-steps 0"));
   CHECK(zero.status != 0);
   CHECK(zero.output.find("--max-steps") != std::string::npos);
 
