@@ -1,5 +1,8 @@
 #include "engine/effects.h"
 
+#include <unordered_map>
+#include <vector>
+
 #include <fmt/format.h>
 
 #include "engine/error.h"
@@ -19,18 +22,23 @@ std::string nodeLabelForSubtask(const Node& n) { return n.label.empty() ? n.type
 
 // What state an open/close action sets, and the operation it needs.
 struct Joint {
-  std::string_view op;        // operation the node must offer
+  std::string_view op;  // operation the node must offer
   std::string_view new_state;
   std::string_view from_state;  // the state it must be in before
 };
 
 Joint jointOf(Action a) {
   switch (a) {
-    case Action::kRevOpen: return {kRevOpen, kRevOpen, kRevClose};
-    case Action::kRevClose: return {kRevClose, kRevClose, kRevOpen};
-    case Action::kLongOpen: return {kLongOpen, kLongOpen, kLongClose};
-    case Action::kLongClose: return {kLongClose, kLongClose, kLongOpen};
-    default: return {"", "", ""};
+    case Action::kRevOpen:
+      return {kRevOpen, kRevOpen, kRevClose};
+    case Action::kRevClose:
+      return {kRevClose, kRevClose, kRevOpen};
+    case Action::kLongOpen:
+      return {kLongOpen, kLongOpen, kLongClose};
+    case Action::kLongClose:
+      return {kLongClose, kLongClose, kLongOpen};
+    default:
+      return {"", "", ""};
   }
 }
 
@@ -66,7 +74,8 @@ class GridProfile final : public EffectProfile {
     switch (s.action) {
       case Action::kMove:
         if (x->type == node_type::kFloor || x->type == node_type::kRoom)
-          v.push_back(fmt::format("cannot move to the {} itself; move to an object in it", x->type));
+          v.push_back(
+              fmt::format("cannot move to the {} itself; move to an object in it", x->type));
         else if (!w.scene.roomOf(x->id))
           v.push_back(fmt::format("node {} is in no room", x->id));
         break;
@@ -84,7 +93,8 @@ class GridProfile final : public EffectProfile {
         if (!x->hasOperation("place_to"))
           v.push_back(fmt::format("nothing can be placed on node {} ({})", x->id, x->label));
         if (!r.holding()) v.push_back("the robot holds nothing to place");
-        if (strict_ && isClosed(*x)) v.push_back(fmt::format("node {} ({}) is closed", x->id, x->label));
+        if (strict_ && isClosed(*x))
+          v.push_back(fmt::format("node {} ({}) is closed", x->id, x->label));
         break;
       case Action::kRevOpen:
       case Action::kRevClose:
@@ -100,7 +110,8 @@ class GridProfile final : public EffectProfile {
           v.push_back(fmt::format("the robot is not near node {}", x->id));
         break;
       }
-      case Action::kFinish: break;
+      case Action::kFinish:
+        break;
     }
     return v;
   }
@@ -167,7 +178,8 @@ class GridProfile final : public EffectProfile {
         x->attr_mask |= kAttrState;
         r.slot(Slot::kNear) = slotCopy(*x, Slot::kNear);
         break;
-      case Action::kFinish: break;
+      case Action::kFinish:
+        break;
     }
   }
 
@@ -194,7 +206,45 @@ const EffectProfile& profile(std::string_view name) {
 
 std::vector<std::string> profileNames() { return {"grid", "strict"}; }
 
+namespace {
+
+// A node that is, following containers up, its own container: what applying a
+// subtask without its preconditions can make (pick the floor, place a room).
+std::optional<NodeId> containmentCycle(const SceneGraph& g) {
+  const auto up = g.containerMap();
+  std::unordered_map<NodeId, int> state;  // 1 on the current path, 2 done
+  for (const auto& [start, c] : up) {
+    (void)c;
+    std::vector<NodeId> path;
+    NodeId cur = start;
+    while (true) {
+      auto st = state.find(cur);
+      if (st != state.end()) {
+        if (st->second == 1) return cur;
+        break;
+      }
+      state[cur] = 1;
+      path.push_back(cur);
+      auto it = up.find(cur);
+      if (it == up.end()) break;
+      cur = it->second;
+    }
+    for (NodeId n : path) state[n] = 2;
+  }
+  return std::nullopt;
+}
+
+}  // namespace
+
+void checkFinishArguments(const Subtask& s) {
+  if (s.action == Action::kFinish && (s.object != kFloorId || s.label != node_type::kFloor))
+    throw Error(Code::kInvalidArgument,
+                fmt::format("{}: finish takes no object; it is written \"finish {} {}\"", s.str(),
+                            node_type::kFloor, kFloorId));
+}
+
 ChangeSet apply(World& w, const Subtask& s, const EffectProfile& p, ApplyOptions opt) {
+  checkFinishArguments(s);
   if (opt.check_preconditions) {
     auto v = p.violations(w, s);
     if (!v.empty()) {
@@ -205,6 +255,12 @@ ChangeSet apply(World& w, const Subtask& s, const EffectProfile& p, ApplyOptions
   }
   World next = w;
   p.applyUnchecked(next, s);
+  // Even unchecked, a subtask may not make the scene contain itself.
+  if (s.action == Action::kPick || s.action == Action::kPlaceTo)
+    if (auto n = containmentCycle(next.scene))
+      throw Error(Code::kPrecondition,
+                  fmt::format("cannot {}: it would put node {} inside itself (a containment cycle)",
+                              s.str(), *n));
   ChangeSet cs = diffWorlds(w, next);
   w = std::move(next);
   return cs;
@@ -217,21 +273,20 @@ World startWorld(const SceneGraph& blueprint, std::optional<NodeId> near,
   if (near) {
     const Node* n = w.scene.findNode(*near);
     if (!n || n->blank() || n->type == node_type::kFloor || n->type == node_type::kRoom)
-      throw Error(Code::kInvalidArgument,
-                  fmt::format("the robot cannot start near node {}: not an object of the scene",
-                              *near));
+      throw Error(
+          Code::kInvalidArgument,
+          fmt::format("the robot cannot start near node {}: not an object of the scene", *near));
     auto room = w.scene.roomOf(*near);
-    if (!room)
-      throw Error(Code::kInvalidArgument, fmt::format("node {} is in no room", *near));
+    if (!room) throw Error(Code::kInvalidArgument, fmt::format("node {} is in no room", *near));
     w.robot.slot(Slot::kNear) = slotCopy(*n, Slot::kNear);
     w.robot.slot(Slot::kRoom) = slotCopy(w.scene.getNode(*room), Slot::kRoom);
   }
   if (holding) {
     const Node* h = w.scene.findNode(*holding);
     if (!h || !h->hasOperation("pick"))
-      throw Error(Code::kInvalidArgument,
-                  fmt::format("the robot cannot start holding node {}: not a pickable object",
-                              *holding));
+      throw Error(
+          Code::kInvalidArgument,
+          fmt::format("the robot cannot start holding node {}: not a pickable object", *holding));
     if (near && *near == *holding)
       throw Error(Code::kInvalidArgument, "the robot cannot start near what it holds");
     w.robot.slot(Slot::kHeld) = slotCopy(*h, Slot::kHeld);

@@ -40,7 +40,13 @@ struct ApplyOptions {
   bool check_preconditions = true;  // false: apply even when violated (dataset replay)
 };
 
+// Throws Error(kInvalidArgument) unless a finish subtask is written the one
+// way GRID writes it, "finish floor 0".  Other subtasks pass.
+void checkFinishArguments(const Subtask& s);
+
 // Applies `s` to `w` and returns what changed.  On error `w` is unchanged.
+// Checked or not, a finish must be "finish floor 0" and a pick or place_to
+// that would make a containment cycle is refused (kPrecondition).
 ChangeSet apply(World& w, const Subtask& s, const EffectProfile& p, ApplyOptions opt = {});
 
 // The subtask for `action` on node `id` in `w`, with the label written the way

@@ -26,6 +26,9 @@ enum class Code {
   kFull,             // disk or database full
   kBusy,             // database locked by another writer past the busy timeout
   kModel,            // planner / model / checkpoint problem
+  kTooLarge,         // over a stated limit (line length, nesting depth, rows, bytes,
+                     // nodes, file size); the message names the limit and its flag
+  kTimeout,          // ran past its time budget and was stopped (nothing written)
   kInternal,         // a bug in sgdb
 };
 

@@ -1,5 +1,12 @@
 #include "engine/grid_json.h"
 
+#include <fcntl.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include <cerrno>
+#include <system_error>
+
 #include <algorithm>
 #include <charconv>
 #include <fstream>
@@ -39,7 +46,8 @@ const json& field(const json& obj, const char* key, std::string_view where, std:
   return *it;
 }
 
-std::int64_t getInt(const json& obj, const char* key, std::string_view where, std::string_view ctx) {
+std::int64_t getInt(const json& obj, const char* key, std::string_view where,
+                    std::string_view ctx) {
   const json& v = field(obj, key, where, ctx);
   if (!v.is_number_integer()) bad(where, fmt::format("{}: \"{}\" must be an integer", ctx, key));
   return v.get<std::int64_t>();
@@ -154,7 +162,7 @@ SceneGraph parseSceneGraph(std::string_view text, std::string_view where) {
   if (!j.is_object()) bad(where, "a scene graph must be a JSON object");
   SceneGraph g;
   g.version = j.contains("version") && j["version"].is_string() ? j["version"].get<std::string>()
-                                                                 : std::string();
+                                                                : std::string();
   const json& nodes = field(j, "nodes", where, "graph");
   const json& edges = field(j, "edges", where, "graph");
   if (!nodes.is_array()) bad(where, "\"nodes\" must be an array");
@@ -290,16 +298,51 @@ std::string dumpTasks(const std::vector<Task>& tasks) {
   return dumpText(j);
 }
 
-std::string readFile(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  if (!in) {
-    std::error_code ec;
-    if (!fs::exists(p, ec)) throw Error(Code::kNotFound, fmt::format("{}: no such file", p.string()));
-    throw Error(Code::kBadInput, fmt::format("{}: cannot be read", p.string()));
+std::string readFile(const fs::path& p, std::uintmax_t max_bytes) {
+  // open + fstat on the same descriptor: what is checked is what is read.
+  // O_NONBLOCK so that opening a FIFO does not wait for a writer.
+  const int fd = ::open(p.c_str(), O_RDONLY | O_NONBLOCK | O_CLOEXEC);
+  if (fd < 0) {
+    const int err = errno;
+    if (err == ENOENT || err == ENOTDIR)
+      throw Error(Code::kNotFound, fmt::format("{}: no such file", p.string()));
+    throw Error(Code::kBadInput, fmt::format("{}: cannot be read ({})", p.string(),
+                                             std::generic_category().message(err)));
   }
-  std::ostringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
+  struct Closer {
+    int fd;
+    ~Closer() { ::close(fd); }
+  } closer{fd};
+  struct stat st {};
+  if (::fstat(fd, &st) != 0)
+    throw Error(Code::kBadInput, fmt::format("{}: cannot be read", p.string()));
+  if (!S_ISREG(st.st_mode)) {
+    const char* what = S_ISDIR(st.st_mode)    ? "a directory"
+                       : S_ISFIFO(st.st_mode) ? "a FIFO"
+                       : S_ISCHR(st.st_mode)  ? "a character device"
+                       : S_ISBLK(st.st_mode)  ? "a block device"
+                       : S_ISSOCK(st.st_mode) ? "a socket"
+                                              : "not a plain file";
+    throw Error(Code::kBadInput,
+                fmt::format("{}: is {}, not a regular file; only regular files are read",
+                            p.string(), what));
+  }
+  const auto size = static_cast<std::uintmax_t>(st.st_size);
+  if (size > max_bytes)
+    throw Error(Code::kTooLarge, fmt::format("{}: {} bytes, over the limit of {} bytes per file",
+                                             p.string(), size, max_bytes));
+  std::string out;
+  out.resize(static_cast<std::size_t>(size));
+  std::size_t got = 0;
+  while (got < out.size()) {
+    const ssize_t n = ::read(fd, out.data() + got, out.size() - got);
+    if (n < 0 && errno == EINTR) continue;
+    if (n < 0) throw Error(Code::kBadInput, fmt::format("{}: read failed", p.string()));
+    if (n == 0) break;  // the file shrank while it was read
+    got += static_cast<std::size_t>(n);
+  }
+  out.resize(got);
+  return out;
 }
 
 void writeFile(const fs::path& p, std::string_view text) {
@@ -354,9 +397,9 @@ std::vector<int> listScenes(const fs::path& dir) {
   }
   std::sort(out.begin(), out.end());
   if (out.empty())
-    throw Error(Code::kBadInput,
-                fmt::format("{}: no scene.N.scene_graph.json found (not a GRID dataset?)",
-                            dir.string()));
+    throw Error(
+        Code::kBadInput,
+        fmt::format("{}: no scene.N.scene_graph.json found (not a GRID dataset?)", dir.string()));
   return out;
 }
 

@@ -11,6 +11,7 @@
 // Writers produce the authors' formatting (4-space indent, key order as theirs).
 #pragma once
 
+#include <cstdint>
 #include <filesystem>
 #include <string>
 #include <string_view>
@@ -32,8 +33,15 @@ std::string dumpSceneGraph(const SceneGraph& g);
 std::string dumpRobotGraph(const RobotGraph& g);
 std::string dumpTasks(const std::vector<Task>& tasks);
 
-// Whole-file helpers.  Throw Error(kNotFound) when the file is missing.
-std::string readFile(const fs::path& p);
+// The largest file readFile takes by default (64 MiB; a GRID stage file is
+// tens of KB, a 500-object scene graph a few hundred).
+inline constexpr std::uintmax_t kMaxFileBytes = std::uintmax_t{64} << 20;
+
+// Whole-file helpers.  Throw Error(kNotFound) when the file is missing,
+// Error(kBadInput) when it is not a regular file (a FIFO, a device, a
+// directory; a symlink counts as what it points to) and Error(kTooLarge) when
+// it is larger than `max_bytes`.  Nothing is read from a file that is refused.
+std::string readFile(const fs::path& p, std::uintmax_t max_bytes = kMaxFileBytes);
 // Writes via a temporary file + rename, so a reader never sees half a file.
 void writeFile(const fs::path& p, std::string_view text);
 

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <charconv>
+#include <limits>
 #include <set>
 #include <tuple>
 
@@ -13,17 +14,32 @@ namespace sgdb::engine {
 
 std::string_view codeName(Code c) {
   switch (c) {
-    case Code::kInvalidArgument: return "invalid argument";
-    case Code::kNotFound: return "not found";
-    case Code::kBadInput: return "bad input";
-    case Code::kPrecondition: return "precondition failed";
-    case Code::kSchema: return "schema";
-    case Code::kStorage: return "storage";
-    case Code::kReadOnly: return "read-only";
-    case Code::kFull: return "full";
-    case Code::kBusy: return "busy";
-    case Code::kModel: return "model";
-    case Code::kInternal: return "internal";
+    case Code::kInvalidArgument:
+      return "invalid argument";
+    case Code::kNotFound:
+      return "not found";
+    case Code::kBadInput:
+      return "bad input";
+    case Code::kPrecondition:
+      return "precondition failed";
+    case Code::kSchema:
+      return "schema";
+    case Code::kStorage:
+      return "storage";
+    case Code::kReadOnly:
+      return "read-only";
+    case Code::kFull:
+      return "full";
+    case Code::kBusy:
+      return "busy";
+    case Code::kModel:
+      return "model";
+    case Code::kTooLarge:
+      return "too large";
+    case Code::kTimeout:
+      return "timeout";
+    case Code::kInternal:
+      return "internal";
   }
   return "unknown";
 }
@@ -54,8 +70,8 @@ bool Node::hasOperation(std::string_view op) const {
 }
 
 bool Node::sameAs(const Node& o) const {
-  return id == o.id && type == o.type && color == o.color && label == o.label &&
-         state == o.state && position == o.position && normOps(operations) == normOps(o.operations);
+  return id == o.id && type == o.type && color == o.color && label == o.label && state == o.state &&
+         position == o.position && normOps(operations) == normOps(o.operations);
 }
 
 const Node* SceneGraph::findNode(NodeId id) const {
@@ -211,10 +227,14 @@ bool SceneGraph::sameAs(const SceneGraph& o) const {
 
 std::string_view slotName(Slot s) {
   switch (s) {
-    case Slot::kRobot: return "robot";
-    case Slot::kNear: return "near";
-    case Slot::kHeld: return "held";
-    case Slot::kRoom: return "room";
+    case Slot::kRobot:
+      return "robot";
+    case Slot::kNear:
+      return "near";
+    case Slot::kHeld:
+      return "held";
+    case Slot::kRoom:
+      return "room";
   }
   return "?";
 }
@@ -261,8 +281,8 @@ Subtask Subtask::parse(std::string_view text) {
   };
   auto trim = [](std::string_view s) {
     while (!s.empty() && (s.front() == ' ' || s.front() == '\t')) s.remove_prefix(1);
-    while (!s.empty() && (s.back() == ' ' || s.back() == '\t' || s.back() == '\r' ||
-                          s.back() == '\n'))
+    while (!s.empty() &&
+           (s.back() == ' ' || s.back() == '\t' || s.back() == '\r' || s.back() == '\n'))
       s.remove_suffix(1);
     return s;
   };
@@ -272,17 +292,26 @@ Subtask Subtask::parse(std::string_view text) {
   std::string_view act = t.substr(0, sp);
   auto a = parseAction(act);
   if (!a)
-    throw fail(fmt::format("unknown action '{}' (expected one of move pick place_to RevOpen "
-                           "RevClose LongOpen LongClose finish)",
-                           act));
+    throw fail(
+        fmt::format("unknown action '{}' (expected one of move pick place_to RevOpen "
+                    "RevClose LongOpen LongClose finish)",
+                    act));
   std::string_view rest = trim(t.substr(sp + 1));
   auto last = rest.rfind(' ');
   if (last == std::string_view::npos) throw fail("expected ACTION LABEL ID");
   std::string_view label = trim(rest.substr(0, last));
   std::string_view idtxt = rest.substr(last + 1);
+  // A node id is decimal digits only: no sign ("-0" is not node 0), no
+  // leading zeros, and no wrap-around past the id type's range.
   NodeId id = 0;
+  if (idtxt.empty() || idtxt.find_first_not_of("0123456789") != std::string_view::npos ||
+      (idtxt.size() > 1 && idtxt.front() == '0'))
+    throw fail(fmt::format("'{}' is not a node id (decimal digits, no sign)", idtxt));
   auto [p, ec] = std::from_chars(idtxt.data(), idtxt.data() + idtxt.size(), id);
-  if (ec != std::errc() || p != idtxt.data() + idtxt.size() || id < 0)
+  if (ec == std::errc::result_out_of_range)
+    throw fail(fmt::format("node id {} is out of range (at most {})", idtxt,
+                           std::numeric_limits<NodeId>::max()));
+  if (ec != std::errc() || p != idtxt.data() + idtxt.size())
     throw fail(fmt::format("'{}' is not a node id", idtxt));
   if (label.empty()) throw fail("missing label");
   Subtask s;
@@ -292,7 +321,9 @@ Subtask Subtask::parse(std::string_view text) {
   return s;
 }
 
-std::string Subtask::str() const { return fmt::format("{} {} {}", actionName(action), label, object); }
+std::string Subtask::str() const {
+  return fmt::format("{} {} {}", actionName(action), label, object);
+}
 
 // ---- Change sets ---------------------------------------------------------------
 

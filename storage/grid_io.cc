@@ -8,6 +8,7 @@
 
 #include <fmt/format.h>
 
+#include "engine/effects.h"
 #include "engine/error.h"
 #include "engine/grid_json.h"
 #include "engine/replay.h"
@@ -26,10 +27,34 @@ struct TaskData {
   engine::Task task;
   std::vector<World> stages;  // one per subtask
   std::int64_t bytes = 0;
+  std::int64_t anomalies = 0;  // subtasks naming a node blank at their stage
 };
 
+// A task's `low` list: finish only as the last subtask, written "finish floor 0".
+void checkTaskSubtasks(const fs::path& tasks_file, const engine::Task& t) {
+  if (t.subtasks.empty())
+    throw Error(Code::kBadInput,
+                fmt::format("{}: task {} has no subtasks", tasks_file.string(), t.id));
+  for (std::size_t i = 0; i < t.subtasks.size(); ++i) {
+    const engine::Subtask& st = t.subtasks[i];
+    if (st.action != engine::Action::kFinish) continue;
+    if (i + 1 != t.subtasks.size())
+      throw Error(Code::kBadInput,
+                  fmt::format("{}: task {} low[{}] is '{}', but {} subtask(s) follow it; finish "
+                              "is the last subtask of a task",
+                              tasks_file.string(), t.id, i, st.str(), t.subtasks.size() - i - 1));
+    try {
+      engine::checkFinishArguments(st);
+    } catch (const Error& e) {
+      throw Error(Code::kBadInput,
+                  fmt::format("{}: task {} low[{}]: {}", tasks_file.string(), t.id, i, e.what()));
+    }
+  }
+}
+
 // Reads and validates every stage of `t`.
-TaskData readTask(const fs::path& dir, int scene, const engine::Task& t) {
+TaskData readTask(const fs::path& dir, int scene, const engine::Task& t,
+                  std::uintmax_t max_file_bytes) {
   TaskData d;
   d.task = t;
   for (std::size_t s = 0; s < t.subtasks.size(); ++s) {
@@ -45,7 +70,7 @@ TaskData readTask(const fs::path& dir, int scene, const engine::Task& t) {
       throw Error(Code::kBadInput,
                   fmt::format("{}: missing (task {} has {} subtasks, so stages 0..{} must exist)",
                               rg.string(), t.id, t.subtasks.size(), t.subtasks.size() - 1));
-    std::string sgt = grid::readFile(sg), rgt = grid::readFile(rg);
+    std::string sgt = grid::readFile(sg, max_file_bytes), rgt = grid::readFile(rg, max_file_bytes);
     d.bytes += static_cast<std::int64_t>(sgt.size() + rgt.size());
     w.scene = grid::parseSceneGraph(sgt, sg.string());
     w.robot = grid::parseRobotGraph(rgt, rg.string());
@@ -54,8 +79,22 @@ TaskData readTask(const fs::path& dir, int scene, const engine::Task& t) {
       throw Error(Code::kBadInput,
                   fmt::format("{}: task {} low[{}] '{}' names node {}, which is not in stage {} "
                               "({})",
-                              grid::tasksPath(dir, scene).string(), t.id, s, st.str(), st.object,
-                              s, sg.filename().string()));
+                              grid::tasksPath(dir, scene).string(), t.id, s, st.str(), st.object, s,
+                              sg.filename().string()));
+    if (st.action != engine::Action::kFinish) {
+      // The label is the node's, written the way GRID writes it; a node that
+      // is blank at this stage is one of the data's known anomalies.
+      if (w.scene.getNode(st.object).blank()) {
+        ++d.anomalies;
+      } else if (const auto want = engine::makeSubtask(w, st.action, st.object).label;
+                 want != st.label) {
+        throw Error(Code::kBadInput,
+                    fmt::format("{}: task {} low[{}] '{}' names node {} as '{}', but node {} is "
+                                "'{}' in stage {} ({})",
+                                grid::tasksPath(dir, scene).string(), t.id, s, st.str(), st.object,
+                                st.label, st.object, want, s, sg.filename().string()));
+      }
+    }
     d.stages.push_back(std::move(w));
   }
   return d;
@@ -64,7 +103,7 @@ TaskData readTask(const fs::path& dir, int scene, const engine::Task& t) {
 // Parses tasks [begin, end) with `threads` workers; the first error wins.
 std::vector<TaskData> readTasks(const fs::path& dir, int scene,
                                 const std::vector<engine::Task>& tasks, std::size_t begin,
-                                std::size_t end, int threads) {
+                                std::size_t end, int threads, std::uintmax_t max_file_bytes) {
   std::vector<TaskData> out(end - begin);
   std::atomic<std::size_t> next{begin};
   std::exception_ptr err;
@@ -75,7 +114,7 @@ std::vector<TaskData> readTasks(const fs::path& dir, int scene,
       std::size_t i = next.fetch_add(1);
       if (i >= end) return;
       try {
-        out[i - begin] = readTask(dir, scene, tasks[i]);
+        out[i - begin] = readTask(dir, scene, tasks[i], max_file_bytes);
       } catch (...) {
         std::lock_guard<std::mutex> l(mu);
         if (i < err_index) {  // report the earliest failing task, deterministically
@@ -98,8 +137,12 @@ std::vector<TaskData> readTasks(const fs::path& dir, int scene,
 ImportReport importGrid(Store& store, const fs::path& dir, const ImportOptions& opt) {
   ImportReport rep;
   std::vector<int> scenes = grid::listScenes(dir);
-  int threads = opt.threads > 0 ? opt.threads
-                                : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  if (opt.threads < 0 || opt.threads > kMaxImportThreads)
+    throw Error(Code::kInvalidArgument, fmt::format("import: {} threads; give 0 (all cores) .. {}",
+                                                    opt.threads, kMaxImportThreads));
+  int threads = opt.threads > 0
+                    ? opt.threads
+                    : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
   struct SceneInput {
     int number;
     engine::SceneGraph blueprint;
@@ -113,11 +156,13 @@ ImportReport importGrid(Store& store, const fs::path& dir, const ImportOptions& 
                   fmt::format("{}: GRID scene {} is already in {}", dir.string(), n, store.path()));
     fs::path bp = grid::blueprintPath(dir, n);
     fs::path tp = grid::tasksPath(dir, n);
-    SceneInput in{n, grid::readSceneGraph(bp), {}};
+    SceneInput in{
+        n, grid::parseSceneGraph(grid::readFile(bp, opt.max_file_bytes), bp.string()), {}};
     if (!fs::exists(tp))
-      throw Error(Code::kBadInput, fmt::format("{}: missing (every scene needs its task file)",
-                                               tp.string()));
-    in.tasks = grid::readTasks(tp);
+      throw Error(Code::kBadInput,
+                  fmt::format("{}: missing (every scene needs its task file)", tp.string()));
+    in.tasks = grid::parseTasks(grid::readFile(tp, opt.max_file_bytes), tp.string());
+    for (const auto& t : in.tasks) checkTaskSubtasks(tp, t);
     rep.json_bytes += static_cast<std::int64_t>(fs::file_size(bp) + fs::file_size(tp));
     rep.files += 2;
     engine::assignBlueprintUids(in.blueprint);
@@ -133,7 +178,7 @@ ImportReport importGrid(Store& store, const fs::path& dir, const ImportOptions& 
     SceneId sc = store.createScene(name, in.blueprint, in.number);
     for (std::size_t b = 0; b < in.tasks.size(); b += kChunk) {
       std::size_t e = std::min(in.tasks.size(), b + kChunk);
-      auto chunk = readTasks(dir, in.number, in.tasks, b, e, threads);
+      auto chunk = readTasks(dir, in.number, in.tasks, b, e, threads, opt.max_file_bytes);
       for (auto& d : chunk) {
         TaskId tid = store.addTask(sc, d.task);
         NewEpisode ne;
@@ -161,6 +206,7 @@ ImportReport importGrid(Store& store, const fs::path& dir, const ImportOptions& 
         rep.stages += static_cast<std::int64_t>(d.stages.size());
         rep.files += static_cast<std::int64_t>(2 * d.stages.size());
         rep.json_bytes += d.bytes;
+        rep.anomalies += d.anomalies;
         ++done;
         if (opt.progress) opt.progress(done, total_tasks);
       }

@@ -16,21 +16,32 @@
 #include <functional>
 #include <optional>
 
+#include "engine/grid_json.h"
 #include "storage/store.h"
 
 namespace sgdb::storage {
 
 struct ImportOptions {
-  // Parser threads for the stage files (0 = hardware concurrency).
+  // Parser threads for the stage files (0 = hardware concurrency), at most
+  // kMaxImportThreads (more is Error(kInvalidArgument)).
   int threads = 0;
+  // The largest file read (bytes); a larger one is Error(kTooLarge).  Only
+  // regular files are read: a FIFO, a device or a directory where a file
+  // should be is Error(kBadInput).
+  std::uintmax_t max_file_bytes = engine::grid::kMaxFileBytes;
   // Called as tasks are read: (tasks done, tasks total).
   std::function<void(std::size_t, std::size_t)> progress;
 };
+
+inline constexpr int kMaxImportThreads = 256;
 
 struct ImportReport {
   int scenes = 0;
   std::int64_t tasks = 0;
   std::int64_t stages = 0;
+  // Ground-truth subtasks that name a node which is blank at their stage (the
+  // authors' data has a few; docs/datasets.md): imported as written, counted.
+  std::int64_t anomalies = 0;
   std::int64_t files = 0;
   std::int64_t json_bytes = 0;
 };
@@ -39,9 +50,9 @@ ImportReport importGrid(Store& store, const std::filesystem::path& dir,
                         const ImportOptions& opt = {});
 
 struct ExportOptions {
-  std::optional<SceneId> scene;        // only this scene (default: all)
-  std::optional<EpisodeId> episode;    // only this episode (its scene, one task)
-  std::optional<StageIndex> stage;     // with episode: only this stage
+  std::optional<SceneId> scene;      // only this scene (default: all)
+  std::optional<EpisodeId> episode;  // only this episode (its scene, one task)
+  std::optional<StageIndex> stage;   // with episode: only this stage
 };
 
 struct ExportReport {

@@ -1,6 +1,7 @@
 #include "storage/store.h"
 
 #include <algorithm>
+#include <limits>
 #include <map>
 #include <unordered_map>
 
@@ -664,10 +665,15 @@ std::vector<EpisodeId> Store::episodesOfTask(TaskId task) const {
 StageIndex Store::latestStage(EpisodeId id) const { return impl_->latest(id); }
 
 std::vector<StageInfo> Store::stages(EpisodeId id) const {
+  return stages(id, 0, std::numeric_limits<StageIndex>::max());
+}
+
+std::vector<StageInfo> Store::stages(EpisodeId id, StageIndex first, StageIndex last) const {
   impl_->sceneOfEpisode(id);
-  Statement& st =
-      impl_->stmt("SELECT stage, cause, subtask FROM stage WHERE episode_id = ?1 ORDER BY stage");
-  st.bind(1, id);
+  Statement& st = impl_->stmt(
+      "SELECT stage, cause, subtask FROM stage WHERE episode_id = ?1 AND stage BETWEEN ?2 AND ?3 "
+      "ORDER BY stage");
+  st.bind(1, id).bind(2, static_cast<std::int64_t>(first)).bind(3, static_cast<std::int64_t>(last));
   std::vector<StageInfo> out;
   while (st.step()) {
     StageInfo i;
@@ -786,6 +792,35 @@ ApplyResult Store::applySubtask(EpisodeId id, const engine::Subtask& s, engine::
   return r;
 }
 
+namespace {
+
+// An observed world must be one the updater and the planner can read: a scene
+// graph with nodes, and a robot that stands near (and in) nodes of that scene.
+void checkObservation(const World& w, EpisodeId id) {
+  if (w.scene.nodes().empty())
+    throw Error(Code::kBadInput,
+                fmt::format("observe (episode {}): the scene graph has no nodes", id));
+  for (engine::Slot slot : {engine::Slot::kNear, engine::Slot::kRoom}) {
+    const engine::Node& n = w.robot.slot(slot);
+    if (n.type.empty() || n.uid == 0) continue;
+    bool found = false;
+    for (const auto& sn : w.scene.nodes())
+      if (sn.uid == n.uid) {
+        found = true;
+        break;
+      }
+    if (!found)
+      throw Error(Code::kBadInput,
+                  fmt::format("observe (episode {}): the robot graph's {} slot is '{}', which the "
+                              "observed scene graph does not have; send a robot graph that "
+                              "matches the scene graph",
+                              id, slot == engine::Slot::kNear ? "near" : "room",
+                              n.label.empty() ? n.type : n.label));
+  }
+}
+
+}  // namespace
+
 StageIndex Store::observe(EpisodeId id, const World& observed) {
   WriteScope w(*impl_);
   EpisodeInfo info = episode(id);
@@ -795,6 +830,7 @@ StageIndex Store::observe(EpisodeId id, const World& observed) {
   World guess = observed;
   engine::inheritUids(guess, cur, blueprint(info.scene));
   fillMissingUids(obs, guess);
+  checkObservation(obs, id);
   StageIndex q = appendStage(id, cur, obs, StageCause::kObservation, std::nullopt);
   if (info.finished) {
     Statement& f = impl_->stmt("UPDATE episode SET finished = 0 WHERE episode_id = ?1");

@@ -139,6 +139,10 @@ class Store {
   std::vector<EpisodeId> episodesOfTask(TaskId task) const;
   StageIndex latestStage(EpisodeId id) const;
   std::vector<StageInfo> stages(EpisodeId id) const;
+  // Stages first..last (inclusive, clamped to the episode's range) through the
+  // stage table's primary key: the cost depends on the range, not on the
+  // episode's length.
+  std::vector<StageInfo> stages(EpisodeId id, StageIndex first, StageIndex last) const;
 
   // The robot and scene graph of stage `stage`.  Throws kNotFound naming the
   // episode's stage range when the stage does not exist.
@@ -150,8 +154,7 @@ class Store {
   // finish marks the episode finished and writes no stage.  Throws
   // kPrecondition (nothing written) when a precondition fails, kInvalidArgument
   // when the episode is already finished.
-  ApplyResult applySubtask(EpisodeId id, const engine::Subtask& s,
-                           engine::ApplyOptions opt = {});
+  ApplyResult applySubtask(EpisodeId id, const engine::Subtask& s, engine::ApplyOptions opt = {});
 
   // Writes an externally observed world (a person moved an object, a door
   // closed) as a new stage with cause kObservation; returns its index.
@@ -175,9 +178,7 @@ class Store {
    public:
     explicit WriteTxn(Store& s);
     ~WriteTxn();
-    WriteTxn(WriteTxn&& o) noexcept : s_(o.s_), outer_(o.outer_), done_(o.done_) {
-      o.done_ = true;
-    }
+    WriteTxn(WriteTxn&& o) noexcept : s_(o.s_), outer_(o.outer_), done_(o.done_) { o.done_ = true; }
     WriteTxn(const WriteTxn&) = delete;
     WriteTxn& operator=(const WriteTxn&) = delete;
     void commit();

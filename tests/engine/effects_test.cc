@@ -112,6 +112,37 @@ TEST_CASE("violated preconditions are typed errors and change nothing") {
   CHECK(grid().violations(at_cab, Subtask::parse("pick cup 7")).empty());
 }
 
+TEST_CASE("finish is written one way, and no subtask makes a containment cycle, checked or not") {
+  auto w = testing::tinyWorld();
+  auto same = [](const engine::World& a, const engine::World& b) {
+    return engine::grid::dumpSceneGraph(a.scene) == engine::grid::dumpSceneGraph(b.scene) &&
+           engine::grid::dumpRobotGraph(a.robot) == engine::grid::dumpRobotGraph(b.robot);
+  };
+  for (const char* bad : {"finish floor 1", "finish banana 999", "finish apple 0"}) {
+    CAPTURE(bad);
+    auto copy = w;
+    CHECK_THROWS_AS(engine::apply(copy, Subtask::parse(bad), grid()), engine::Error);
+    CHECK_THROWS_AS(
+        engine::apply(copy, Subtask::parse(bad), grid(), {.check_preconditions = false}),
+        engine::Error);
+    CHECK(same(copy, w));
+  }
+  CHECK_NOTHROW(engine::apply(w, Subtask::parse("finish floor 0"), grid()));
+  for (const char* bad : {"pick floor 0", "pick kitchen 1"}) {
+    CAPTURE(bad);
+    auto copy = w;
+    try {
+      engine::apply(copy, Subtask::parse(bad), grid(), {.check_preconditions = false});
+      // Blanking a room may leave containment acyclic; the floor never does.
+      CHECK(std::string(bad) != "pick floor 0");
+    } catch (const engine::Error& e) {
+      CHECK(e.code() == engine::Code::kPrecondition);
+      CHECK(std::string(e.what()).find("cycle") != std::string::npos);
+      CHECK(same(copy, w));
+    }
+  }
+}
+
 TEST_CASE("unknown profiles are rejected") {
   CHECK_THROWS_AS(engine::profile("nope"), engine::Error);
   CHECK(engine::profile("strict").name() == "strict");

@@ -21,7 +21,8 @@ TEST_CASE("Subtask::parse reads ACTION LABEL ID with multi-word labels") {
 
 TEST_CASE("Subtask::parse rejects bad text with a typed error naming it") {
   for (const char* bad : {"", "move", "move 5", "fly apple 5", "move apple x5", "move apple -1",
-                          "pick apple 5.5"}) {
+                          "pick apple 5.5", "move apple -0", "move apple +5", "move apple 05",
+                          "move apple 9223372036854775808", "move apple 99999999999999999999"}) {
     CAPTURE(bad);
     try {
       Subtask::parse(bad);
@@ -35,6 +36,11 @@ TEST_CASE("Subtask::parse rejects bad text with a typed error naming it") {
     Subtask::parse("fly apple 5");
   } catch (const engine::Error& e) {
     CHECK(std::string(e.what()).find("unknown action 'fly'") != std::string::npos);
+  }
+  try {
+    Subtask::parse("move apple 99999999999999999999");
+  } catch (const engine::Error& e) {
+    CHECK(std::string(e.what()).find("out of range") != std::string::npos);
   }
 }
 
@@ -64,7 +70,8 @@ TEST_CASE("normalised comparison ignores operation order and missing attributes"
   engine::Node n = b.getNode(3);
   std::reverse(n.operations.begin(), n.operations.end());
   n.operations.push_back("");
-  n.attr_mask = engine::kAttrColor | engine::kAttrLabel | engine::kAttrOperation | engine::kAttrState;
+  n.attr_mask =
+      engine::kAttrColor | engine::kAttrLabel | engine::kAttrOperation | engine::kAttrState;
   b.replaceNode(n);
   CHECK(a.sameAs(b));
   n.color = "red";

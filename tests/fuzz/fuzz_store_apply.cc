@@ -116,8 +116,9 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
       if (!fuzz::guard([&] { s = engine::Subtask::parse(line); })) continue;
       const int latest = static_cast<int>(hashes.size()) - 1;
       engine::World next = oracle;
+      // kInvalidArgument: a finish not written "finish floor 0".
       bool predicted = fuzz::guard([&] { engine::apply(next, s, engine::profile("grid"), opt); },
-                                   {Code::kPrecondition});
+                                   {Code::kPrecondition, Code::kInvalidArgument});
       if (observe) {
         if (!predicted) continue;
         fuzz::guard(

@@ -88,7 +88,8 @@ std::vector<Row> catalogue(Sandbox& w) {
   sub("move apple", {"expected ACTION LABEL ID"});
   sub("move apple five", {"'five' is not a node id"});
   sub("move apple -3", {"'-3' is not a node id"});
-  sub("move apple 99999999999999999999", {"is not a node id"});
+  sub("move apple 99999999999999999999", {"is out of range"});
+  sub("move apple -0", {"'-0' is not a node id"});
 
   auto sg = [&](std::string what, std::string text, std::vector<std::string> words) {
     r.push_back(
@@ -169,7 +170,8 @@ std::vector<Row> catalogue(Sandbox& w) {
        w.import(w.dir / "empty");
      },
      Code::kBadInput, {"no scene.N.scene_graph.json found"});
-  ds("a scene number that does not fit an int", [&] {
+  ds("a scene number that does not fit an int",
+     [&] {
        fs::path p = w.dir / "bignum";
        fs::create_directories(p);
        grid::writeFile(p / "scene.99999999999.scene_graph.json", "{}");

@@ -1,5 +1,9 @@
 #include <doctest/doctest.h>
 
+#include <sys/stat.h>
+
+#include <optional>
+
 #include <filesystem>
 
 #include "engine/error.h"
@@ -48,14 +52,19 @@ int compareDirs(const fs::path& a, const fs::path& b, int* byte_equal) {
   return n;
 }
 
-void expectImportError(const fs::path& dir, std::initializer_list<const char*> needles) {
+void expectImportError(const fs::path& dir, std::initializer_list<const char*> needles,
+                       const storage::ImportOptions& opt = {},
+                       std::optional<Code> code = std::nullopt) {
   testing::TempDir d;
   auto db = storage::Store::open((d / "x.db").string());
   try {
-    storage::importGrid(*db, dir);
+    storage::importGrid(*db, dir, opt);
     FAIL("expected an import error");
   } catch (const engine::Error& e) {
-    CHECK((e.code() == Code::kBadInput || e.code() == Code::kNotFound));
+    if (code)
+      CHECK(e.code() == *code);
+    else
+      CHECK((e.code() == Code::kBadInput || e.code() == Code::kNotFound));
     for (const char* n : needles) {
       CAPTURE(n);
       CAPTURE(e.what());
@@ -161,6 +170,70 @@ TEST_CASE("bad datasets are refused with the file and the problem, and nothing i
     expectImportError(p, {"scene.3.instr.json", "missing"});
   }
   expectImportError(d / "nowhere", {"nowhere"});
+}
+
+TEST_CASE("import reads regular files only, within a size limit, and checks the task lists") {
+  testing::TempDir d;
+  auto make = [&](const std::string& name) {
+    fs::path p = d / name;
+    testing::writeTinyDataset(p, 3, testing::tinyTasks());
+    return p;
+  };
+  {
+    auto p = make("fifo");  // would block a plain read forever
+    const auto f = grid::stagePath(p, 3, 1, 2, false);
+    fs::remove(f);
+    REQUIRE(::mkfifo(f.c_str(), 0600) == 0);
+    expectImportError(p, {"scene.3.instr.1.sg.2.json", "FIFO", "not a regular file"});
+  }
+  {
+    auto p = make("device");  // /dev/zero would never end
+    const auto f = grid::stagePath(p, 3, 0, 1, true);
+    fs::remove(f);
+    fs::create_symlink("/dev/zero", f);
+    expectImportError(p, {"scene.3.instr.0.rg.1.json", "character device"});
+  }
+  {
+    auto p = make("directory");
+    const auto f = grid::stagePath(p, 3, 0, 2, false);
+    fs::remove(f);
+    fs::create_directory(f);
+    expectImportError(p, {"scene.3.instr.0.sg.2.json", "directory"});
+  }
+  {
+    auto p = make("size");
+    storage::ImportOptions small;
+    small.max_file_bytes = 200;
+    expectImportError(p, {"over the limit of 200 bytes"}, small, Code::kTooLarge);
+  }
+  {
+    auto p = make("after-finish");
+    auto tasks = testing::tinyTasks();
+    tasks[0].subtasks.insert(tasks[0].subtasks.begin() + 2,
+                             engine::Subtask::parse("finish floor 0"));
+    grid::writeFile(grid::tasksPath(p, 3), grid::dumpTasks(tasks));
+    expectImportError(p, {"task 0 low[2]", "finish is the last subtask"});
+  }
+  {
+    auto p = make("finish-args");
+    auto tasks = testing::tinyTasks();
+    tasks[1].subtasks.back() = engine::Subtask::parse("finish banana 999");
+    grid::writeFile(grid::tasksPath(p, 3), grid::dumpTasks(tasks));
+    expectImportError(p, {"task 1 low[4]", "finish floor 0"});
+  }
+  {
+    auto p = make("label");
+    auto tasks = testing::tinyTasks();
+    tasks[0].subtasks[0].label = "pear";  // node 5 is the apple
+    grid::writeFile(grid::tasksPath(p, 3), grid::dumpTasks(tasks));
+    expectImportError(p, {"task 0 low[0]", "'pear'", "'apple'"});
+  }
+  {
+    auto p = make("threads");
+    storage::ImportOptions many;
+    many.threads = 100000;
+    expectImportError(p, {"100000 threads"}, many, Code::kInvalidArgument);
+  }
 }
 
 TEST_CASE("the shared GRID scene: import, exact replay and lossless export") {

@@ -45,8 +45,8 @@ struct Fixture {
   testing::TempDir dir;
   std::unique_ptr<storage::Store> db = storage::Store::open((dir / "t.db").string());
   storage::SceneId scene = db->createScene("tiny", testing::tinyBlueprint());
-  storage::EpisodeId ep = db->createEpisode({.scene = scene, .instruction = "test"},
-                                            testing::tinyWorld());
+  storage::EpisodeId ep =
+      db->createEpisode({.scene = scene, .instruction = "test"}, testing::tinyWorld());
 };
 
 }  // namespace
@@ -144,7 +144,8 @@ TEST_CASE("a failed subtask leaves the database unchanged") {
   Fixture f;
   f.db->applySubtask(f.ep, Subtask::parse("move apple 5"));
   const std::string before = dumpAll(*f.db);
-  for (const char* bad : {"place_to table 2", "pick table 2", "move ghost 99", "RevClose cabinet 3"}) {
+  for (const char* bad :
+       {"place_to table 2", "pick table 2", "move ghost 99", "RevClose cabinet 3"}) {
     CAPTURE(bad);
     try {
       f.db->applySubtask(f.ep, Subtask::parse(bad));
@@ -190,6 +191,42 @@ TEST_CASE("observations are recorded as stages and planning continues from them"
   CHECK(f.db->current(f.ep).scene.getNode(3).state == "revolute_close");
   CHECK(f.db->snapshot(f.ep, 1).scene.getNode(3).state == "revolute_open");
   CHECK(f.db->snapshot(f.ep, 0).scene.getNode(3).state == "revolute_close");
+}
+
+TEST_CASE("an observation the robot graph cannot stand in is refused and writes nothing") {
+  Fixture f;
+  const std::string before = dumpAll(*f.db);
+  auto empty = f.db->current(f.ep);
+  empty.scene = engine::SceneGraph{};
+  try {
+    f.db->observe(f.ep, empty);
+    FAIL("an empty scene graph was accepted");
+  } catch (const engine::Error& e) {
+    CHECK(e.code() == engine::Code::kBadInput);
+    CHECK(std::string(e.what()).find("no nodes") != std::string::npos);
+  }
+  // The robot is near node 2 (the table); a scene without it cannot be observed.
+  auto w = f.db->current(f.ep);
+  engine::SceneGraph without;
+  for (const auto& n : w.scene.nodes())
+    if (n.id != 2) without.addNode(n);
+  w.scene = without;
+  CHECK_THROWS_AS(f.db->observe(f.ep, w), engine::Error);
+  CHECK(dumpAll(*f.db) == before);
+}
+
+TEST_CASE("stages(first, last) reads a window of the history") {
+  Fixture f;
+  for (int i = 0; i < 6; ++i)
+    f.db->applySubtask(f.ep, Subtask::parse(i % 2 ? "move table 2" : "move cabinet 3"));
+  auto all = f.db->stages(f.ep);
+  REQUIRE(all.size() == 7);
+  auto win = f.db->stages(f.ep, 4, 100);
+  REQUIRE(win.size() == 3);
+  CHECK(win.front().stage == 4);
+  CHECK(win.back().stage == 6);
+  CHECK(win[0].subtask == all[4].subtask);
+  CHECK(f.db->stages(f.ep, 5, 2).empty());
 }
 
 TEST_CASE("a long random episode replays exactly at every probed stage") {
