@@ -120,9 +120,9 @@ std::vector<std::string> sentences(std::string_view text) {
 // Clause connectives that start a new goal inside a sentence: ", " or "; "
 // followed by one of these (lower case), which begins the next part.
 constexpr std::string_view kConnectives[] = {
-    "then ",      "and then ",   "next ",      "and next ",      "after that ",
-    "afterwards ", "and finally ", "finally ",  "lastly ",        "and lastly ",
-    "and at the end ", "at the end ", "in the end ", "and in the end ", "subsequently "};
+    "then ",           "and then ",    "next ",       "and next ",       "after that ",
+    "afterwards ",     "and finally ", "finally ",    "lastly ",         "and lastly ",
+    "and at the end ", "at the end ",  "in the end ", "and in the end ", "subsequently "};
 
 std::vector<std::string> clauses(const std::string& sentence) {
   std::string lower = sentence;
@@ -208,11 +208,16 @@ std::vector<std::string> partsToPlan(const std::vector<std::string>& parts,
 
 std::string_view stopReasonName(StopReason r) {
   switch (r) {
-    case StopReason::kFinished: return "finished";
-    case StopReason::kStepLimit: return "step limit";
-    case StopReason::kLoop: return "loop detected";
-    case StopReason::kNoFeasible: return "no feasible subtask";
-    case StopReason::kRefused: return "subtask refused";
+    case StopReason::kFinished:
+      return "finished";
+    case StopReason::kStepLimit:
+      return "step limit";
+    case StopReason::kLoop:
+      return "loop detected";
+    case StopReason::kNoFeasible:
+      return "no feasible subtask";
+    case StopReason::kRefused:
+      return "subtask refused";
   }
   return "?";
 }
@@ -250,8 +255,23 @@ void StepDecoder::resume(const storage::Store& store, storage::EpisodeId ep) {
   placement_now_.clear();
   leg_.clear();
   if (!opt_.avoid_undo && !opt_.avoid_revisit) return;
-  const auto stages = store.stages(ep);
-  const World now = store.current(ep);  // the latest stage, read once for both rules
+  // The two rules look back over the moves since the last non-move subtask (or
+  // observation); read a window of recent stages and widen it only while the
+  // walk runs off its start, so the cost follows that leg, not the history.
+  const engine::StageIndex latest = store.latestStage(ep);
+  std::vector<storage::StageInfo> stages;
+  for (engine::StageIndex window = 16;; window *= 2) {
+    const engine::StageIndex first = latest > window ? latest - window : 0;
+    stages = store.stages(ep, first, latest);
+    bool ends_inside = first == 0;
+    for (std::size_t i = stages.size(); !ends_inside && i-- > 1;) {
+      const auto& done = stages[i - 1].subtask;
+      ends_inside = stages[i].cause != storage::StageCause::kSubtask || !done ||
+                    done->action != engine::Action::kMove;
+    }
+    if (ends_inside) break;
+  }
+  const World now = store.snapshot(ep, latest);  // the latest stage, read once for both rules
   if (opt_.avoid_revisit) {
     // Back from the latest stage over the moves that led to it, to the stage
     // after the last non-move subtask (or an observation, or stage 0).
@@ -317,10 +337,9 @@ std::optional<engine::Subtask> StepDecoder::decode(const Prediction& p, const Wo
       best = go;
       c.moved_first = true;
     } else {
-      best = bestFeasible(p, w, profile_, engine::kActionCount, opt_.top_objects,
-                          [&](const engine::Subtask& s) {
-                            return allowed(s) && !placesInOtherRoom(w, s);
-                          });
+      best = bestFeasible(
+          p, w, profile_, engine::kActionCount, opt_.top_objects,
+          [&](const engine::Subtask& s) { return allowed(s) && !placesInOtherRoom(w, s); });
     }
   }
   return best;
@@ -510,8 +529,8 @@ bool sameGoalState(const World& got, const World& want, std::string* why) {
     if (it->second.first != pl.first)
       return fail(fmt::format("object {} is in {} instead of {}", uid, it->second.first, pl.first));
     if (it->second.second != pl.second)
-      return fail(fmt::format("object {} is '{}' instead of '{}'", uid, it->second.second,
-                              pl.second));
+      return fail(
+          fmt::format("object {} is '{}' instead of '{}'", uid, it->second.second, pl.second));
   }
   for (const auto& [uid, pl] : a)
     if (!b.count(uid)) return fail(fmt::format("object {} should not be in the scene", uid));
@@ -550,8 +569,10 @@ std::string runClosedLoopEvaluation(const Planner& planner, const ClosedLoopRequ
     }
     const engine::SceneGraph& bp = store->blueprint(scenes[key]);
     World w0;
-    w0.scene = engine::grid::readSceneGraph(engine::grid::stagePath(it.dir, it.scene, it.task.id, 0, false));
-    w0.robot = engine::grid::readRobotGraph(engine::grid::stagePath(it.dir, it.scene, it.task.id, 0, true));
+    w0.scene = engine::grid::readSceneGraph(
+        engine::grid::stagePath(it.dir, it.scene, it.task.id, 0, false));
+    w0.robot = engine::grid::readRobotGraph(
+        engine::grid::stagePath(it.dir, it.scene, it.task.id, 0, true));
     engine::assignStageUids(w0, bp);
     // The goal: the state the ground-truth subtasks reach.
     World goal = w0;

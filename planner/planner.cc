@@ -9,11 +9,11 @@
 
 #include "engine/error.h"
 #include "planner/checkpoint.h"
-#include "planner/evaluate.h"
 #include "planner/embedding_cache.h"
+#include "planner/evaluate.h"
 #include "planner/featurize.h"
-#include "planner/runtime.h"
 #include "planner/model.h"
+#include "planner/runtime.h"
 #include "planner/train.h"
 
 namespace sgdb::planner {
@@ -29,6 +29,7 @@ struct Planner::Impl {
   std::unique_ptr<EmbeddingCache> cache;
   mutable GridNet net{nullptr};
   FeaturizeOptions fo;
+  std::size_t max_nodes = 0;
 };
 
 Planner::Planner(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
@@ -38,6 +39,7 @@ std::unique_ptr<Planner> Planner::load(const PlannerOptions& opts) {
   auto impl = std::make_unique<Impl>();
   const auto path = resolveModelPath(opts.model, "");
   tuneRuntime(opts.threads);
+  impl->max_nodes = opts.max_nodes;
   try {
     impl->net = loadCheckpoint(path, &impl->meta);
   } catch (const c10::Error& e) {
@@ -88,6 +90,12 @@ std::vector<Prediction> Planner::predictBatch(
   feats.reserve(queries.size());
   for (const auto& [w, text] : queries) {
     if (!w) throw Error(Code::kInvalidArgument, "predictBatch: null world");
+    if (impl_->max_nodes > 0 && w->scene.nodes().size() > impl_->max_nodes)
+      throw Error(Code::kTooLarge,
+                  fmt::format("the scene graph has {} nodes; the planner takes at most {} "
+                              "(PlannerOptions::max_nodes; its graph attention is dense, so "
+                              "memory grows with the square of the node count)",
+                              w->scene.nodes().size(), impl_->max_nodes));
     feats.push_back(featurize(*w, text, *impl_->cache, impl_->fo));
   }
   try {

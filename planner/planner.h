@@ -41,6 +41,11 @@ struct PlannerOptions {
   // are read back in later runs (worth it for costly encoders such as a TorchScript
   // INSTRUCTOR; GloVe encodes in ~2 us).  nullptr = memory cache only.
   std::shared_ptr<EmbeddingStore> embedding_store;
+  // Largest scene graph (nodes) predict() takes; above it, Error(kTooLarge) at
+  // once, before any tensor is built.  The network's graph attention is dense
+  // (memory grows with the square of the node count: about 1 GB at 4,000
+  // nodes); 0 = no cap.
+  std::size_t max_nodes = 4000;
 };
 
 struct Prediction {
@@ -58,7 +63,7 @@ struct ModelInfo {
   std::string config_json;  // the model's hyperparameters
   std::int64_t epochs = 0;
   double val_subtask_acc = -1;
-  int max_words = 40;       // instruction tokens the network reads (the rest is cut off)
+  int max_words = 40;  // instruction tokens the network reads (the rest is cut off)
 };
 
 class Planner {

@@ -28,6 +28,7 @@ add_library(sgdb_query
   functions.cc
   sql_reader.cc
   sql_scalar.cc
+  sql_policy.cc
   sql_session.cc
   serve.cc
   vtab_scene_at.cc

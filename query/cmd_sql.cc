@@ -1,17 +1,22 @@
-// sgdb sql --db FILE [--mode table|csv|json|list] [--readonly] "SQL" ["SQL" ...]
+// sgdb sql --db FILE [--mode table|csv|json|list] [--write] "SQL" ["SQL" ...]
 //
 // Runs SQL with the sgdb functions (scene_at, diff, history, room_of, ...;
 // see query/functions.h) and prints each result: a boxed table that fits the
 // terminal (default), CSV, or JSON lines.  "-" reads the SQL from stdin.
+// Read-only unless --write: the database is opened read-only under the
+// read-only policy (query/sql_policy.h: no ATTACH, no transactions, no PRAGMA
+// that writes), the same policy as `sgdb serve`'s sql op.
 #include <iostream>
 #include <iterator>
 #include <memory>
 
 #include <CLI/CLI.hpp>
 
+#include "engine/error.h"
 #include "query/cli.h"
 #include "query/functions.h"
 #include "query/shell.h"
+#include "query/sql_policy.h"
 #include "query/sql_session.h"
 #include "storage/sqlite.h"
 
@@ -61,7 +66,8 @@ struct Options {
   std::vector<std::string> sql;
   std::string mode = "table";
   int width = -1;
-  bool readonly = false;
+  bool write = false;
+  bool readonly = false;  // the default; kept so that old scripts still run
   bool no_headers = false;
 };
 
@@ -70,7 +76,11 @@ void run(const Options& o) {
   out.mode = parseOutputMode(o.mode);
   out.width = o.width >= 0 ? o.width : terminalWidth();
   out.headers = !o.no_headers;
-  auto store = openForQuery(o.db, o.readonly);
+  if (o.write && o.readonly)
+    throw engine::Error(engine::Code::kInvalidArgument,
+                        "--write and --readonly contradict each other");
+  auto store = openForQuery(o.db, /*read_only=*/!o.write);
+  if (!o.write) ReadOnlyPolicy::install(store->connection().handle());
   for (const auto& s : o.sql) {
     if (s == "-") {
       std::string all((std::istreambuf_iterator<char>(std::cin)), std::istreambuf_iterator<char>());
@@ -92,7 +102,9 @@ void setup(CLI::App& app) {
   sub->add_option("--mode", o->mode, "output: table, csv, json (JSON lines) or list")
       ->capture_default_str();
   sub->add_option("--width", o->width, "table width limit (default: the terminal; 0 = none)");
-  sub->add_flag("--readonly", o->readonly, "open the database read-only");
+  sub->add_flag("--write", o->write,
+                "allow statements that write (default: read-only, see docs/serve.md#read-only)");
+  sub->add_flag("--readonly", o->readonly, "read-only (the default; kept for old scripts)");
   sub->add_flag("--no-headers", o->no_headers, "csv/list: leave out the header row");
   sub->callback([o] { run(*o); });
 }

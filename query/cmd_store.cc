@@ -14,8 +14,8 @@
 #include <memory>
 #include <optional>
 
-#include <CLI/CLI.hpp>
 #include <fmt/format.h>
+#include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
 
 #include "engine/effects.h"
@@ -36,8 +36,8 @@ using engine::Error;
 std::unique_ptr<storage::Store> openExisting(const std::string& path, bool read_only) {
   std::error_code ec;
   if (!fs::exists(path, ec))
-    throw Error(Code::kNotFound, fmt::format("{}: no such database (create one with sgdb import)",
-                                             path));
+    throw Error(Code::kNotFound,
+                fmt::format("{}: no such database (create one with sgdb import)", path));
   storage::Options o;
   o.read_only = read_only;
   o.create_if_missing = false;
@@ -62,26 +62,47 @@ void setupImport(CLI::App& app) {
   struct O {
     std::string db, dir;
     int threads = 0;
+    double max_file_mb = static_cast<double>(engine::grid::kMaxFileBytes >> 20);
   };
   auto o = std::make_shared<O>();
-  auto* sub = app.add_subcommand("import", "load a GRID-layout dataset into a database (all or nothing)");
+  auto* sub =
+      app.add_subcommand("import", "load a GRID-layout dataset into a database (all or nothing)");
   sub->add_option("--db", o->db, "database file (created if missing)")->required();
   sub->add_option("DATASET_DIR", o->dir, "GRID-layout directory")->required();
-  sub->add_option("--threads", o->threads, "parser threads (0 = all cores)");
+  sub->add_option(
+      "--threads", o->threads,
+      fmt::format("parser threads (0 = all cores, at most {})", storage::kMaxImportThreads));
+  sub->add_option("--max-file-mb", o->max_file_mb,
+                  "largest file read, in MiB (a larger one is refused)")
+      ->capture_default_str();
   sub->callback([o] {
     auto t0 = std::chrono::steady_clock::now();
-    auto store = storage::Store::open(o->db);
+    if (o->threads < 0 || o->threads > storage::kMaxImportThreads)
+      throw engine::Error(engine::Code::kInvalidArgument,
+                          fmt::format("--threads {}: give 0 (all cores) .. {}", o->threads,
+                                      storage::kMaxImportThreads));
+    if (!(o->max_file_mb > 0) || o->max_file_mb > 1024 * 1024)
+      throw engine::Error(engine::Code::kInvalidArgument,
+                          fmt::format("--max-file-mb {}: give a size above 0", o->max_file_mb));
     storage::ImportOptions io;
     io.threads = o->threads;
+    io.max_file_bytes = static_cast<std::uintmax_t>(o->max_file_mb * 1024 * 1024);
+    auto store = storage::Store::open(o->db);
     io.progress = Progress{"import"};
     auto rep = storage::importGrid(*store, o->dir, io);
     double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     store->connection().exec("PRAGMA wal_checkpoint(TRUNCATE)");
     auto size = fs::file_size(o->db);
-    fmt::print("imported {} scene(s), {} tasks, {} stages from {} files ({:.1f} MB JSON) in "
-               "{:.2f} s; {} is {:.2f} MB ({:.2f}% of the JSON)\n",
-               rep.scenes, rep.tasks, rep.stages, rep.files, rep.json_bytes / 1e6, secs, o->db,
-               size / 1e6, 100.0 * static_cast<double>(size) / static_cast<double>(rep.json_bytes));
+    fmt::print(
+        "imported {} scene(s), {} tasks, {} stages from {} files ({:.1f} MB JSON) in "
+        "{:.2f} s; {} is {:.2f} MB ({:.2f}% of the JSON)\n",
+        rep.scenes, rep.tasks, rep.stages, rep.files, rep.json_bytes / 1e6, secs, o->db, size / 1e6,
+        100.0 * static_cast<double>(size) / static_cast<double>(rep.json_bytes));
+    if (rep.anomalies > 0)
+      fmt::print(
+          "{} ground-truth subtask(s) name a node that is blank at their stage (imported "
+          "as written; see `sgdb check-effects`)\n",
+          rep.anomalies);
   });
 }
 
@@ -92,7 +113,8 @@ void setupExport(CLI::App& app) {
     std::optional<int> stage;
   };
   auto o = std::make_shared<O>();
-  auto* sub = app.add_subcommand("export", "write the GRID layout back (all scenes, or one episode/stage)");
+  auto* sub =
+      app.add_subcommand("export", "write the GRID layout back (all scenes, or one episode/stage)");
   sub->add_option("--db", o->db, "database file")->required();
   sub->add_option("--out", o->out, "output directory")->required();
   sub->add_option("--scene", o->scene, "only this scene id");
@@ -170,8 +192,8 @@ void setupInfo(CLI::App& app) {
     auto store = openExisting(o->db, true);
     fmt::print("{}: schema version {}\n", o->db, store->schemaVersion());
     for (const auto& s : store->scenes())
-      fmt::print("scene {} '{}': {} nodes, {} tasks, {} episodes\n", s.id, s.name, s.nodes,
-                 s.tasks, s.episodes);
+      fmt::print("scene {} '{}': {} nodes, {} tasks, {} episodes\n", s.id, s.name, s.nodes, s.tasks,
+                 s.episodes);
     auto eps = store->episodes();
     std::size_t shown = 0;
     for (const auto& e : eps) {
@@ -247,8 +269,7 @@ void setupEpisode(CLI::App& app) {
   sub->callback([o] {
     auto store = openExisting(o->db, false);
     auto sc = store->findScene(o->scene);
-    if (!sc && !o->scene.empty() &&
-        o->scene.find_first_not_of("0123456789") == std::string::npos &&
+    if (!sc && !o->scene.empty() && o->scene.find_first_not_of("0123456789") == std::string::npos &&
         store->hasScene(std::stoll(o->scene)))
       sc = std::stoll(o->scene);
     if (!sc) throw Error(Code::kNotFound, fmt::format("no scene '{}' in {}", o->scene, o->db));

@@ -3,12 +3,16 @@
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
 
+#include <algorithm>
+#include <chrono>
+#include <cstdint>
 #include <optional>
 #include <utility>
 
 #include "engine/effects.h"
 #include "engine/error.h"
 #include "engine/grid_json.h"
+#include "query/sql_policy.h"
 #include "query/sql_session.h"
 #include "storage/sqlite.h"
 
@@ -22,7 +26,45 @@ using json = nlohmann::ordered_json;
 std::int64_t needInt(const json& r, const char* key) {
   if (!r.contains(key) || !r[key].is_number_integer())
     throw Error(Code::kInvalidArgument, fmt::format("'{}' (an integer) is required", key));
+  // JSON numbers above INT64_MAX arrive unsigned: refuse them, don't wrap.
+  if (r[key].is_number_unsigned() &&
+      r[key].get<std::uint64_t>() > static_cast<std::uint64_t>(INT64_MAX))
+    throw Error(Code::kInvalidArgument, fmt::format("'{}' is {}, out of range (at most {})", key,
+                                                    r[key].get<std::uint64_t>(), INT64_MAX));
   return r[key].get<std::int64_t>();
+}
+
+// True when `text`, read as JSON, nests arrays and objects deeper than
+// `limit` (brackets inside strings do not count).  Checked before parsing, so
+// a hostile line costs one pass and no recursion anywhere.
+bool nestsDeeperThan(std::string_view text, int limit) {
+  int depth = 0;
+  bool in_string = false, escaped = false;
+  for (char c : text) {
+    if (in_string) {
+      if (escaped)
+        escaped = false;
+      else if (c == '\\')
+        escaped = true;
+      else if (c == '"')
+        in_string = false;
+      continue;
+    }
+    if (c == '"') {
+      in_string = true;
+    } else if (c == '[' || c == '{') {
+      if (++depth > limit) return true;
+    } else if (c == ']' || c == '}') {
+      --depth;
+    }
+  }
+  return false;
+}
+
+json errorResponse(const json& id, Code code, const std::string& message) {
+  return {{"id", id},
+          {"ok", false},
+          {"error", {{"code", engine::codeName(code)}, {"message", message}}}};
 }
 
 std::string needString(const json& r, const char* key) {
@@ -44,8 +86,11 @@ std::string optString(const json& r, const char* key, std::string fallback = {})
 }  // namespace
 
 struct ServeSession::Impl {
-  Impl(const std::string& path, PlanHandler plan)
-      : path_(path), store_(storage::Store::open(path)), plan_(std::move(plan)) {}
+  Impl(const std::string& path, PlanHandler plan, ServeLimits limits)
+      : limits_(limits), path_(path), store_(storage::Store::open(path)), plan_(std::move(plan)) {}
+
+  ServeLimits limits_;
+  std::function<bool()> gone_;
 
   json handle(const json& r) {
     const std::string op = needString(r, "op");
@@ -132,22 +177,64 @@ struct ServeSession::Impl {
             {"changed_nodes", res.changes.nodes.size()}};
   }
 
+  // SQLite's progress handler on the reader: stops a statement past its
+  // time budget or when the client has gone away.
+  static int progress(void* self) {
+    auto* me = static_cast<Impl*>(self);
+    if (std::chrono::steady_clock::now() > me->deadline_) {
+      me->stop_ = Stop::kTimeout;
+      return 1;
+    }
+    if (me->gone_ && (++me->polls_ % 64) == 0 && me->gone_()) {
+      me->stop_ = Stop::kGone;
+      return 1;
+    }
+    return 0;
+  }
+
   json sql(const json& r) {
     const std::string text = needString(r, "query");
-    if (!reader_) reader_ = openForQuery(path_, /*read_only=*/true);
+    std::int64_t max_rows = limits_.max_rows;
+    if (auto m = optInt(r, "max_rows")) {
+      if (*m < 1)
+        throw Error(Code::kInvalidArgument,
+                    fmt::format("'max_rows' must be 1 or more, not {}", *m));
+      max_rows = std::min(max_rows, *m);
+    }
+    if (!reader_) {
+      reader_ = openForQuery(path_, /*read_only=*/true);
+      sqlite3* h = reader_->connection().handle();
+      PolicyLimits pl;
+      pl.max_value_bytes =
+          static_cast<int>(std::min<std::size_t>(limits_.max_result_bytes, INT32_MAX));
+      ReadOnlyPolicy::install(h, pl);
+      sqlite3_progress_handler(h, 1000, &Impl::progress, this);
+    }
+    sqlite3* h = reader_->connection().handle();
+    deadline_ =
+        std::chrono::steady_clock::now() + std::chrono::milliseconds(limits_.time_budget_ms);
+    stop_ = Stop::kNone;
     try {
-      return runSql(text);
+      return runSql(text, max_rows);
     } catch (const Error& e) {
+      if (e.code() != Code::kStorage) throw;  // the request's own checks
+      const int rc = sqlite3_errcode(h) & 0xff;
+      if (rc == SQLITE_INTERRUPT && stop_ == Stop::kTimeout)
+        throw Error(Code::kTimeout,
+                    fmt::format("sql: stopped after the time budget of {} ms (--time-budget-ms)",
+                                limits_.time_budget_ms));
+      if (rc == SQLITE_INTERRUPT && stop_ == Stop::kGone)
+        throw Error(Code::kTimeout, "sql: stopped, the client went away");
+      Error p = policyError(h, rc, e);
+      if (p.code() != e.code()) throw p;
       // SQLITE_ERROR is the query's fault (syntax, an sgdb function's argument
       // check), not the store's: an invalid argument of the request.
-      const int rc = sqlite3_errcode(reader_->connection().handle()) & 0xff;
-      if (e.code() == Code::kStorage && rc == SQLITE_ERROR)
-        throw Error(Code::kInvalidArgument, fmt::format("sql: {}", e.what()));
+      if (rc == SQLITE_ERROR) throw Error(Code::kInvalidArgument, fmt::format("sql: {}", e.what()));
       throw;
     }
   }
 
-  json runSql(const std::string& text) {
+  json runSql(const std::string& text, std::int64_t max_rows) {
     storage::Statement st(reader_->connection(), text);
     if (st.rest().find_first_not_of(" \t\r\n;") != std::string_view::npos) {
       // More text: refuse a second statement (comments alone are fine).
@@ -164,23 +251,39 @@ struct ServeSession::Impl {
     const int n = sqlite3_column_count(st.handle());
     json cols = json::array(), rows = json::array();
     for (int i = 0; i < n; ++i) cols.push_back(sqlite3_column_name(st.handle(), i));
+    std::size_t bytes = 0;  // about what the answer's JSON will take
     while (st.step()) {
+      if (static_cast<std::int64_t>(rows.size()) >= max_rows)
+        throw Error(Code::kTooLarge,
+                    fmt::format("sql: the answer has more than {} rows (max_rows; add a LIMIT, or "
+                                "raise --max-rows)",
+                                max_rows));
       json row = json::array();
       for (int i = 0; i < n; ++i) {
         switch (sqlite3_column_type(st.handle(), i)) {
           case SQLITE_INTEGER:
             row.push_back(st.integer(i));
+            bytes += 21;
             break;
           case SQLITE_FLOAT:
             row.push_back(st.real(i));
+            bytes += 25;
             break;
           case SQLITE_NULL:
             row.push_back(nullptr);
+            bytes += 5;
             break;
           default:
+            bytes += static_cast<std::size_t>(sqlite3_column_bytes(st.handle(), i)) + 3;
+            if (bytes > limits_.max_result_bytes) break;
             row.push_back(st.text(i));
         }
       }
+      if (bytes > limits_.max_result_bytes)
+        throw Error(Code::kTooLarge,
+                    fmt::format("sql: the answer is larger than {} bytes (--max-result-bytes; ask "
+                                "for fewer rows or columns)",
+                                limits_.max_result_bytes));
       rows.push_back(std::move(row));
     }
     return {{"columns", cols}, {"rows", rows}};
@@ -206,17 +309,38 @@ struct ServeSession::Impl {
     return out;
   }
 
+  enum class Stop { kNone, kTimeout, kGone };
   std::string path_;
   std::unique_ptr<storage::Store> store_;
   std::unique_ptr<storage::Store> reader_;
   PlanHandler plan_;
+  std::chrono::steady_clock::time_point deadline_{};
+  Stop stop_ = Stop::kNone;
+  unsigned polls_ = 0;
 };
 
-ServeSession::ServeSession(const std::string& db_path, PlanHandler plan)
-    : impl_(std::make_unique<Impl>(db_path, std::move(plan))) {}
+ServeSession::ServeSession(const std::string& db_path, PlanHandler plan, ServeLimits limits)
+    : impl_(std::make_unique<Impl>(db_path, std::move(plan), limits)) {}
 ServeSession::~ServeSession() = default;
 
+void ServeSession::setCancelCheck(std::function<bool()> gone) { impl_->gone_ = std::move(gone); }
+
+std::string ServeSession::refuseLongLine() const {
+  return errorResponse(nullptr, Code::kTooLarge,
+                       fmt::format("the request line is longer than {} bytes (--max-line-bytes); "
+                                   "it was skipped",
+                                   impl_->limits_.max_line_bytes))
+      .dump();
+}
+
 std::string ServeSession::respond(std::string_view line) {
+  if (line.size() > impl_->limits_.max_line_bytes) return refuseLongLine();
+  if (nestsDeeperThan(line, impl_->limits_.max_depth))
+    return errorResponse(nullptr, Code::kTooLarge,
+                         fmt::format("the request nests arrays or objects deeper than {} "
+                                     "(--max-depth)",
+                                     impl_->limits_.max_depth))
+        .dump();
   json id = nullptr, out;
   try {
     json r;

@@ -1,4 +1,5 @@
 #include "query/shell.h"
+#include "query/sql_policy.h"
 
 #include <sys/ioctl.h>
 #include <unistd.h>
@@ -290,7 +291,7 @@ int runSql(sqlite3* db, std::string_view sql, std::ostream& out, const OutputOpt
     int rc = sqlite3_prepare_v2(db, p, static_cast<int>(end - p), &st, &tail);
     if (rc != SQLITE_OK) {
       std::string msg = sqlite3_errmsg(db);
-      throw Error(Code::kInvalidArgument, msg);
+      throw policyError(db, rc, Error(Code::kInvalidArgument, msg));
     }
     if (!st) {  // whitespace or a comment
       p = tail;
@@ -310,7 +311,7 @@ int runSql(sqlite3* db, std::string_view sql, std::ostream& out, const OutputOpt
     if (rc != SQLITE_DONE) {
       std::string msg = sqlite3_errmsg(db);
       sqlite3_finalize(st);
-      throw Error(Code::kInvalidArgument, msg);
+      throw policyError(db, rc, Error(Code::kInvalidArgument, msg));
     }
     sqlite3_finalize(st);
     ++count;

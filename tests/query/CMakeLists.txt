@@ -3,6 +3,7 @@ sgdb_add_test(test_query
   query_test.cc
   baseline_test.cc
   serve_test.cc
+  sql_policy_test.cc
   plan_cli_test.cc
   LIBS sgdb::query sgdb::storage)
 # The runner reads tests/query/*.test; the extension and CLI tests run the built

@@ -239,5 +239,84 @@ TEST_CASE("ServeSession: requests it must refuse, and the plan handler") {
   CHECK(json::parse(raw)["error"]["code"] == "bad input");
 }
 
+TEST_CASE("serve refuses hostile requests with typed errors and goes on") {
+  TempDir d;
+  const std::string db = homeDb(d);
+  query::ServeLimits lim;
+  lim.max_line_bytes = 1 << 16;
+  lim.max_rows = 1000;
+  lim.max_result_bytes = 1 << 16;
+  lim.time_budget_ms = 300;
+  query::ServeSession s(db, {}, lim);
+  auto ask = [&](const std::string& line) { return json::parse(s.respond(line)); };
+  auto code = [&](const std::string& line) {
+    auto r = ask(line);
+    CHECK_MESSAGE(r["ok"] == false, line.substr(0, 200));
+    return r["error"]["code"].get<std::string>();
+  };
+  REQUIRE(ask(R"({"op": "open_episode", "scene": "home", "near": 20})")["episode"] == 1);
+  // Nesting: a 50,000-deep id (a stack overflow before) and a deep junk field.
+  const std::string deep(50000, '[');
+  CHECK(code(R"({"op": "ping", "id": )" + deep + std::string(50000, ']') + "}") == "too large");
+  CHECK(code(R"({"op": "observe", "episode": 1, "junk": )" + deep + "}") == "too large");
+  CHECK(
+      ask(R"({"op": "ping", "id": "[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[["})")
+          ["ok"] == true);  // brackets inside a string are not nesting
+  // A line over the limit.
+  CHECK(code(R"({"op": "ping", "pad": ")" + std::string(1 << 17, 'x') + "\"}") == "too large");
+  // Ids past int64 are refused with the number as sent, not wrapped.
+  auto big = ask(R"({"op": "state", "episode": 9223372036854775808})");
+  CHECK(big["error"]["code"] == "invalid argument");
+  CHECK(big["error"]["message"].get<std::string>().find("9223372036854775808") !=
+        std::string::npos);
+  auto max = ask(R"({"op": "state", "episode": 18446744073709551615})");
+  CHECK(max["error"]["message"].get<std::string>().find("18446744073709551615") !=
+        std::string::npos);
+  // Result caps and the time budget.
+  const std::string cte = "WITH RECURSIVE c(x) AS (SELECT 1 UNION ALL SELECT x+1 FROM c";
+  CHECK(code(R"({"op": "sql", "query": ")" + cte + R"( WHERE x < 30000000) SELECT x FROM c"})") ==
+        "too large");
+  CHECK(ask(R"({"op": "sql", "query": ")" + cte + R"( WHERE x < 500) SELECT x FROM c"})")["rows"]
+            .size() == 500);
+  CHECK(code(R"({"op": "sql", "max_rows": 10, "query": ")" + cte +
+             R"( WHERE x < 500) SELECT x FROM c"})") == "too large");
+  CHECK(code(R"j({"op": "sql", "query": "SELECT zeroblob(500000000)"})j") == "too large");
+  CHECK(code(R"j({"op": "sql", "query": "SELECT length(zeroblob(500000000))"})j") == "too large");
+  auto t0 = std::chrono::steady_clock::now();
+  auto slow = ask(R"({"op": "sql", "query": ")" + cte + R"() SELECT count(*) FROM c"})");
+  CHECK(slow["error"]["code"] == "timeout");
+  CHECK(std::chrono::steady_clock::now() - t0 < std::chrono::seconds(20));
+  // Read-only means read-only.
+  CHECK(code(R"({"op": "sql", "query": "ATTACH DATABASE ':memory:' AS x"})") == "read-only");
+  CHECK(code(R"({"op": "sql", "query": "BEGIN"})") == "read-only");
+  CHECK(code(R"({"op": "sql", "query": "PRAGMA writable_schema = ON"})") == "read-only");
+  CHECK(ask(R"j({"op": "sql", "query": "SELECT count(*) FROM stage"})j")["rows"] ==
+        json::parse("[[1]]"));
+  // Still serving.
+  CHECK(ask(R"({"op": "ping"})")["ok"] == true);
+}
+
+TEST_CASE("serve: a client that stops reading or hangs up ends its connection, not the server") {
+  TempDir d;
+  const std::string db = homeDb(d);
+  const std::string sgdb = SGDB_CLI;
+  // stdio: the reader of stdout goes away after the first answer (head -c 1);
+  // serve must end quietly, not by SIGPIPE (exit 141).
+  {
+    std::ofstream req(d / "many.jsonl");
+    for (int i = 0; i < 20000; ++i)
+      req << R"({"op": "sql", "query": "SELECT * FROM stage"})"
+          << "\n";
+  }
+  const std::string status = (d / "status").string();
+  runCommand("(" + sgdb + " serve --db " + shellQuote(db) + " --stdio < " +
+             shellQuote((d / "many.jsonl").string()) + "; echo $? > " + shellQuote(status) +
+             ") | head -c 1 >/dev/null");
+  std::ifstream st(status);
+  int exit_status = -1;
+  st >> exit_status;
+  CHECK(exit_status == 0);
+}
+
 }  // namespace
 }  // namespace sgdb::testing
