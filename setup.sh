@@ -29,7 +29,7 @@ log() { printf '\033[1m==> %s\033[0m\n' "$*" >&2; }
 PKGS=(build-essential cmake pkg-config git ca-certificates
       libsqlite3-dev sqlite3 libboost-graph-dev libtorch-dev libfmt-dev doctest-dev
       nlohmann-json3-dev libcli11-dev libedit-dev libopenblas0-pthread graphviz
-      clang libclang-rt-14-dev)
+      clang libclang-rt-14-dev python3)
 install_packages() {
   [[ "${SGDB_SKIP_APT:-0}" == 1 ]] && return
   local missing=()

@@ -1,5 +1,7 @@
 #include "planner/closed_loop.h"
 
+#include <algorithm>
+
 #include <cctype>
 #include <chrono>
 #include <map>
@@ -247,7 +249,7 @@ void StepDecoder::start(const World& w) {
   before_previous_.clear();
   placement_now_ = opt_.avoid_undo ? placementKey(w) : "";
   leg_.clear();
-  if (opt_.avoid_revisit) leg_.insert(stateKey(w));
+  if (opt_.avoid_revisit) remember(stateKey(w));
 }
 
 void StepDecoder::resume(const storage::Store& store, storage::EpisodeId ep) {
@@ -275,13 +277,15 @@ void StepDecoder::resume(const storage::Store& store, storage::EpisodeId ep) {
   if (opt_.avoid_revisit) {
     // Back from the latest stage over the moves that led to it, to the stage
     // after the last non-move subtask (or an observation, or stage 0).
-    leg_.insert(stateKey(now));
-    for (std::size_t i = stages.size(); i-- > 1;) {
+    remember(stateKey(now));
+    std::vector<std::string> older;  // newest first
+    for (std::size_t i = stages.size(); i-- > 1 && older.size() + 1 < kLegMemory;) {
       if (stages[i].cause != storage::StageCause::kSubtask) break;
       const auto& done = stages[i - 1].subtask;
       if (!done || done->action != engine::Action::kMove) break;
-      leg_.insert(stateKey(store.snapshot(ep, stages[i - 1].stage)));
+      older.push_back(stateKey(store.snapshot(ep, stages[i - 1].stage)));
     }
+    for (auto& k : older) leg_.push_front(std::move(k));
   }
   if (!opt_.avoid_undo) return;
   // The subtask recorded at stage i was executed there and produced stage i+1.
@@ -296,10 +300,15 @@ void StepDecoder::resume(const storage::Store& store, storage::EpisodeId ep) {
   placement_now_ = placementKey(now);
 }
 
+void StepDecoder::remember(std::string state) {
+  leg_.push_back(std::move(state));
+  if (leg_.size() > kLegMemory) leg_.pop_front();
+}
+
 void StepDecoder::executed(const engine::Subtask& s, const World& after) {
   if (opt_.avoid_revisit) {
     if (s.action != engine::Action::kMove) leg_.clear();
-    leg_.insert(stateKey(after));
+    remember(stateKey(after));
   }
   if (!opt_.avoid_undo || s.action == engine::Action::kMove) return;
   before_previous_ = std::move(placement_now_);
@@ -382,7 +391,8 @@ StepDecoder::Choice StepDecoder::choose(const Prediction& p, const World& w,
     // No-op: the world exactly as before (moving to where the robot stands).
     // Move back: a move to a state of this leg (avoid_revisit).
     const bool noop = opt_.avoid_noop && *key == here;
-    const bool back = !noop && may_go_back && leg_.count(*key) > 0;
+    const bool back =
+        !noop && may_go_back && std::find(leg_.begin(), leg_.end(), *key) != leg_.end();
     if (!noop && !back) break;
     c.noop_avoided = c.noop_avoided || noop;
     c.revisit_avoided = c.revisit_avoided || back;

@@ -19,6 +19,7 @@
 #pragma once
 
 #include <cstdint>
+#include <deque>
 #include <filesystem>
 #include <functional>
 #include <optional>
@@ -63,7 +64,7 @@ struct LoopOptions {
   // came from, the network walks back to that place instead).  It would also
   // refuse "go to the sofa and come back", which no GRID task asks: no
   // ground-truth task makes such a move (tests/planner/closed_loop_test.cc).
-  // Needs mask_infeasible.
+  // It remembers the newest 32 states of the leg.  Needs mask_infeasible.
   bool avoid_revisit = true;
   // An instruction longer than the network reads (ModelInfo::max_words tokens)
   // is planned a part at a time (splitInstruction): when the network answers
@@ -98,13 +99,13 @@ struct LoopResult {
   std::vector<LoopStep> steps;
   bool finished = false;
   StopReason reason = StopReason::kFinished;
-  std::string detail;        // human-readable reason
+  std::string detail;  // human-readable reason
   engine::StageIndex final_stage = 0;
-  int masked = 0;            // steps where masking changed the network's choice
-  int undo_avoided = 0;      // of those, steps where an undoing subtask was refused
-  int moved_first = 0;       // of those, steps where a place_to in another room became a move
-  int noop_avoided = 0;      // of those, steps where a subtask that changes nothing was refused
-  int revisit_avoided = 0;   // of those, steps where a move back (avoid_revisit) was refused
+  int masked = 0;           // steps where masking changed the network's choice
+  int undo_avoided = 0;     // of those, steps where an undoing subtask was refused
+  int moved_first = 0;      // of those, steps where a place_to in another room became a move
+  int noop_avoided = 0;     // of those, steps where a subtask that changes nothing was refused
+  int revisit_avoided = 0;  // of those, steps where a move back (avoid_revisit) was refused
   std::vector<std::string> parts;  // the instruction as planned: one part unless split
   double total_ms = 0;
   // {"subtasks": [...], "finished": bool, "stages": N, "stop": "...", "masked": M,
@@ -146,10 +147,10 @@ class StepDecoder {
   struct Choice {
     std::optional<engine::Subtask> subtask;  // nullopt: nothing executable was found
     engine::Subtask network_choice;          // the network's own first choice
-    bool undo_avoided = false;  // the best executable pair undid the previous step
-    bool moved_first = false;   // a place_to in another room became a move there
-    bool noop_avoided = false;  // the best pair changed nothing
-    bool revisit_avoided = false;  // the best pair was a move back (avoid_revisit)
+    bool undo_avoided = false;               // the best executable pair undid the previous step
+    bool moved_first = false;                // a place_to in another room became a move there
+    bool noop_avoided = false;               // the best pair changed nothing
+    bool revisit_avoided = false;            // the best pair was a move back (avoid_revisit)
     bool masked() const { return !subtask || !(*subtask == network_choice); }
   };
   // The subtask to execute at world `w` for prediction `p`.  With
@@ -169,14 +170,18 @@ class StepDecoder {
   LoopOptions opt_;
   std::string before_previous_;  // placement before the previous non-move subtask
   std::string placement_now_;    // placement now (before the next non-move subtask)
-  std::set<std::string> leg_;    // states since the last non-move subtask (avoid_revisit)
+  // The states since the last non-move subtask (avoid_revisit), the newest
+  // kLegMemory of them: what resume() reads back costs the same at stage 10
+  // and at stage 100,000, however long the robot has been moving about.
+  static constexpr std::size_t kLegMemory = 32;
+  std::deque<std::string> leg_;
+  void remember(std::string state);
 
   // The choice without the no-op rule, among pairs `veto` does not refuse;
   // `source` is the network's pair a room-rule move replaced.
   std::optional<engine::Subtask> decode(const Prediction& p, const engine::World& w,
-                                        bool allow_finish,
-                                        const std::vector<engine::Subtask>& veto, Choice& c,
-                                        std::optional<engine::Subtask>& source) const;
+                                        bool allow_finish, const std::vector<engine::Subtask>& veto,
+                                        Choice& c, std::optional<engine::Subtask>& source) const;
 };
 
 // Runs the loop on episode `ep` from its latest stage.  Each executed subtask

@@ -26,6 +26,7 @@ install(TARGETS sgdb RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 # extension libsgdb_sqlite.so (entry point sqlite3_sgdbsqlite_init).
 add_library(sgdb_query
   functions.cc
+  line_reader.cc
   sql_reader.cc
   sql_scalar.cc
   sql_policy.cc

@@ -12,6 +12,11 @@
 //                 configuration on a generated 70-object scene (2 epochs)
 //   scaling       scene size 30 / 70 / 150 / 300 / 500 objects (generated): snapshot of
 //                 stage 100, apply + commit, one planning step, closed loop of 5 subtasks
+//   plan_history  serve's plan_step (the step decoder's resume from the recorded
+//                 history + the latest stage + one prediction) at stage 10 and at
+//                 stage 100,000 of a long episode (--stages sets the long one)
+//   big_scene     a 20,000-node scene given to the planner: the time to the refusal
+//                 (PlannerOptions::max_nodes) and the peak RSS
 //   peak RSS      every planner benchmark reports the process's peak resident
 //                 memory so far (getrusage); run with --only NAME for one figure
 //
@@ -32,9 +37,9 @@
 #include "engine/rng.h"
 #include "planner/closed_loop.h"
 #include "planner/embedding_cache.h"
+#include "planner/planner.h"
 #include "planner/sqlite_embedding_store.h"
 #include "planner/text_encoder.h"
-#include "planner/planner.h"
 #include "query/bench.h"
 #include "storage/store.h"
 
@@ -95,8 +100,8 @@ void benchEncode(const Context& ctx, Reporter& out) {
   auto db = storage::Store::open((ctx.tmp / "emb.db").string());
   auto table = std::make_shared<planner::SqliteEmbeddingStore>(*db);
   planner::CachedEncoder warm(glove, {.max_entries = 4096, .store = table});
-  time(warm);               // fills memory and the table
-  auto mem = time(warm);    // memory hits
+  time(warm);             // fills memory and the table
+  auto mem = time(warm);  // memory hits
   planner::CachedEncoder fresh(glove, {.max_entries = 4096, .store = table});
   auto stored = time(fresh);  // table hits (a new process would see these)
   out.report("encode",
@@ -151,7 +156,10 @@ void benchPlanBatch(const Context& ctx, Reporter& out) {
   const double s = micros(t0, Clock::now()) / 1e6;
   const double rate = batches * 32 / s;
   out.report("plan_batch",
-             {{"batch", 32}, {"threads", ctx.threads}, {"samples_per_s", rate}, {"peak_rss_mib", peakRssMiB()}},
+             {{"batch", 32},
+              {"threads", ctx.threads},
+              {"samples_per_s", rate},
+              {"peak_rss_mib", peakRssMiB()}},
              fmt::format("batched planning (32 per batch, {} thread(s), featurisation included): "
                          "{:.0f} samples/s",
                          ctx.threads, rate));
@@ -176,11 +184,12 @@ void benchClosedLoop(const Context& ctx, Reporter& out) {
     steps = std::max(steps, r.steps.size());
   }
   auto st = summarize(us);
-  out.report("closed_loop",
-             {{"max_steps", 5}, {"steps", steps}, {"latency", toJson(st)}, {"peak_rss_mib", peakRssMiB()}},
-             fmt::format("closed loop of up to 5 subtasks (predict + mask + apply + commit): p50 "
-                         "{:.1f} ms per loop ({} steps)",
-                         st.p50_us / 1e3, steps));
+  out.report(
+      "closed_loop",
+      {{"max_steps", 5}, {"steps", steps}, {"latency", toJson(st)}, {"peak_rss_mib", peakRssMiB()}},
+      fmt::format("closed loop of up to 5 subtasks (predict + mask + apply + commit): p50 "
+                  "{:.1f} ms per loop ({} steps)",
+                  st.p50_us / 1e3, steps));
 }
 
 void benchTrain(const Context& ctx, Reporter& out) {
@@ -200,12 +209,14 @@ void benchTrain(const Context& ctx, Reporter& out) {
   auto j = nlohmann::json::parse(planner::runTraining(r));
   double rate = 0;
   for (const auto& e : j["epochs"]) rate = std::max(rate, e["samples_per_s"].get<double>());
-  out.report("train",
-             {{"config", r.config}, {"train_samples", j["train_samples"]}, {"samples_per_s", rate},
-              {"peak_rss_mib", peakRssMiB()}},
-             fmt::format("training ({}): {:.0f} samples/s; peak RSS {:.0f} MiB",
-                         r.config.empty() ? "default config" : "grid-default.json", rate,
-                         peakRssMiB()));
+  out.report(
+      "train",
+      {{"config", r.config},
+       {"train_samples", j["train_samples"]},
+       {"samples_per_s", rate},
+       {"peak_rss_mib", peakRssMiB()}},
+      fmt::format("training ({}): {:.0f} samples/s; peak RSS {:.0f} MiB",
+                  r.config.empty() ? "default config" : "grid-default.json", rate, peakRssMiB()));
 }
 
 void benchScaling(const Context& ctx, Reporter& out) {
@@ -242,7 +253,8 @@ void benchScaling(const Context& ctx, Reporter& out) {
       auto e2 = db->createEpisode({.scene = sc, .instruction = text}, startOf(bp));
       auto t0 = Clock::now();
       auto r = planner::runLoop(*db, e2, *p, text, lo);
-      if (i > 0) loop.push_back(micros(t0, Clock::now()) / std::max<std::size_t>(1, r.steps.size()));
+      if (i > 0)
+        loop.push_back(micros(t0, Clock::now()) / std::max<std::size_t>(1, r.steps.size()));
     }
     // apply + commit: moves between large objects on a fresh episode.
     auto e3 = db->createEpisode({.scene = sc}, startOf(bp));
@@ -251,7 +263,8 @@ void benchScaling(const Context& ctx, Reporter& out) {
       if (n.type == engine::node_type::kLarge) larges.push_back(n.id);
     for (int i = 0; i < 100; ++i) {
       auto cur = db->current(e3);
-      auto s = engine::makeSubtask(cur, engine::Action::kMove, larges[static_cast<std::size_t>(i) % larges.size()]);
+      auto s = engine::makeSubtask(cur, engine::Action::kMove,
+                                   larges[static_cast<std::size_t>(i) % larges.size()]);
       auto t0 = Clock::now();
       db->applySubtask(e3, s);
       apply.push_back(micros(t0, Clock::now()));
@@ -263,12 +276,140 @@ void benchScaling(const Context& ctx, Reporter& out) {
                     {"apply_commit_us", ap.p50_us},
                     {"plan_step_ms", st.p50_us / 1e3},
                     {"loop_step_ms", lp.p50_us / 1e3}});
-    line += fmt::format(" | {} obj ({} nodes): snapshot {:.0f} us, apply {:.0f} us, step {:.2f} ms, "
-                        "loop step {:.2f} ms",
-                        objects, bp.nodes().size(), sn.p50_us, ap.p50_us, st.p50_us / 1e3,
-                        lp.p50_us / 1e3);
+    line += fmt::format(
+        " | {} obj ({} nodes): snapshot {:.0f} us, apply {:.0f} us, step {:.2f} ms, "
+        "loop step {:.2f} ms",
+        objects, bp.nodes().size(), sn.p50_us, ap.p50_us, st.p50_us / 1e3, lp.p50_us / 1e3);
   }
   out.report("scaling", {{"sizes", rows}, {"peak_rss_mib", peakRssMiB()}}, line);
+}
+
+// serve's plan_step on an episode: StepDecoder::resume from the history, the
+// latest stage, one prediction and the decoder's choice; and its parts.
+struct StepParts {
+  Stats total, resume, current, predict;
+};
+StepParts servePlanStep(const planner::Planner& p, storage::Store& db, storage::EpisodeId ep,
+                        const std::string& text) {
+  std::vector<double> total, resume, current, predict;
+  for (int i = 0; i < 60; ++i) {
+    auto t0 = Clock::now();
+    planner::StepDecoder decoder(engine::profile("grid"));
+    decoder.resume(db, ep);
+    auto t1 = Clock::now();
+    auto w = db.current(ep);
+    auto t2 = Clock::now();
+    auto pred = p.predict(w, text);
+    auto t3 = Clock::now();
+    auto c = decoder.choose(pred, w);
+    (void)c;
+    if (i < 10) continue;  // the first ones warm the caches
+    total.push_back(micros(t0, Clock::now()));
+    resume.push_back(micros(t0, t1));
+    current.push_back(micros(t1, t2));
+    predict.push_back(micros(t2, t3));
+  }
+  return {summarize(total), summarize(resume), summarize(current), summarize(predict)};
+}
+
+void benchPlanHistory(const Context& ctx, Reporter& out) {
+  auto p = loadPlanner(ctx, 1);
+  auto bp = benchBlueprint(ctx);
+  auto db = storage::Store::open((ctx.tmp / "history.db").string());
+  auto sc = db->createScene("bench", bp);
+  const auto text = benchInstruction(bp);
+  const int long_stages = std::max(ctx.stages, 100000);
+  auto short_ep = db->createEpisode({.scene = sc, .instruction = text}, startOf(bp));
+  randomWalk(*db, short_ep, 10, 21, false);
+  auto long_ep = db->createEpisode({.scene = sc, .instruction = text}, startOf(bp));
+  auto t0 = Clock::now();
+  randomWalk(*db, long_ep, long_stages, 22, false);
+  const double build_s = micros(t0, Clock::now()) / 1e6;
+  // The moves since the last non-move subtask: what resume reads back.
+  auto leg = [&](storage::EpisodeId ep) {
+    const auto last = db->latestStage(ep);
+    auto st = db->stages(ep, last > 1000 ? last - 1000 : 0, last);
+    int n = 0;
+    for (std::size_t i = st.size(); i-- > 1; ++n)
+      if (!st[i - 1].subtask || st[i - 1].subtask->action != engine::Action::kMove) break;
+    return n;
+  };
+  auto a = servePlanStep(*p, *db, short_ep, text);
+  auto b = servePlanStep(*p, *db, long_ep, text);
+  const double ratio = b.total.p50_us / std::max(1.0, a.total.p50_us);
+  auto parts = [](const StepParts& x) {
+    return nlohmann::ordered_json{{"total", toJson(x.total)},
+                                  {"resume_p50_us", x.resume.p50_us},
+                                  {"current_p50_us", x.current.p50_us},
+                                  {"predict_p50_us", x.predict.p50_us}};
+  };
+  out.report("plan_history",
+             {{"short_stage", db->latestStage(short_ep)},
+              {"long_stage", db->latestStage(long_ep)},
+              {"short", parts(a)},
+              {"long", parts(b)},
+              {"ratio_p50", ratio},
+              {"short_leg", leg(short_ep)},
+              {"long_leg", leg(long_ep)},
+              {"build_s", build_s}},
+             fmt::format("serve plan_step p50: stage {} {:.2f} ms, stage {} {:.2f} ms ({:.2f}x; "
+                         "target within 2x; legs of {} / {} moves); of which resume {:.0f} / "
+                         "{:.0f} us, latest stage "
+                         "{:.0f} / {:.0f} us, prediction {:.2f} / {:.2f} ms",
+                         db->latestStage(short_ep), a.total.p50_us / 1e3, db->latestStage(long_ep),
+                         b.total.p50_us / 1e3, ratio, leg(short_ep), leg(long_ep), a.resume.p50_us,
+                         b.resume.p50_us, a.current.p50_us, b.current.p50_us,
+                         a.predict.p50_us / 1e3, b.predict.p50_us / 1e3));
+}
+
+void benchBigScene(const Context& ctx, Reporter& out) {
+  auto p = loadPlanner(ctx, 1);
+  // 20,000 nodes: floor, 20 rooms, 1,000 large objects, 18,979 small ones.
+  engine::SceneGraph g;
+  auto node = [&](engine::NodeId id, std::string type, std::string label) {
+    engine::Node n;
+    n.id = id;
+    n.type = std::move(type);
+    n.label = std::move(label);
+    g.addNode(std::move(n));
+  };
+  engine::EdgeId e = 0;
+  auto in = [&](engine::NodeId container, engine::NodeId x) {
+    g.addEdge({e++, "in", container, x, ""});
+  };
+  node(0, std::string(engine::node_type::kFloor), "");
+  engine::NodeId id = 1;
+  std::vector<engine::NodeId> larges;
+  for (int r = 0; r < 20; ++r, ++id) {
+    node(id, std::string(engine::node_type::kRoom), fmt::format("room {}", r));
+    in(0, id);
+    const engine::NodeId room = id;
+    for (int l = 0; l < 50; ++l) {
+      ++id;
+      node(id, std::string(engine::node_type::kLarge), "table");
+      in(room, id);
+      larges.push_back(id);
+    }
+  }
+  for (std::size_t i = 0; id < 20000; ++id, ++i) {
+    node(id, std::string(engine::node_type::kSmall), "cup");
+    in(larges[i % larges.size()], id);
+  }
+  auto w = engine::startWorld(g, larges.front());
+  auto t0 = Clock::now();
+  std::string answer;
+  try {
+    p->predict(w, "bring the cup to the table");
+    answer = "planned";
+  } catch (const engine::Error& err) {
+    answer = fmt::format("{}: {}", engine::codeName(err.code()), err.what());
+  }
+  const double ms = micros(t0, Clock::now()) / 1e3;
+  out.report(
+      "big_scene",
+      {{"nodes", g.nodes().size()}, {"answer", answer}, {"ms", ms}, {"peak_rss_mib", peakRssMiB()}},
+      fmt::format("a {}-node scene: {} after {:.1f} ms; peak RSS {:.0f} MiB", g.nodes().size(),
+                  answer, ms, peakRssMiB()));
 }
 
 }  // namespace
@@ -280,3 +421,5 @@ SGDB_BENCH(plan_batch, sgdb::query::bench::benchPlanBatch)
 SGDB_BENCH(closed_loop, sgdb::query::bench::benchClosedLoop)
 SGDB_BENCH(train, sgdb::query::bench::benchTrain)
 SGDB_BENCH(scaling, sgdb::query::bench::benchScaling)
+SGDB_BENCH(plan_history, sgdb::query::bench::benchPlanHistory)
+SGDB_BENCH(big_scene, sgdb::query::bench::benchBigScene)

@@ -50,6 +50,7 @@
 #include "engine/effects.h"
 #include "engine/error.h"
 #include "query/cli.h"
+#include "query/line_reader.h"
 #include "query/serve.h"
 #include "storage/store.h"
 
@@ -148,61 +149,6 @@ PlanHandler planHandler(SharedPlanner& shared) {
 #endif
 }
 
-// Reads request lines from a descriptor: each line whole up to the limit;
-// a longer one is not kept (its bytes are skipped to its newline) and is
-// reported as too long.  Bytes are scanned once, so the cost is linear in
-// what the client sends, whatever its line lengths.
-class LineReader {
- public:
-  LineReader(int fd, std::size_t max_line) : fd_(fd), max_(max_line) {}
-
-  enum class Got { kLine, kTooLong, kEnd };
-
-  Got next(std::string& line) {
-    for (;;) {
-      const std::size_t nl = buf_.find('\n', scanned_);
-      if (nl != std::string::npos) {
-        const bool too_long = skipping_ || nl > max_;
-        if (!too_long) line.assign(buf_, 0, nl);
-        buf_.erase(0, nl + 1);
-        scanned_ = 0;
-        skipping_ = false;
-        if (too_long) return Got::kTooLong;
-        return Got::kLine;
-      }
-      scanned_ = buf_.size();
-      if (buf_.size() > max_) {  // keep nothing of an over-long line
-        buf_.clear();
-        scanned_ = 0;
-        skipping_ = true;
-      }
-      char chunk[65536];
-      ssize_t n = ::read(fd_, chunk, sizeof chunk);
-      if (n < 0 && errno == EINTR) continue;
-      if (n <= 0) {
-        if (!buf_.empty() && !skipping_) {  // a last line without a newline
-          line.swap(buf_);
-          buf_.clear();
-          return Got::kLine;
-        }
-        if (skipping_) {
-          skipping_ = false;
-          return Got::kTooLong;
-        }
-        return Got::kEnd;
-      }
-      buf_.append(chunk, static_cast<std::size_t>(n));
-    }
-  }
-
- private:
-  int fd_;
-  std::size_t max_;
-  std::string buf_;
-  std::size_t scanned_ = 0;
-  bool skipping_ = false;
-};
-
 // Writes all of `out`; false when the peer is gone (EPIPE, reset).  SIGPIPE
 // is ignored by serve and sockets are written with MSG_NOSIGNAL, so a client
 // that hangs up is an error here, never a signal that ends the server.
@@ -227,7 +173,7 @@ bool hungUp(int fd, short events) {
 
 // Serves one client: request lines from `in`, responses to `out`.
 void serveLines(ServeSession& s, int in, int out, bool socket, std::size_t max_line) {
-  LineReader reader(in, max_line);
+  LineReader reader(fdReader(in), max_line);
   std::string line;
   for (;;) {
     auto got = reader.next(line);

@@ -13,4 +13,6 @@ sgdb_add_fuzzer(NAME store_scene SOURCE fuzz_store_scene.cc LIBS sgdb::storage
 if(TARGET sgdb_query)
   sgdb_add_fuzzer(NAME serve SOURCE fuzz_serve.cc LIBS sgdb::query nlohmann_json::nlohmann_json)
   sgdb_add_fuzzer(NAME sql_args SOURCE fuzz_sql_args.cc LIBS sgdb::query)
+  sgdb_add_fuzzer(NAME serve_framing SOURCE fuzz_serve_framing.cc LIBS sgdb::query)
+  sgdb_add_fuzzer(NAME sql_policy SOURCE fuzz_sql_policy.cc LIBS sgdb::query sgdb::storage)
 endif()

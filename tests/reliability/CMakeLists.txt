@@ -19,3 +19,26 @@ foreach(t test_reliability_crash test_reliability_concurrency)
   add_dependencies(${t} sgdb_crash_writer)
   target_compile_definitions(${t} PRIVATE SGDB_CRASH_WRITER="$<TARGET_FILE:sgdb_crash_writer>")
 endforeach()
+
+# Hostile clients and a soak of `sgdb serve` (issue 20): Python 3, standard
+# library only, driving the real sgdb binary.  Skipped when there is no
+# Python 3 interpreter.
+if(TARGET sgdb)
+  find_package(Python3 COMPONENTS Interpreter)
+  if(Python3_Interpreter_FOUND)
+    set(SGDB_PY_TEST_ENV "SGDB_SOURCE_DIR=${PROJECT_SOURCE_DIR}" "SGDB_GRID_MINI=${SGDB_GRID_MINI}")
+    add_test(NAME test_reliability_hostile
+             COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/hostile_test.py
+                     $<TARGET_FILE:sgdb> ${CMAKE_CURRENT_BINARY_DIR}/hostile)
+    set_tests_properties(test_reliability_hostile PROPERTIES
+      LABELS reliability TIMEOUT 600 ENVIRONMENT "${SGDB_PY_TEST_ENV}")
+    add_test(NAME test_reliability_serve_soak
+             COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/serve_soak.py
+                     $<TARGET_FILE:sgdb> ${CMAKE_CURRENT_BINARY_DIR}/soak --clients 8 --seconds 20)
+    set_tests_properties(test_reliability_serve_soak PROPERTIES
+      LABELS reliability TIMEOUT 180 ENVIRONMENT "${SGDB_PY_TEST_ENV}")
+  else()
+    message(STATUS "no Python 3 interpreter: test_reliability_hostile and "
+                   "test_reliability_serve_soak are not added")
+  endif()
+endif()
