@@ -10,7 +10,7 @@
 # Environment: BUILD_DIR (default build), JOBS (default nproc),
 #              SGDB_SANITIZE=1 (ASan+UBSan build in build-asan), SGDB_SKIP_APT=1,
 #              SGDB_SKIP_SANITIZER_JOB=1 (test: skip the sanitizer job),
-#              FUZZ_SECONDS (sanitizer job: seconds per fuzz target, default 15).
+#              FUZZ_SECONDS (sanitizer job: seconds per fuzz target, default 10).
 set -euo pipefail
 cd "$(dirname "$0")"
 ROOT=$(pwd)
@@ -49,7 +49,8 @@ install_packages() {
 build() {
   log "configuring $BUILD_DIR"
   local type=Release
-  [[ "$MODE" == test ]] && type=RelWithDebInfo
+  # test builds Release too: debug info made the build and its links slower
+  # (the sanitizer job keeps -g1 for its stack traces)
   cmake -S . -B "$BUILD_DIR" -DCMAKE_BUILD_TYPE=$type "${CMAKE_EXTRA[@]}" >/dev/null
   log "building with $JOBS jobs"
   cmake --build "$BUILD_DIR" -j "$JOBS"

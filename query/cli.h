@@ -20,6 +20,8 @@
 #include <string>
 #include <vector>
 
+#include "storage/store.h"
+
 namespace CLI {
 class App;
 }
@@ -35,6 +37,15 @@ struct Registrar {
 std::vector<std::pair<std::string, Setup>>& registry();
 void setExitCode(int code);
 int exitCode();
+
+// How long a command that writes waits for another writer's lock (a long
+// import holds it for its whole, all-or-nothing run): --busy-timeout-ms, an
+// option of every command, default kBusyTimeoutMs.  SQLite retries the lock
+// until then; past it the command fails with "busy".
+inline constexpr int kBusyTimeoutMs = 60000;
+void setBusyTimeoutMs(int ms);
+// storage::Options with that busy timeout, for every store a command opens.
+storage::Options storeOptions();
 
 }  // namespace sgdb::query::cli
 

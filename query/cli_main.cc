@@ -4,8 +4,8 @@
 #include <cstdio>
 #include <exception>
 
-#include <CLI/CLI.hpp>
 #include <fmt/format.h>
+#include <CLI/CLI.hpp>
 
 #include "engine/error.h"
 #include "query/cli.h"
@@ -17,13 +17,25 @@ std::vector<std::pair<std::string, Setup>>& registry() {
   return r;
 }
 
-Registrar::Registrar(const char* name, Setup setup) { registry().emplace_back(name, std::move(setup)); }
+Registrar::Registrar(const char* name, Setup setup) {
+  registry().emplace_back(name, std::move(setup));
+}
 
 namespace {
 int g_exit = 0;
 }
 void setExitCode(int code) { g_exit = code; }
 int exitCode() { return g_exit; }
+
+namespace {
+int g_busy_ms = kBusyTimeoutMs;
+}
+void setBusyTimeoutMs(int ms) { g_busy_ms = ms; }
+storage::Options storeOptions() {
+  storage::Options o;
+  o.busy_timeout_ms = g_busy_ms;
+  return o;
+}
 
 }  // namespace sgdb::query::cli
 
@@ -35,6 +47,14 @@ int main(int argc, char** argv) {
   auto& reg = query::cli::registry();
   std::sort(reg.begin(), reg.end(), [](auto& a, auto& b) { return a.first < b.first; });
   for (auto& [name, setup] : reg) setup(app);
+  // An option of every command.
+  for (CLI::App* sub : app.get_subcommands([](CLI::App*) { return true; }))
+    sub->add_option_function<int>(
+           "--busy-timeout-ms", [](const int& ms) { query::cli::setBusyTimeoutMs(ms); },
+           fmt::format("how long a write waits for another writer's lock, e.g. a long import "
+                       "(default {})",
+                       query::cli::kBusyTimeoutMs))
+        ->check(CLI::Range(0, 24 * 3600 * 1000));
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

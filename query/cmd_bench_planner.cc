@@ -362,14 +362,14 @@ void benchPlanHistory(const Context& ctx, Reporter& out) {
                          a.predict.p50_us / 1e3, b.predict.p50_us / 1e3));
 }
 
-void benchBigScene(const Context& ctx, Reporter& out) {
-  auto p = loadPlanner(ctx, 1);
-  // 20,000 nodes: floor, 20 rooms, 1,000 large objects, 18,979 small ones.
+// A scene of `total` nodes: floor, 20 rooms, 50 large objects per room, the
+// rest small objects spread over the large ones.
+engine::SceneGraph bigScene(int total) {
   engine::SceneGraph g;
-  auto node = [&](engine::NodeId id, std::string type, std::string label) {
+  auto node = [&](engine::NodeId id, std::string_view type, std::string label) {
     engine::Node n;
     n.id = id;
-    n.type = std::move(type);
+    n.type = std::string(type);
     n.label = std::move(label);
     g.addNode(std::move(n));
   };
@@ -377,39 +377,53 @@ void benchBigScene(const Context& ctx, Reporter& out) {
   auto in = [&](engine::NodeId container, engine::NodeId x) {
     g.addEdge({e++, "in", container, x, ""});
   };
-  node(0, std::string(engine::node_type::kFloor), "");
+  node(0, engine::node_type::kFloor, "");
   engine::NodeId id = 1;
   std::vector<engine::NodeId> larges;
-  for (int r = 0; r < 20; ++r, ++id) {
-    node(id, std::string(engine::node_type::kRoom), fmt::format("room {}", r));
-    in(0, id);
-    const engine::NodeId room = id;
-    for (int l = 0; l < 50; ++l) {
-      ++id;
-      node(id, std::string(engine::node_type::kLarge), "table");
+  for (int r = 0; r < 20 && id < total; ++r) {
+    const engine::NodeId room = id++;
+    node(room, engine::node_type::kRoom, fmt::format("room {}", r));
+    in(0, room);
+    for (int l = 0; l < 50 && id < total; ++l, ++id) {
+      node(id, engine::node_type::kLarge, "table");
       in(room, id);
       larges.push_back(id);
     }
   }
-  for (std::size_t i = 0; id < 20000; ++id, ++i) {
-    node(id, std::string(engine::node_type::kSmall), "cup");
+  for (std::size_t i = 0; id < total; ++id, ++i) {
+    node(id, engine::node_type::kSmall, "cup");
     in(larges[i % larges.size()], id);
   }
-  auto w = engine::startWorld(g, larges.front());
-  auto t0 = Clock::now();
-  std::string answer;
-  try {
-    p->predict(w, "bring the cup to the table");
-    answer = "planned";
-  } catch (const engine::Error& err) {
-    answer = fmt::format("{}: {}", engine::codeName(err.code()), err.what());
+  return g;
+}
+
+void benchBigScene(const Context& ctx, Reporter& out) {
+  auto p = loadPlanner(ctx, 1);
+  const std::size_t cap = planner::PlannerOptions{}.max_nodes;
+  nlohmann::ordered_json rows = nlohmann::ordered_json::array();
+  std::string line;
+  // The largest scene the planner takes, then one far over the cap.
+  for (int total : {static_cast<int>(cap), 20000}) {
+    auto g = bigScene(total);
+    auto w = engine::startWorld(g, 2);  // near the first large object (node 1 is a room)
+    auto t0 = Clock::now();
+    std::string answer;
+    try {
+      p->predict(w, "bring the cup to the table");
+      answer = "planned";
+    } catch (const engine::Error& err) {
+      answer = fmt::format("{}: {}", engine::codeName(err.code()), err.what());
+    }
+    const double ms = micros(t0, Clock::now()) / 1e3;
+    rows.push_back({{"nodes", g.nodes().size()},
+                    {"answer", answer},
+                    {"ms", ms},
+                    {"peak_rss_mib", peakRssMiB()}});
+    line +=
+        fmt::format("{}{} nodes: {} after {:.1f} ms, peak RSS {:.0f} MiB", line.empty() ? "" : "; ",
+                    g.nodes().size(), answer.substr(0, answer.find(';')), ms, peakRssMiB());
   }
-  const double ms = micros(t0, Clock::now()) / 1e3;
-  out.report(
-      "big_scene",
-      {{"nodes", g.nodes().size()}, {"answer", answer}, {"ms", ms}, {"peak_rss_mib", peakRssMiB()}},
-      fmt::format("a {}-node scene: {} after {:.1f} ms; peak RSS {:.0f} MiB", g.nodes().size(),
-                  answer, ms, peakRssMiB()));
+  out.report("big_scene", {{"max_nodes", cap}, {"scenes", rows}}, line);
 }
 
 }  // namespace

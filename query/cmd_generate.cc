@@ -101,7 +101,7 @@ void runGenerate(GenerateArgs& a) {
                rep.layout_rejections, a.unseen_from);
   if (!a.db.empty()) {
     // Straight into a database: the store's GRID import (one transaction).
-    auto store = storage::Store::open(a.db);
+    auto store = storage::Store::open(a.db, cli::storeOptions());
     storage::ImportOptions io;
     ProgressBar ibar(a.quiet);
     io.progress = [&](std::size_t d, std::size_t t) {

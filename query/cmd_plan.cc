@@ -53,7 +53,7 @@ void setupPlan(CLI::App& app) {
   sub->add_flag("--quiet", o->quiet, "do not print each step");
   sub->callback([o] {
     std::unique_ptr<storage::Store> store =
-        storage::Store::open(o->db.empty() ? ":memory:" : o->db);
+        storage::Store::open(o->db.empty() ? ":memory:" : o->db, cli::storeOptions());
     planner::PlannerOptions po;
     po.model = o->model;
     po.threads = 1;

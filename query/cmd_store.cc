@@ -38,7 +38,7 @@ std::unique_ptr<storage::Store> openExisting(const std::string& path, bool read_
   if (!fs::exists(path, ec))
     throw Error(Code::kNotFound,
                 fmt::format("{}: no such database (create one with sgdb import)", path));
-  storage::Options o;
+  storage::Options o = cli::storeOptions();
   o.read_only = read_only;
   o.create_if_missing = false;
   return storage::Store::open(path, o);
@@ -87,7 +87,7 @@ void setupImport(CLI::App& app) {
     storage::ImportOptions io;
     io.threads = o->threads;
     io.max_file_bytes = static_cast<std::uintmax_t>(o->max_file_mb * 1024 * 1024);
-    auto store = storage::Store::open(o->db);
+    auto store = storage::Store::open(o->db, cli::storeOptions());
     io.progress = Progress{"import"};
     auto rep = storage::importGrid(*store, o->dir, io);
     double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
@@ -245,7 +245,7 @@ void setupScene(CLI::App& app) {
   sub->add_option("--name", o->name, "scene name (default: the file name)");
   sub->add_option("BLUEPRINT", o->file, "scene graph JSON file")->required();
   sub->callback([o] {
-    auto store = storage::Store::open(o->db);
+    auto store = storage::Store::open(o->db, cli::storeOptions());
     auto g = engine::grid::readSceneGraph(o->file);
     std::string name = o->name.empty() ? fs::path(o->file).stem().string() : o->name;
     auto id = store->createScene(name, g);

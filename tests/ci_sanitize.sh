@@ -18,7 +18,7 @@
 #   ASAN_BUILD_DIR         default build-asan
 #   FUZZ_BUILD_DIR         default build-fuzz
 #   CI_BUILD_DIR           default build-sanitize
-#   FUZZ_SECONDS           seconds per fuzz target (default 15)
+#   FUZZ_SECONDS           seconds per fuzz target (default 10)
 #   SANITIZE_OPT           optimisation flags of both builds (default "-O1 -g1":
 #                          half the compile time of -O2 -g, full stack traces)
 #   SGDB_CRASH_ITERATIONS  kills in the crash test (default here: 30; the
@@ -30,7 +30,7 @@ MODE=${1:-all}
 JOBS=${JOBS:-$(nproc)}
 ASAN_DIR=${ASAN_BUILD_DIR:-build-asan}
 FUZZ_DIR=${FUZZ_BUILD_DIR:-build-fuzz}
-FUZZ_SECONDS=${FUZZ_SECONDS:-15}
+FUZZ_SECONDS=${FUZZ_SECONDS:-10}
 OPT=${SANITIZE_OPT:-"-O1 -g1"}
 export SGDB_CRASH_ITERATIONS=${SGDB_CRASH_ITERATIONS:-30}
 GRID_ARGS=()

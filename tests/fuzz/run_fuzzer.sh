@@ -4,13 +4,19 @@
 # fuzzes for SECONDS with WORKDIR/corpus as the growing corpus.  A crash or a
 # sanitizer report leaves its input in WORKDIR/artifacts/ and fails the test;
 # copy it to tests/fuzz/regressions/NAME/ once fixed.
+# FUZZ_RUNS=N: stop after N executions instead of SECONDS (the long runs of
+# docs/bad-inputs.md).
 set -euo pipefail
 bin=$1 name=$2 work=$3 secs=$4 dict=${5:-} regress=${6:-}
 rm -rf "$work/seeds"
 mkdir -p "$work/seeds" "$work/corpus" "$work/artifacts"
 SGDB_FUZZ_WRITE_SEEDS="$work/seeds" "$bin" >/dev/null
-args=(-max_total_time="$secs" -timeout=10 -rss_limit_mb=2048 -print_final_stats=1
-      -artifact_prefix="$work/artifacts/")
+if [[ -n "${FUZZ_RUNS:-}" ]]; then
+  args=(-runs="$FUZZ_RUNS")
+else
+  args=(-max_total_time="$secs")
+fi
+args+=(-timeout=10 -rss_limit_mb=2048 -print_final_stats=1 -artifact_prefix="$work/artifacts/")
 [[ -n "$dict" ]] && args+=(-dict="$dict")
 dirs=("$work/corpus" "$work/seeds")
 [[ -n "$regress" && -d "$regress" ]] && dirs+=("$regress")

@@ -1055,7 +1055,9 @@ def _(c):
         p = c.track(subprocess.Popen([c.sgdb, "apply", "--db", db, "--episode", "1",
                                       "move teacup 3"],
                                      stdout=subprocess.PIPE, stderr=subprocess.PIPE))
-        time.sleep(1.5)
+        # Longer than SQLite's and the library's default of 5 s: the CLI's
+        # writers wait --busy-timeout-ms (60 s) for a long import.
+        time.sleep(6.5)
         early = p.poll()
     finally:
         con.execute("COMMIT")
@@ -1071,7 +1073,7 @@ def _(c):
     check(p.returncode == 0, "apply under a held lock: %s: %s" % (describe_rc(p.returncode),
                                                                  short(err)))
     check(latest_stage(db) == before + 1, "the stage was not written")
-    return "apply waited for the lock and wrote stage %d" % (before + 1)
+    return "apply waited 6.5 s for the lock and wrote stage %d" % (before + 1)
 
 
 # k. big scene ----------------------------------------------------------------
