@@ -8,6 +8,7 @@
 #include <numeric>
 
 #include "engine/error.h"
+#include "planner/candidates.h"
 #include "planner/checkpoint.h"
 #include "planner/embedding_cache.h"
 #include "planner/evaluate.h"
@@ -90,13 +91,12 @@ std::vector<Prediction> Planner::predictBatch(
   feats.reserve(queries.size());
   for (const auto& [w, text] : queries) {
     if (!w) throw Error(Code::kInvalidArgument, "predictBatch: null world");
+    // A scene over the cap is read through its candidates (planner/candidates.h).
     if (impl_->max_nodes > 0 && w->scene.nodes().size() > impl_->max_nodes)
-      throw Error(Code::kTooLarge,
-                  fmt::format("the scene graph has {} nodes; the planner takes at most {} "
-                              "(PlannerOptions::max_nodes; its graph attention is dense, so "
-                              "memory grows with the square of the node count)",
-                              w->scene.nodes().size(), impl_->max_nodes));
-    feats.push_back(featurize(*w, text, *impl_->cache, impl_->fo));
+      feats.push_back(
+          featurize(candidateWorld(*w, text, impl_->max_nodes), text, *impl_->cache, impl_->fo));
+    else
+      feats.push_back(featurize(*w, text, *impl_->cache, impl_->fo));
   }
   try {
     torch::InferenceMode guard;

@@ -41,11 +41,14 @@ struct PlannerOptions {
   // are read back in later runs (worth it for costly encoders such as a TorchScript
   // INSTRUCTOR; GloVe encodes in ~2 us).  nullptr = memory cache only.
   std::shared_ptr<EmbeddingStore> embedding_store;
-  // Largest scene graph (nodes) predict() takes; above it, Error(kTooLarge) at
-  // once, before any tensor is built.  The network's graph attention is dense
-  // (memory grows with the square of the node count: about 1 GB at 4,000
-  // nodes); 0 = no cap.
-  std::size_t max_nodes = 4000;
+  // Most scene nodes the network reads.  A larger scene is read through its
+  // candidates (planner/candidates.h: rooms, the robot's nodes, what the
+  // instruction names, then furniture), so memory stays bounded whatever the
+  // scene's size (the network's attention is dense: 1,000 nodes plan in about
+  // 0.1 s, 4,000 in several seconds and about 1 GB; the generator's largest
+  // scenes have 517).
+  // 0 = no cap (memory grows with the square of the node count).
+  std::size_t max_nodes = 1000;
 };
 
 struct Prediction {

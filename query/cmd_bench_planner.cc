@@ -402,8 +402,9 @@ void benchBigScene(const Context& ctx, Reporter& out) {
   const std::size_t cap = planner::PlannerOptions{}.max_nodes;
   nlohmann::ordered_json rows = nlohmann::ordered_json::array();
   std::string line;
-  // The largest scene the planner takes, then one far over the cap.
-  for (int total : {static_cast<int>(cap), 20000}) {
+  // A scene at the cap, one four times the cap (read whole without it), and one
+  // far over it.
+  for (int total : {static_cast<int>(cap), 4000, 20000}) {
     auto g = bigScene(total);
     auto w = engine::startWorld(g, 2);  // near the first large object (node 1 is a room)
     auto t0 = Clock::now();

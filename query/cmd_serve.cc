@@ -344,8 +344,10 @@ void setup(CLI::App& app) {
       ->capture_default_str();
   sub->add_option("--max-clients", o->max_clients, "most TCP clients served at once")
       ->capture_default_str();
-  sub->add_option("--max-nodes", o->max_nodes,
-                  "largest scene graph the planner takes (nodes; 0 = no cap)")
+  sub->add_option(
+         "--max-nodes", o->max_nodes,
+         "most scene nodes the network reads; a larger scene is read through its candidates "
+         "(rooms, the robot's nodes, what the instruction names, furniture); 0 = no cap")
       ->capture_default_str();
   sub->callback([o] {
     if (o->stdio == (o->port >= 0))

@@ -1114,8 +1114,24 @@ def big_scene(path, total=20000):
     return len(nodes)
 
 
+def skip_without_planner(resp):
+    """A build without the planner (the sanitizer job's) answers plan ops so."""
+    err = resp.get("error") or {} if isinstance(resp, dict) else {}
+    if "without the planner" in str(err.get("message", "")):
+        raise Skip("this sgdb was built without the planner")
+
+
+def rss_mb(pid):
+    with open("/proc/%d/status" % pid) as f:
+        for line in f:
+            if line.startswith("VmHWM:"):
+                return int(line.split()[1]) / 1024.0
+    return 0.0
+
+
 @case("k.big_scene_plan_step")
 def _(c):
+    """A 20,000-node scene plans through its candidates within 4 GB."""
     if not os.path.isfile(MODEL):
         raise Skip("no shipped model at %s" % MODEL)
     rc, _, _, _ = c.cli(["plan", "--help"], 30)
@@ -1126,19 +1142,44 @@ def _(c):
     n = big_scene(sg)
     rc, out, err, took = c.cli(["observe", "--db", db, "--episode", "1", "--scene-graph", sg], 120)
     check(rc == 0, "observe of the %d-node scene: %s: %s" % (n, describe_rc(rc), short(err)))
-    c.cli_ok(["new-episode", "--db", db, "--scene", "home", "--near", "20"], "new-episode 2")
     s = c.serve_tcp(db)
     cl = s.connect()
-    # Load the planner first (a plan_step on the 41-node home scene), so what
-    # is timed is the refusal, not the model load.
-    expect_ok(cl.ask({"op": "plan_step", "episode": 2}, 60), "plan_step on the home scene")
     t0 = time.monotonic()
-    msg = expect_error(cl.ask({"op": "plan_step", "episode": 1}, 10), "too large",
-                       "plan_step on a %d-node scene" % n)
+    r = cl.ask({"op": "plan_step", "episode": 1,
+                "instruction": "take the teacup to the kitchen table"}, 120)
+    skip_without_planner(r)
+    expect_ok(r, "plan_step on a %d-node scene" % n)
     took = time.monotonic() - t0
-    check(took < 1.0, "the refusal took %.2f s (target < 1 s)" % took)
+    peak = rss_mb(s.proc.pid)
+    check(peak < 4096, "the server's peak RSS is %.0f MB (target < 4 GB)" % peak)
     ping_ok(cl, "ping on the same connection")
-    return "too large in %.2f s: %s" % (took, short(msg, 120))
+    return "planned %r in %.1f s, server peak RSS %.0f MB" % (r.get("subtask"), took, peak)
+
+
+@case("k.scene_over_the_cap_refused")
+def _(c):
+    """A scene whose rooms alone are over --max-nodes is refused at once."""
+    if not os.path.isfile(MODEL):
+        raise Skip("no shipped model at %s" % MODEL)
+    rc, _, _, _ = c.cli(["plan", "--help"], 30)
+    if rc != 0:
+        raise Skip("this sgdb has no planner (sgdb plan --help: %s)" % describe_rc(rc))
+    db = c.home_db()
+    s = c.serve_tcp(db, "--max-nodes", "4")
+    cl = s.connect()
+    t0 = time.monotonic()
+    r = cl.ask({"op": "plan_step", "episode": 1}, 60)
+    skip_without_planner(r)
+    msg = expect_error(r, "too large",
+                       "plan_step with --max-nodes 4 on the home scene (its rooms are more)")
+    took = time.monotonic() - t0
+    check("max_nodes" in msg, "the refusal does not name the cap: %s" % short(msg))
+    t0 = time.monotonic()
+    expect_error(cl.ask({"op": "plan_step", "episode": 1}, 10), "too large", "again")
+    again = time.monotonic() - t0
+    check(again < 1.0, "the refusal took %.2f s with the planner loaded (target < 1 s)" % again)
+    ping_ok(cl, "ping on the same connection")
+    return "too large in %.2f s (%.2f s with the model loading): %s" % (again, took, short(msg, 120))
 
 
 # ---------------------------------------------------------------- runner
