@@ -4,15 +4,15 @@
 # fuzzes for SECONDS with WORKDIR/corpus as the growing corpus.  A crash or a
 # sanitizer report leaves its input in WORKDIR/artifacts/ and fails the test;
 # copy it to tests/fuzz/regressions/NAME/ once fixed.
-# FUZZ_RUNS=N: stop after N executions instead of SECONDS (the long runs of
-# docs/bad-inputs.md).
+# FUZZ_RUNS=N: stop after N executions instead of SECONDS, inputs of at most
+# FUZZ_MAX_LEN bytes (512) (the long runs of docs/bad-inputs.md).
 set -euo pipefail
 bin=$1 name=$2 work=$3 secs=$4 dict=${5:-} regress=${6:-}
 rm -rf "$work/seeds"
 mkdir -p "$work/seeds" "$work/corpus" "$work/artifacts"
 SGDB_FUZZ_WRITE_SEEDS="$work/seeds" "$bin" >/dev/null
 if [[ -n "${FUZZ_RUNS:-}" ]]; then
-  args=(-runs="$FUZZ_RUNS")
+  args=(-runs="$FUZZ_RUNS" -max_len="${FUZZ_MAX_LEN:-512}")
 else
   args=(-max_total_time="$secs")
 fi
