@@ -1,8 +1,10 @@
 // The `sgdb` command line: a thin driver over the commands registered in
 // query/cmd_*.cc (see query/cli.h).
 #include <algorithm>
+#include <charconv>
 #include <cstdio>
 #include <exception>
+#include <limits>
 
 #include <fmt/format.h>
 #include <CLI/CLI.hpp>
@@ -47,6 +49,24 @@ int main(int argc, char** argv) {
   auto& reg = query::cli::registry();
   std::sort(reg.begin(), reg.end(), [](auto& a, auto& b) { return a.first < b.first; });
   for (auto& [name, setup] : reg) setup(app);
+  // Integer options say when a value is past int64, instead of taking the
+  // nearest int64 in its place (9223372036854775808 read as ...807).
+  const CLI::Validator in_int64(
+      [](std::string& text) -> std::string {
+        long long v = 0;
+        const char* b = text.data() + (text.size() > 1 && text[0] == '+' ? 1 : 0);
+        auto [p, ec] = std::from_chars(b, text.data() + text.size(), v);
+        (void)p;
+        if (ec == std::errc::result_out_of_range)
+          return fmt::format("{} is out of range (an integer from {} to {})", text,
+                             std::numeric_limits<long long>::min(),
+                             std::numeric_limits<long long>::max());
+        return {};
+      },
+      "", "int64");
+  for (CLI::App* sub : app.get_subcommands([](CLI::App*) { return true; }))
+    for (CLI::Option* opt : sub->get_options())
+      if (opt->get_type_name().rfind("INT", 0) == 0) opt->check(in_int64);
   // An option of every command.
   for (CLI::App* sub : app.get_subcommands([](CLI::App*) { return true; }))
     sub->add_option_function<int>(

@@ -861,6 +861,18 @@ def _(c):
     return big_episode(c, "18446744073709551615")
 
 
+@case("g.cli_episode_past_int64")
+def _(c):
+    """The CLI names an integer past int64 as sent, not the nearest int64."""
+    db = c.home_db()
+    for big in ("9223372036854775808", "18446744073709551615"):
+        rc, out, err, _ = c.cli(["show", "--db", db, "--episode", big, "--stage", "0"], 30)
+        check(rc != 0, "show --episode %s: exit 0" % big)
+        check(big in err and "out of range" in err,
+              "show --episode %s: the message does not name the number: %s" % (big, short(err)))
+    return "refused, naming the number: %s" % short(err, 100)
+
+
 # h. subtasks -----------------------------------------------------------------
 
 def refused_apply(c, args, words=(), what=None):
