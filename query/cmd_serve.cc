@@ -293,14 +293,9 @@ void serveTcp(const ServeOptions& o, SharedPlanner& planner) {
     if (clients->fetch_add(1) >= o.max_clients) {
       clients->fetch_sub(1);
       writeAll(c,
-               json{{"id", nullptr},
-                    {"ok", false},
-                    {"error",
-                     {{"code", engine::codeName(Code::kBusy)},
-                      {"message", fmt::format("the server has {} clients already "
-                                              "(--max-clients); try again later",
-                                              o.max_clients)}}}}
-                       .dump() +
+               refusalLine(Code::kBusy, fmt::format("the server has {} clients already "
+                                                    "(--max-clients); try again later",
+                                                    o.max_clients)) +
                    "\n",
                /*socket=*/true);
       ::close(c);

@@ -61,12 +61,6 @@ bool nestsDeeperThan(std::string_view text, int limit) {
   return false;
 }
 
-json errorResponse(const json& id, Code code, const std::string& message) {
-  return {{"id", id},
-          {"ok", false},
-          {"error", {{"code", engine::codeName(code)}, {"message", message}}}};
-}
-
 std::string needString(const json& r, const char* key) {
   if (!r.contains(key) || !r[key].is_string())
     throw Error(Code::kInvalidArgument, fmt::format("'{}' (a string) is required", key));
@@ -325,22 +319,27 @@ ServeSession::~ServeSession() = default;
 
 void ServeSession::setCancelCheck(std::function<bool()> gone) { impl_->gone_ = std::move(gone); }
 
-std::string ServeSession::refuseLongLine() const {
-  return errorResponse(nullptr, Code::kTooLarge,
-                       fmt::format("the request line is longer than {} bytes (--max-line-bytes); "
-                                   "it was skipped",
-                                   impl_->limits_.max_line_bytes))
+std::string refusalLine(Code code, const std::string& message) {
+  return json{{"id", nullptr},
+              {"ok", false},
+              {"error", {{"code", engine::codeName(code)}, {"message", message}}}}
       .dump();
+}
+
+std::string ServeSession::refuseLongLine() const {
+  return refusalLine(Code::kTooLarge,
+                     fmt::format("the request line is longer than {} bytes (--max-line-bytes); "
+                                 "it was skipped",
+                                 impl_->limits_.max_line_bytes));
 }
 
 std::string ServeSession::respond(std::string_view line) {
   if (line.size() > impl_->limits_.max_line_bytes) return refuseLongLine();
   if (nestsDeeperThan(line, impl_->limits_.max_depth))
-    return errorResponse(nullptr, Code::kTooLarge,
-                         fmt::format("the request nests arrays or objects deeper than {} "
-                                     "(--max-depth)",
-                                     impl_->limits_.max_depth))
-        .dump();
+    return refusalLine(Code::kTooLarge,
+                       fmt::format("the request nests arrays or objects deeper than {} "
+                                   "(--max-depth)",
+                                   impl_->limits_.max_depth));
   json id = nullptr, out;
   try {
     json r;

@@ -20,6 +20,7 @@
 #include <string>
 #include <string_view>
 
+#include "engine/error.h"
 #include "storage/store.h"
 
 namespace sgdb::query {
@@ -47,6 +48,12 @@ struct ServeLimits {
   std::size_t max_result_bytes = 16 << 20;  // --max-result-bytes: one sql answer
   int time_budget_ms = 10000;               // --time-budget-ms: one sql request
 };
+
+// The response line refusing a request that could not be read as one (so it
+// has no id): {"id": null, "ok": false, "error": {"code": C, "message": M}}.
+// ServeSession answers bad requests this way; so does the transport, for a
+// client it turns away.
+std::string refusalLine(engine::Code code, const std::string& message);
 
 class ServeSession {
  public:

@@ -35,8 +35,8 @@ constexpr std::array<std::string_view, 5> kDeniedFunctions = {"load_extension", 
 template <std::size_t N>
 bool among(const std::array<std::string_view, N>& names, const char* s) {
   if (!s) return false;
-  for (auto n : names)
-    if (sqlite3_stricmp(std::string(n).c_str(), s) == 0) return true;
+  for (auto n : names)  // string literals: NUL-terminated
+    if (sqlite3_stricmp(n.data(), s) == 0) return true;
   return false;
 }
 

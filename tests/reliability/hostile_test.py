@@ -1126,6 +1126,15 @@ def big_scene(path, total=20000):
     return len(nodes)
 
 
+def require_planner(c):
+    """Skip unless the shipped model is there and this sgdb has `plan`."""
+    if not os.path.isfile(MODEL):
+        raise Skip("no shipped model at %s" % MODEL)
+    rc, _, _, _ = c.cli(["plan", "--help"], 30)
+    if rc != 0:
+        raise Skip("this sgdb has no planner (sgdb plan --help: %s)" % describe_rc(rc))
+
+
 def skip_without_planner(resp):
     """A build without the planner (the sanitizer job's) answers plan ops so."""
     err = resp.get("error") or {} if isinstance(resp, dict) else {}
@@ -1144,11 +1153,7 @@ def rss_mb(pid):
 @case("k.big_scene_plan_step")
 def _(c):
     """A 20,000-node scene plans through its candidates within 4 GB."""
-    if not os.path.isfile(MODEL):
-        raise Skip("no shipped model at %s" % MODEL)
-    rc, _, _, _ = c.cli(["plan", "--help"], 30)
-    if rc != 0:
-        raise Skip("this sgdb has no planner (sgdb plan --help: %s)" % describe_rc(rc))
+    require_planner(c)
     db = c.home_db()
     sg = c.path("big.sg.json")
     n = big_scene(sg)
@@ -1171,11 +1176,7 @@ def _(c):
 @case("k.scene_over_the_cap_refused")
 def _(c):
     """A scene whose rooms alone are over --max-nodes is refused at once."""
-    if not os.path.isfile(MODEL):
-        raise Skip("no shipped model at %s" % MODEL)
-    rc, _, _, _ = c.cli(["plan", "--help"], 30)
-    if rc != 0:
-        raise Skip("this sgdb has no planner (sgdb plan --help: %s)" % describe_rc(rc))
+    require_planner(c)
     db = c.home_db()
     s = c.serve_tcp(db, "--max-nodes", "4")
     cl = s.connect()
