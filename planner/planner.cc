@@ -78,6 +78,31 @@ std::unique_ptr<Planner> Planner::load(const PlannerOptions& opts) {
 
 const ModelInfo& Planner::info() const { return impl_->info; }
 
+Features Planner::featurize(const engine::World& world, std::string_view instruction) const {
+  const std::string text(instruction);
+  SampleFeatures f =
+      impl_->max_nodes > 0 && world.scene.nodes().size() > impl_->max_nodes
+          ? planner::featurize(candidateWorld(world, text, impl_->max_nodes), text, *impl_->cache,
+                               impl_->fo)
+          : planner::featurize(world, text, *impl_->cache, impl_->fo);
+  auto floats = [](const torch::Tensor& t) {
+    auto c = t.to(torch::kFloat).contiguous();
+    return std::vector<float>(c.data_ptr<float>(), c.data_ptr<float>() + c.numel());
+  };
+  Features out;
+  out.dim = f.instr.size(0);
+  out.token_dim = f.scene.size(1);
+  out.words = f.words.size(0);
+  out.word_tokens = floats(f.words);
+  out.instruction = floats(f.instr);
+  out.robot = floats(f.robot);
+  out.scene = floats(f.scene);
+  auto adj = f.scene_adj.to(torch::kUInt8).contiguous();
+  out.scene_adj.assign(adj.data_ptr<std::uint8_t>(), adj.data_ptr<std::uint8_t>() + adj.numel());
+  out.node_ids = std::move(f.node_ids);
+  return out;
+}
+
 Prediction Planner::predict(const engine::World& world, std::string_view instruction) const {
   auto v = predictBatch({{&world, std::string(instruction)}});
   return std::move(v.front());
@@ -94,9 +119,9 @@ std::vector<Prediction> Planner::predictBatch(
     // A scene over the cap is read through its candidates (planner/candidates.h).
     if (impl_->max_nodes > 0 && w->scene.nodes().size() > impl_->max_nodes)
       feats.push_back(
-          featurize(candidateWorld(*w, text, impl_->max_nodes), text, *impl_->cache, impl_->fo));
+          planner::featurize(candidateWorld(*w, text, impl_->max_nodes), text, *impl_->cache, impl_->fo));
     else
-      feats.push_back(featurize(*w, text, *impl_->cache, impl_->fo));
+      feats.push_back(planner::featurize(*w, text, *impl_->cache, impl_->fo));
   }
   try {
     torch::InferenceMode guard;

@@ -69,6 +69,22 @@ struct ModelInfo {
   int max_words = 40;  // instruction tokens the network reads (the rest is cut off)
 };
 
+// One (world, instruction) as the network reads it, as flat row-major float
+// arrays (for users who train their own models: the Python package turns them
+// into NumPy arrays).  N = scene nodes read (blank nodes may be left out, and a
+// scene over PlannerOptions::max_nodes is read through its candidates).
+struct Features {
+  std::int64_t dim = 0;         // D: the text encoder's dimension
+  std::int64_t token_dim = 0;   // width of a node token (node fields x D, plus profiles)
+  std::int64_t words = 0;       // L: instruction tokens read (>= 1)
+  std::vector<float> word_tokens;        // [L, D]
+  std::vector<float> instruction;        // [D] sentence embedding
+  std::vector<float> robot;              // [4, token_dim]: robot, near, held, room
+  std::vector<float> scene;              // [N, token_dim]
+  std::vector<std::uint8_t> scene_adj;   // [N, N]: symmetric `in` edges + self loops
+  std::vector<engine::NodeId> node_ids;  // scene row -> node id
+};
+
 class Planner {
  public:
   // Loads a checkpoint and its text encoder.  Throws engine::Error: kNotFound
@@ -86,6 +102,9 @@ class Planner {
   // Several steps in one batch (same semantics, faster per step).
   std::vector<Prediction> predictBatch(
       const std::vector<std::pair<const engine::World*, std::string>>& queries) const;
+
+  // The network's input for (world, instruction), as predict() builds it.
+  Features featurize(const engine::World& world, std::string_view instruction) const;
 
   const ModelInfo& info() const;
 

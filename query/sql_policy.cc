@@ -130,6 +130,13 @@ void ReadOnlyPolicy::install(sqlite3* db, const PolicyLimits& l) {
 
 std::string ReadOnlyPolicy::lastRefusal() { return t_last_refusal; }
 
+ReadOnlyPolicy::Guard::Guard(sqlite3* db) : db_(db) {
+  if (sqlite3_set_authorizer(db_, authorize, nullptr) != SQLITE_OK)
+    throw Error(Code::kStorage, "sql policy: cannot install the authorizer");
+}
+
+ReadOnlyPolicy::Guard::~Guard() { sqlite3_set_authorizer(db_, nullptr, nullptr); }
+
 engine::Error policyError(sqlite3* db, int result_code, const engine::Error& e) {
   const int rc = result_code & 0xff;
   // A refused function is SQLITE_ERROR "not authorized to use function: F".

@@ -52,6 +52,22 @@ class ReadOnlyPolicy {
   // empty when it refused nothing yet.  The authorizer runs while a statement
   // is prepared, in the preparing thread.
   static std::string lastRefusal();
+
+  // The policy's authorizer alone, for the lifetime of the guard, on a
+  // connection that also writes (the Python package's Store.sql on the
+  // store's own connection): statements prepared meanwhile are held to the
+  // policy; the db_config switches and limits are left as they are.  The
+  // previous authorizer is not restored (sgdb installs no other).
+  class Guard {
+   public:
+    explicit Guard(sqlite3* db);
+    ~Guard();
+    Guard(const Guard&) = delete;
+    Guard& operator=(const Guard&) = delete;
+
+   private:
+    sqlite3* db_;
+  };
 };
 
 // The error to report for `e`, thrown by a statement on a connection under the

@@ -1,0 +1,56 @@
+// Shared pieces of the sgdb Python extension modules (python/*.cc).
+// INTERNAL: not installed.
+#pragma once
+
+#include <pybind11/pybind11.h>
+#include <pybind11/stl.h>
+
+#include <memory>
+#include <mutex>
+#include <string>
+
+#include "engine/error.h"
+#include "storage/store.h"
+
+namespace sgdb::python {
+
+namespace py = pybind11;
+
+// A Store as Python holds it: episodes keep it alive (shared_ptr), and one
+// mutex serialises the threads that use it with the GIL released (a
+// storage::Store is not thread-safe).  Lock order: release the GIL first,
+// then take `mu` (never wait for `mu` holding the GIL).
+struct PyStore {
+  std::unique_ptr<storage::Store> store;
+  std::recursive_mutex mu;  // recursive: a loop callback may read the store
+  std::string path;
+  bool read_only = false;
+
+  storage::Store& get() {
+    if (!store) throw engine::Error(engine::Code::kInvalidArgument, path + ": the store is closed");
+    return *store;
+  }
+};
+
+// Runs f(store) with the GIL released and the store's mutex held.  f must not
+// touch Python objects.
+template <class F>
+auto withStore(PyStore& s, F&& f) {
+  py::gil_scoped_release nogil;
+  std::lock_guard<std::recursive_mutex> lock(s.mu);
+  return f(s.get());
+}
+
+struct PyEpisode {
+  std::shared_ptr<PyStore> store;
+  storage::EpisodeId id = 0;
+};
+
+// The Python exception class of an error code (sgdb.PreconditionError, ...).
+py::handle errorClass(engine::Code code);
+
+void bindErrors(py::module_& m);
+void bindTypes(py::module_& m);
+void bindStore(py::module_& m);
+
+}  // namespace sgdb::python
