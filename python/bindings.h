@@ -20,8 +20,11 @@ namespace py = pybind11;
 // mutex serialises the threads that use it with the GIL released (a
 // storage::Store is not thread-safe).  Lock order: release the GIL first,
 // then take `mu` (never wait for `mu` holding the GIL).
+struct SqlCache;  // python/core_store.cc: prepared statements of Store.sql
+
 struct PyStore {
   std::unique_ptr<storage::Store> store;
+  std::shared_ptr<SqlCache> sql_cache;  // declared after store: finalized before it closes
   std::recursive_mutex mu;  // recursive: a loop callback may read the store
   std::string path;
   bool read_only = false;

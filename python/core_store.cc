@@ -8,6 +8,7 @@
 #include <sqlite3.h>
 
 #include <cctype>
+#include <list>
 #include <variant>
 
 #include "engine/effects.h"
@@ -53,14 +54,45 @@ Value toValue(const py::handle& h, std::size_t i) {
                           py::str(h.get_type().attr("__name__")).cast<std::string>()));
 }
 
-py::object fromValue(const Value& v) {
-  switch (v.index()) {
-    case 1: return py::int_(std::get<1>(v));
-    case 2: return py::float_(std::get<2>(v));
-    case 3: return py::str(std::get<3>(v));
-    case 4: return py::bytes(std::get<4>(v).bytes);
-    default: return py::none();
+struct SqlResult {
+  std::vector<std::string> columns;
+  std::vector<std::vector<Value>> rows;
+};
+
+// Rows as a list of tuples, with the C API (pybind11's accessors cost more
+// than the query on a small stage).
+py::object toRows(const SqlResult& r) {
+  PyObject* list = PyList_New(static_cast<Py_ssize_t>(r.rows.size()));
+  if (!list) throw py::error_already_set();
+  py::object out = py::reinterpret_steal<py::object>(list);
+  for (std::size_t i = 0; i < r.rows.size(); ++i) {
+    const auto& row = r.rows[i];
+    PyObject* t = PyTuple_New(static_cast<Py_ssize_t>(row.size()));
+    if (!t) throw py::error_already_set();
+    PyList_SET_ITEM(list, static_cast<Py_ssize_t>(i), t);
+    for (std::size_t c = 0; c < row.size(); ++c) {
+      const Value& v = row[c];
+      PyObject* o = nullptr;
+      switch (v.index()) {
+        case 1: o = PyLong_FromLongLong(std::get<1>(v)); break;
+        case 2: o = PyFloat_FromDouble(std::get<2>(v)); break;
+        case 3: {
+          const auto& str = std::get<3>(v);
+          o = PyUnicode_DecodeUTF8(str.data(), static_cast<Py_ssize_t>(str.size()), "replace");
+          break;
+        }
+        case 4: {
+          const auto& b = std::get<4>(v).bytes;
+          o = PyBytes_FromStringAndSize(b.data(), static_cast<Py_ssize_t>(b.size()));
+          break;
+        }
+        default: o = Py_NewRef(Py_None);
+      }
+      if (!o) throw py::error_already_set();
+      PyTuple_SET_ITEM(t, static_cast<Py_ssize_t>(c), o);
+    }
   }
+  return out;
 }
 
 struct Params {
@@ -83,11 +115,6 @@ Params toParams(const py::handle& params) {
   for (auto v : params.cast<py::sequence>()) p.positional.push_back(toValue(v, i++));
   return p;
 }
-
-struct SqlResult {
-  std::vector<std::string> columns;
-  std::vector<std::vector<Value>> rows;
-};
 
 void bindValue(storage::Statement& st, int i, const Value& v) {
   switch (v.index()) {
@@ -121,18 +148,63 @@ bool onlySpace(std::string_view s) {
   return true;
 }
 
-SqlResult runSql(storage::Store& store, const std::string& sql, const Params& params, bool write,
-                 std::int64_t max_rows) {
-  auto& conn = store.connection();
-  sqlite3* db = conn.handle();
-  std::optional<query::ReadOnlyPolicy::Guard> guard;
-  if (!write) guard.emplace(db);
-  SqlResult r;
-  try {
-    storage::Statement st(conn, sql);
-    if (!onlySpace(st.rest()))
+}  // namespace
+
+// The newest kSize statements of Store.sql, prepared once: preparing a query
+// over a virtual table costs about as much as running it on a small stage.
+// Keyed by text and mode: a statement prepared under the read-only policy is
+// reused only by read-only calls (the authorizer runs when a statement is
+// prepared, and again if SQLite re-prepares it after a schema change, which
+// happens inside the call's guard).
+struct SqlCache {
+  static constexpr std::size_t kSize = 16;
+  explicit SqlCache(sqlite3* db) : policy(db) {}
+  query::ReadOnlyPolicy::Switch policy;  // declared first: outlives the statements
+  struct Entry {
+    std::string key;  // the statement text (the Statement's rest() points into it) + mode
+    std::unique_ptr<storage::Statement> st;
+  };
+  std::list<Entry> entries;  // most recently used first
+
+  storage::Statement& get(const storage::Connection& conn, const std::string& sql, bool write) {
+    std::string key = sql;
+    key.push_back(write ? 'w' : 'r');
+    for (auto it = entries.begin(); it != entries.end(); ++it)
+      if (it->key == key) {
+        entries.splice(entries.begin(), entries, it);
+        entries.front().st->reset();
+        return *entries.front().st;
+      }
+    Entry e{std::move(key), nullptr};
+    e.st = std::make_unique<storage::Statement>(conn, std::string_view(e.key).substr(0, sql.size()));
+    if (!onlySpace(e.st->rest()))
       throw Error(Code::kInvalidArgument,
                   "sql: one statement per call (text follows the first statement)");
+    entries.push_front(std::move(e));
+    if (entries.size() > kSize) entries.pop_back();
+    return *entries.front().st;
+  }
+};
+
+namespace {
+
+SqlResult runSql(PyStore& ps, const std::string& sql, const Params& params, bool write,
+                 std::int64_t max_rows) {
+  auto& conn = ps.get().connection();
+  sqlite3* db = conn.handle();
+  if (!ps.sql_cache) ps.sql_cache = std::make_shared<SqlCache>(db);
+  struct Enforce {
+    query::ReadOnlyPolicy::Switch& p;
+    Enforce(query::ReadOnlyPolicy::Switch& s, bool on) : p(s) { p.enforce(on); }
+    ~Enforce() { p.enforce(false); }
+  } enforce(ps.sql_cache->policy, !write);
+  SqlResult r;
+  try {
+    storage::Statement& st = ps.sql_cache->get(conn, sql, write);
+    struct ResetAfter {
+      storage::Statement& st;
+      ~ResetAfter() { sqlite3_reset(st.handle()); }
+    } reset_after{st};
     const int n = sqlite3_bind_parameter_count(st.handle());
     if (!params.named.empty()) {
       for (const auto& [name, v] : params.named) {
@@ -448,6 +520,7 @@ void bindStore(py::module_& m) {
            [](PyStore& s) {
              py::gil_scoped_release nogil;
              std::lock_guard<std::recursive_mutex> lock(s.mu);
+             s.sql_cache.reset();
              s.store.reset();
            },
            "Closes the database (later calls raise InvalidArgumentError).")
@@ -456,6 +529,7 @@ void bindStore(py::module_& m) {
            [](PyStore& s, py::args) {
              py::gil_scoped_release nogil;
              std::lock_guard<std::recursive_mutex> lock(s.mu);
+             s.sql_cache.reset();
              s.store.reset();
            })
       .def(
@@ -577,14 +651,8 @@ void bindStore(py::module_& m) {
             Params p = toParams(params);
             if (write && s.read_only)
               throw Error(Code::kReadOnly, fmt::format("{}: opened read-only", s.path));
-            SqlResult r = withStore(s, [&](storage::Store& st) { return runSql(st, sql, p, write, max_rows); });
-            py::list rows;
-            for (const auto& row : r.rows) {
-              py::tuple t(row.size());
-              for (std::size_t i = 0; i < row.size(); ++i) t[i] = fromValue(row[i]);
-              rows.append(std::move(t));
-            }
-            return py::make_tuple(r.columns, rows);
+            SqlResult r = withStore(s, [&](storage::Store&) { return runSql(s, sql, p, write, max_rows); });
+            return py::make_tuple(r.columns, toRows(r));
           },
           py::arg("sql"), py::arg("params") = py::none(), py::arg("write") = false,
           py::arg("max_rows") = -1);

@@ -130,12 +130,16 @@ void ReadOnlyPolicy::install(sqlite3* db, const PolicyLimits& l) {
 
 std::string ReadOnlyPolicy::lastRefusal() { return t_last_refusal; }
 
-ReadOnlyPolicy::Guard::Guard(sqlite3* db) : db_(db) {
-  if (sqlite3_set_authorizer(db_, authorize, nullptr) != SQLITE_OK)
+ReadOnlyPolicy::Switch::Switch(sqlite3* db) : db_(db) {
+  auto when_on = [](void* self, int action, const char* a1, const char* a2, const char* d,
+                    const char* t) {
+    return static_cast<Switch*>(self)->on_ ? authorize(nullptr, action, a1, a2, d, t) : SQLITE_OK;
+  };
+  if (sqlite3_set_authorizer(db_, when_on, this) != SQLITE_OK)
     throw Error(Code::kStorage, "sql policy: cannot install the authorizer");
 }
 
-ReadOnlyPolicy::Guard::~Guard() { sqlite3_set_authorizer(db_, nullptr, nullptr); }
+ReadOnlyPolicy::Switch::~Switch() { sqlite3_set_authorizer(db_, nullptr, nullptr); }
 
 engine::Error policyError(sqlite3* db, int result_code, const engine::Error& e) {
   const int rc = result_code & 0xff;

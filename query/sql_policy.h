@@ -53,20 +53,26 @@ class ReadOnlyPolicy {
   // is prepared, in the preparing thread.
   static std::string lastRefusal();
 
-  // The policy's authorizer alone, for the lifetime of the guard, on a
-  // connection that also writes (the Python package's Store.sql on the
-  // store's own connection): statements prepared meanwhile are held to the
-  // policy; the db_config switches and limits are left as they are.  The
-  // previous authorizer is not restored (sgdb installs no other).
-  class Guard {
+  // The policy's authorizer on a connection that also writes (the Python
+  // package's Store.sql runs on the store's own connection), enforced only
+  // while enforce(true): installed once, because installing an authorizer
+  // expires every prepared statement of the connection.  SQLite consults it
+  // when a statement is prepared (or re-prepared after a schema change), so
+  // a statement prepared while enforced is held to the policy whenever it
+  // runs.  The db_config switches and limits are left as they are.
+  // Destroying the Switch removes the authorizer.  Not movable.
+  class Switch {
    public:
-    explicit Guard(sqlite3* db);
-    ~Guard();
-    Guard(const Guard&) = delete;
-    Guard& operator=(const Guard&) = delete;
+    explicit Switch(sqlite3* db);
+    ~Switch();
+    Switch(const Switch&) = delete;
+    Switch& operator=(const Switch&) = delete;
+    void enforce(bool on) { on_ = on; }
+    bool enforcing() const { return on_; }
 
    private:
     sqlite3* db_;
+    bool on_ = false;
   };
 };
 

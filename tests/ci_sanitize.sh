@@ -42,7 +42,7 @@ START=$SECONDS
 run_asan() {
   log "ASan+UBSan build ($ASAN_DIR)"
   cmake -S . -B "$ASAN_DIR" -DCMAKE_BUILD_TYPE=RelWithDebInfo -DSGDB_SANITIZE=ON \
-    -DSGDB_WITH_PLANNER=OFF -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="$OPT -DNDEBUG" \
+    -DSGDB_WITH_PLANNER=OFF -DSGDB_BUILD_PYTHON=OFF -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="$OPT -DNDEBUG" \
     -DCMAKE_C_FLAGS_RELWITHDEBINFO="$OPT -DNDEBUG" "${GRID_ARGS[@]}" >/dev/null
   cmake --build "$ASAN_DIR" -j "$JOBS"
   log "unit tests under ASan+UBSan (crash test: $SGDB_CRASH_ITERATIONS kills)"
@@ -56,7 +56,7 @@ run_asan() {
 # instrumentation (SGDB_FUZZ, cmake/SgdbFuzz.cmake), planner off.
 configure_clang_fuzz() {
   CC=clang CXX=clang++ cmake -S . -B "$1" -DCMAKE_BUILD_TYPE=RelWithDebInfo -DSGDB_FUZZ=ON \
-    -DSGDB_WITH_PLANNER=OFF -DSGDB_FUZZ_SECONDS="$FUZZ_SECONDS" \
+    -DSGDB_WITH_PLANNER=OFF -DSGDB_BUILD_PYTHON=OFF -DSGDB_FUZZ_SECONDS="$FUZZ_SECONDS" \
     -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="$OPT -DNDEBUG" -DCMAKE_C_FLAGS_RELWITHDEBINFO="$OPT -DNDEBUG" \
     "${GRID_ARGS[@]}" >/dev/null
 }

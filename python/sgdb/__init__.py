@@ -183,7 +183,8 @@ def _world_to_networkx(self, robot=True):
     state, operations, position, uid); edges go container -> content with
     their type.  With robot=True the four robot slots are added as nodes
     ("robot", "near", "held", "room", attribute slot=True) with a "slot" edge
-    to the scene node each is a copy of (matched by uid).
+    to the scene node each is a copy of (matched by uid; in a world without
+    uids, one read from a file, by type and label when that is unique).
     """
     try:
         import networkx as nx
@@ -196,11 +197,21 @@ def _world_to_networkx(self, robot=True):
         g.add_edge(e.source, e.target, type=e.type, id=e.id)
     if robot:
         by_uid = {n.uid: n.id for n in self.scene.nodes if n.uid}
+        by_name = {}
+        for n in self.scene.nodes:
+            by_name.setdefault((n.type, n.label), []).append(n.id)
         for name, slot in (("robot", self.robot.robot), ("near", self.robot.near),
                            ("held", self.robot.held), ("room", self.robot.room)):
             g.add_node(name, **_node_attrs(slot), slot=True)
-            if name != "robot" and not slot.blank and slot.uid in by_uid:
-                g.add_edge(name, by_uid[slot.uid], type="slot")
+            if name == "robot" or slot.blank:
+                continue
+            if slot.uid:
+                target = by_uid.get(slot.uid)
+            else:
+                same = by_name.get((slot.type, slot.label), [])
+                target = same[0] if len(same) == 1 else None
+            if target is not None:
+                g.add_edge(name, target, type="slot")
     return g
 
 
@@ -222,10 +233,10 @@ def __getattr__(name):
         from ._planner_api import Planner
         globals()["Planner"] = Planner
         return Planner
-    if name == "datasets":
-        from . import datasets
-        return datasets
     raise AttributeError(f"module 'sgdb' has no attribute {name!r}")
+
+
+from . import datasets  # noqa: E402  (torch-free; needs the classes above)
 
 
 def planner_available() -> bool:
