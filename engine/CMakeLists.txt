@@ -1,6 +1,7 @@
 add_library(sgdb_engine
   types.cc
   grid_json.cc
+  dsg_json.cc
   effects.cc
   replay.cc
   vocabulary.cc
