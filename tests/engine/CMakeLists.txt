@@ -4,4 +4,5 @@ sgdb_add_test(test_engine
   effects_test.cc
   replay_test.cc
   goal_test.cc
+  dsg_test.cc
   LIBS sgdb::engine)
