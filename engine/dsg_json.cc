@@ -84,6 +84,7 @@ struct Box {
 struct Sgdb {  // attributes.metadata.sgdb of a file sgdb wrote
   std::optional<NodeId> id;
   std::string type, color, state;
+  std::optional<std::string> label;
   std::optional<std::vector<std::string>> operations;
 };
 
@@ -196,6 +197,7 @@ Sgdb readSgdb(const json& m, std::string_view where, const std::string& ctx) {
   s.type = readString(m, "type", where, c).value_or("");
   s.color = readString(m, "color", where, c).value_or("");
   s.state = readString(m, "state", where, c).value_or("");
+  s.label = readString(m, "label", where, c);
   if (m.contains("operations")) {
     const json& o = m["operations"];
     if (!o.is_array()) bad(where, c + ": \"operations\" must be an array of strings");
@@ -560,6 +562,7 @@ ImportResult importDsg(std::string_view text, std::string_view where, const Impo
   LabelSpace rooms_space =
       opt.room_labels.empty() ? metadataSpace(j, "_l4p0", where) : opt.room_labels;
   auto labelOf = [&](const Rec& r, const LabelSpace& space, bool room) -> std::string {
+    if (r.sgdb && r.sgdb->label) return *r.sgdb->label;
     if (r.semantic)
       if (auto n = space.name(*r.semantic)) return *n;
     if (!r.name.empty() && r.name != r.sym) return r.name;
@@ -587,7 +590,7 @@ ImportResult importDsg(std::string_view text, std::string_view where, const Impo
           building = i;
           floor.position = encodePosition(r);
           if (r.sgdb) {  // a floor sgdb wrote
-            floor.label = r.name;
+            floor.label = r.sgdb->label.value_or(r.name);
             floor.color = r.sgdb->color;
             floor.state = r.sgdb->state;
             if (r.sgdb->operations) floor.operations = *r.sgdb->operations;
@@ -802,6 +805,7 @@ struct LabelNumbers {
     if (!space.names.empty()) next = space.names.rbegin()->first + 1;
   }
   std::int64_t number(const std::string& label) {
+    if (label.empty()) return 0;  // no class; label spaces name none ""
     if (auto l = space.label(label)) return *l;
     if (label.rfind("label ", 0) == 0) {
       std::string digits = label.substr(6);
@@ -864,11 +868,8 @@ std::string exportDsg(const SceneGraph& g, const ExportOptions& opt) {
                           : "ObjectNodeAttributes";
     ojson meta = ojson::object();
     if (opt.sgdb_metadata) {
-      meta["sgdb"] = ojson{{"id", n.id},
-                           {"type", n.type},
-                           {"color", n.color},
-                           {"state", n.state},
-                           {"operations", n.operations}};
+      meta["sgdb"] = ojson{{"id", n.id},       {"type", n.type},   {"label", n.label},
+                           {"color", n.color}, {"state", n.state}, {"operations", n.operations}};
     }
     a["metadata"] = meta;
     if (!p.empty()) a["position"] = ojson::array({p[0], p[1], p[2]});

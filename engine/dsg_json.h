@@ -123,8 +123,9 @@ struct ExportOptions {
   // next free numbers; the spaces used are written to the file's metadata.
   LabelSpace labels;
   LabelSpace room_labels;
-  // Write attributes.metadata.sgdb (id, type, colour, state, operations): what
-  // a DSG cannot hold, so that importDsg(exportDsg(g)) gives g back.
+  // Write attributes.metadata.sgdb (id, type, label, colour, state,
+  // operations): what a DSG cannot hold, so that importDsg(exportDsg(g)) gives
+  // g back (importDsg prefers these to its rules).
   bool sgdb_metadata = true;
 };
 

@@ -251,6 +251,9 @@ TEST_CASE("round trips: DSG -> sgdb -> DSG keeps ids, positions, boxes, labels")
 
 TEST_CASE("round trip of a GRID scene: ids, colours, states, operations kept") {
   auto g = testing::tinyBlueprint();
+  engine::Node unnamed = g.nodes().back();  // an empty label: semantic label 0, kept
+  unnamed.label = "";
+  g.replaceNode(unnamed);
   std::string out = dsg::exportDsg(g);
   auto back = dsg::importDsg(out, "tiny");
   CHECK(back.scene.sameAs(g));
