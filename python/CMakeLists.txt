@@ -36,7 +36,8 @@ foreach(f ${SGDB_PY_SOURCES})
 endforeach()
 add_custom_target(sgdb_python_files ALL DEPENDS ${SGDB_PY_COPIES})
 
-pybind11_add_module(sgdb_py_core MODULE NO_EXTRAS core_module.cc core_world.cc core_store.cc)
+pybind11_add_module(sgdb_py_core MODULE NO_EXTRAS core_module.cc core_world.cc core_store.cc
+  core_dsg.cc)
 target_link_libraries(sgdb_py_core PRIVATE sgdb::query sgdb::storage sgdb::engine fmt::fmt
                       nlohmann_json::nlohmann_json)
 set_target_properties(sgdb_py_core PROPERTIES OUTPUT_NAME _core

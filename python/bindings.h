@@ -49,11 +49,17 @@ struct PyEpisode {
   storage::EpisodeId id = 0;
 };
 
+// A path given as str or os.PathLike.
+inline std::string fsPath(const py::handle& h) {
+  return py::module_::import("os").attr("fspath")(h).cast<std::string>();
+}
+
 // The Python exception class of an error code (sgdb.PreconditionError, ...).
 py::handle errorClass(engine::Code code);
 
 void bindErrors(py::module_& m);
 void bindTypes(py::module_& m);
 void bindStore(py::module_& m);
+void bindDsg(py::module_& m, py::class_<PyStore, std::shared_ptr<PyStore>>& store);
 
 }  // namespace sgdb::python

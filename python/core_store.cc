@@ -296,10 +296,6 @@ engine::SceneGraph toBlueprint(const py::handle& h) {
   throw Error(Code::kInvalidArgument, "blueprint must be a SceneGraph, a file path or GRID JSON text");
 }
 
-std::string fsPath(const py::handle& h) {
-  return py::module_::import("os").attr("fspath")(h).cast<std::string>();
-}
-
 PyEpisode episodeOf(const std::shared_ptr<PyStore>& s, EpisodeId id) {
   withStore(*s, [&](storage::Store& st) {
     if (!st.hasEpisode(id)) throw Error(Code::kNotFound, fmt::format("no episode {}", id));
@@ -507,10 +503,11 @@ void bindStore(py::module_& m) {
         return a.store == b.store && a.id == b.id;
       });
 
-  py::class_<PyStore, std::shared_ptr<PyStore>>(m, "Store",
+  py::class_<PyStore, std::shared_ptr<PyStore>> store(m, "Store",
                                                 "A versioned scene-graph database (SQLite).  "
                                                 "Open with sgdb.open().  Every write is one "
-                                                "transaction: a failed call writes nothing.")
+                                                "transaction: a failed call writes nothing.");
+  store
       .def_property_readonly("path", [](const PyStore& s) { return s.path; })
       .def_property_readonly("read_only", [](const PyStore& s) { return s.read_only; })
       .def_property_readonly("closed", [](const PyStore& s) { return !s.store; })
@@ -656,6 +653,8 @@ void bindStore(py::module_& m) {
           },
           py::arg("sql"), py::arg("params") = py::none(), py::arg("write") = false,
           py::arg("max_rows") = -1);
+
+  bindDsg(m, store);
 
   m.def(
       "_open",
