@@ -22,7 +22,7 @@ __all__ = [
     "open", "Store", "Episode", "World", "SceneGraph", "RobotGraph", "Node", "Edge",
     "Subtask", "Task", "ChangeSet", "StageInfo", "SceneInfo", "TaskInfo", "ApplyResult",
     "ImportReport", "ExportReport", "diff", "apply", "violations", "start_world",
-    "parse_tasks", "ACTIONS", "Planner", "datasets", "Error", "InvalidArgumentError",
+    "parse_tasks", "dsg_load", "dsg_dump", "ACTIONS", "Planner", "datasets", "Error", "InvalidArgumentError",
     "NotFoundError", "BadInputError", "PreconditionError", "SchemaError", "StorageError",
     "ReadOnlyError", "FullError", "BusyError", "ModelError", "TooLargeError", "TimeoutError",
     "InternalError",
@@ -40,6 +40,11 @@ _Blueprint = SceneGraph | str | os.PathLike[str]
 # An SQL parameter (bool counts as int; bytes-like values are blobs).
 _SqlParam = int | float | str | bytes | bytearray | memoryview | None
 _SqlParams = Sequence[_SqlParam] | Mapping[str, _SqlParam] | None
+# A DSG label space: {label: name}, a list of names (label = index), or a JSON
+# label-space file; None: the file's own metadata (docs/dsg.md).
+_LabelSpace = Mapping[int, str] | Sequence[str] | str | os.PathLike[str] | None
+# A Spark-DSG file path, or its JSON text (a str starting with '{').
+_DsgSource = str | os.PathLike[str]
 
 # ---- errors ----------------------------------------------------------------------------
 
@@ -285,6 +290,45 @@ def start_world(blueprint: SceneGraph, near: int | None = None, holding: int | N
 def parse_tasks(text: str, where: str = "<json>") -> list[Task]:
     """Parses a GRID scene.N.instr.json file's text into Tasks."""
 
+# ---- Spark-DSG / Hydra scene graphs (docs/dsg.md) ----------------------------------------
+
+class _DsgReport(TypedDict):
+    """What dsg_load / Store.import_dsg mapped and dropped."""
+
+    format: str
+    rooms: int
+    large: int
+    small: int
+    dropped: dict[str, int]
+    edges_read: int
+    unknown_labels: dict[int, int]
+    nearest_room: int
+    made_room: bool
+    mesh: bool
+    notes: list[str]
+    summary: str
+
+def dsg_load(
+    source: _DsgSource,
+    *,
+    labels: _LabelSpace = None,
+    room_labels: _LabelSpace = None,
+    large_labels: Sequence[str] | None = None,
+    large_min_volume: float = 0.0,
+    keep_color: bool = False,
+) -> tuple[SceneGraph, _DsgReport, dict[int, int]]:
+    """A Spark-DSG / Hydra JSON scene graph as (scene_graph, report, ids): ids
+    maps DSG node ids to sgdb node ids."""
+
+def dsg_dump(
+    scene_graph: SceneGraph,
+    *,
+    labels: _LabelSpace = None,
+    room_labels: _LabelSpace = None,
+    sgdb_metadata: bool = True,
+) -> str:
+    """A scene graph as Spark-DSG 1.1.3 JSON text (dsg_load(dsg_dump(g)) gives g back)."""
+
 # ---- the store -----------------------------------------------------------------------
 
 class SceneInfo:
@@ -459,6 +503,31 @@ class Store:
         episode: int | None = None,
         stage: int | None = None,
     ) -> ExportReport: ...
+    def import_dsg(
+        self,
+        source: _DsgSource,
+        name: str,
+        *,
+        labels: _LabelSpace = None,
+        room_labels: _LabelSpace = None,
+        large_labels: Sequence[str] | None = None,
+        large_min_volume: float = 0.0,
+        keep_color: bool = False,
+    ) -> tuple[SceneInfo, _DsgReport, dict[int, int]]:
+        """dsg_load, then stores the scene graph as scene `name` (one transaction)."""
+    def export_dsg(
+        self,
+        out: _StrPath | None = None,
+        *,
+        scene: _SceneRef | None = None,
+        episode: int | None = None,
+        stage: int | None = None,
+        labels: _LabelSpace = None,
+        room_labels: _LabelSpace = None,
+    ) -> str:
+        """A scene's blueprint or an episode's stage (default: the newest) as
+        Spark-DSG JSON, written to `out` when given; returns the text.  Give
+        scene= or episode= (one of them)."""
     # python/sgdb/__init__.py: SQL with sgdb's functions (scene_at, edges_at,
     # robot_at, diff, history, room_of, path, plan_step, ...).
     @overload

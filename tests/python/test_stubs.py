@@ -86,7 +86,8 @@ def _decorators(node):
 
 
 def _read_body(body):
-    funcs, attrs = {}, set()
+    funcs: dict[str, StubFunc] = {}
+    attrs: set[str] = set()
     for node in body:
         if isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef)):
             decs = _decorators(node)
@@ -109,7 +110,9 @@ def _read_body(body):
 def read_stub(path):
     """(classes, functions, attributes, imported names, __all__) of a .pyi file."""
     tree = ast.parse(pathlib.Path(path).read_text(encoding="utf-8"), str(path))
-    classes, imported, all_names = {}, set(), None
+    classes: dict[str, StubClass] = {}
+    imported: set[str] = set()
+    all_names = None
     for node in tree.body:
         if isinstance(node, ast.ClassDef):
             funcs, attrs = _read_body(node.body)
@@ -215,10 +218,10 @@ def stub_params(args, kind):
         out.append([a.arg, d is not None, "kwonly"])
     if args.kwarg:
         out.append([args.kwarg.arg, False, "varkw"])
-    out = [tuple(p) for p in out]
-    if kind != "staticmethod" and out and out[0][0] in ("self", "cls"):
-        out = out[1:]
-    return out
+    params = [tuple(p) for p in out]
+    if kind != "staticmethod" and params and params[0][0] in ("self", "cls"):
+        params = params[1:]
+    return params
 
 
 def check_params(where, stub_overloads, runtime, kind):
