@@ -394,6 +394,11 @@ void bindStore(py::module_& m) {
       .def_readonly("files", &storage::ExportReport::files)
       .def_readonly("bytes", &storage::ExportReport::bytes);
 
+  // Declared before Episode, whose signatures name it.
+  py::class_<PyStore, std::shared_ptr<PyStore>> store(m, "Store",
+                                                "A versioned scene-graph database (SQLite).  "
+                                                "Open with sgdb.open().  Every write is one "
+                                                "transaction: a failed call writes nothing.");
   py::class_<PyEpisode>(m, "Episode",
                         "One episode (a task being carried out) of a Store: its stages are "
                         "versions of the world.  Holds its Store open.")
@@ -501,12 +506,11 @@ void bindStore(py::module_& m) {
       .def("__repr__", [](PyEpisode& e) { return fmt::format("Episode({})", e.id); })
       .def("__eq__", [](const PyEpisode& a, const PyEpisode& b) {
         return a.store == b.store && a.id == b.id;
+      })
+      .def("__hash__", [](const PyEpisode& e) {
+        return py::hash(py::make_tuple(reinterpret_cast<std::uintptr_t>(e.store.get()), e.id));
       });
 
-  py::class_<PyStore, std::shared_ptr<PyStore>> store(m, "Store",
-                                                "A versioned scene-graph database (SQLite).  "
-                                                "Open with sgdb.open().  Every write is one "
-                                                "transaction: a failed call writes nothing.");
   store
       .def_property_readonly("path", [](const PyStore& s) { return s.path; })
       .def_property_readonly("read_only", [](const PyStore& s) { return s.read_only; })

@@ -80,10 +80,10 @@ void bindTypes(py::module_& m) {
       .def("__repr__", &nodeRepr);
 
   py::class_<Edge>(m, "Edge", "An edge: id, type ('in' in scene graphs), source, target, label.")
-      .def(py::init([](EdgeId id, std::string type, NodeId source, NodeId target, std::string label) {
+      .def(py::init([](EdgeId id, NodeId source, NodeId target, std::string type, std::string label) {
              return Edge{id, std::move(type), source, target, std::move(label)};
            }),
-           py::arg("id"), py::arg("type") = "in", py::arg("source"), py::arg("target"),
+           py::arg("id"), py::arg("source"), py::arg("target"), py::arg("type") = "in",
            py::arg("label") = "")
       .def_readwrite("id", &Edge::id)
       .def_readwrite("type", &Edge::type)

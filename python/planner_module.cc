@@ -152,7 +152,12 @@ PYBIND11_MODULE(_planner, m) {
       })
       .def_readonly("detail", &planner::LoopResult::detail)
       .def_readonly("final_stage", &planner::LoopResult::final_stage)
-      .def_readonly("masked", &planner::LoopResult::masked)
+      .def_readonly("masked", &planner::LoopResult::masked,
+                    "steps where safe decoding changed the network's first choice")
+      .def_readonly("undo_avoided", &planner::LoopResult::undo_avoided)
+      .def_readonly("moved_first", &planner::LoopResult::moved_first)
+      .def_readonly("noop_avoided", &planner::LoopResult::noop_avoided)
+      .def_readonly("revisit_avoided", &planner::LoopResult::revisit_avoided)
       .def_readonly("parts", &planner::LoopResult::parts)
       .def_readonly("total_ms", &planner::LoopResult::total_ms)
       .def("to_json", &planner::LoopResult::json, "The same JSON as `sgdb plan --json`.")

@@ -31,6 +31,7 @@ from ._core import (  # noqa: F401  (re-exported)
     ChangeSet,
     Edge,
     Episode,
+    EpisodeInfo,
     Error,
     ExportReport,
     FullError,
@@ -67,10 +68,10 @@ from ._core import (  # noqa: F401  (re-exported)
 __version__ = "0.1.0"
 
 __all__ = [
-    "open", "Store", "Episode", "World", "SceneGraph", "RobotGraph", "Node", "Edge",
+    "open", "Store", "Episode", "EpisodeInfo", "World", "SceneGraph", "RobotGraph", "Node", "Edge",
     "Subtask", "Task", "ChangeSet", "StageInfo", "SceneInfo", "TaskInfo", "ApplyResult",
     "ImportReport", "ExportReport", "diff", "apply", "violations", "start_world",
-    "parse_tasks", "dsg_load", "dsg_dump", "ACTIONS", "Planner", "datasets", "Error", "InvalidArgumentError",
+    "parse_tasks", "dsg_load", "dsg_dump", "ACTIONS", "Planner", "Prediction", "LoopResult", "LoopStep", "StepResult", "datasets", "Error", "InvalidArgumentError",
     "NotFoundError", "BadInputError", "PreconditionError", "SchemaError", "StorageError",
     "ReadOnlyError", "FullError", "BusyError", "ModelError", "TooLargeError", "TimeoutError",
     "InternalError",
@@ -170,6 +171,7 @@ def _world_from_dict(d, where="<dict>"):
 
 
 def _world_from_json(text, where="<json>"):
+    """A World from World.to_json() text."""
     return _world_from_dict(_json.loads(text), where)
 
 
@@ -196,7 +198,12 @@ def _world_to_networkx(self, robot=True):
     for n in self.scene.nodes:
         g.add_node(n.id, **_node_attrs(n))
     for e in self.scene.edges:
-        g.add_edge(e.source, e.target, type=e.type, id=e.id)
+        # GRID writes a placed object's `in` edge from the object to its
+        # container; every `in` edge here goes container -> content.
+        a, b = e.source, e.target
+        if e.type == "in" and self.scene.container_of(a) == b:
+            a, b = b, a
+        g.add_edge(a, b, type=e.type, id=e.id)
     if robot:
         by_uid = {n.uid: n.id for n in self.scene.nodes if n.uid}
         by_name = {}
@@ -231,10 +238,11 @@ World.to_networkx = _world_to_networkx
 # ---- the planner (LibTorch), loaded on first use ------------------------------------
 
 def __getattr__(name):
-    if name == "Planner":
-        from ._planner_api import Planner
-        globals()["Planner"] = Planner
-        return Planner
+    if name in ("Planner", "Prediction", "LoopResult", "LoopStep", "StepResult"):
+        from . import _planner_api
+        value = getattr(_planner_api, name)
+        globals()[name] = value
+        return value
     raise AttributeError(f"module 'sgdb' has no attribute {name!r}")
 
 

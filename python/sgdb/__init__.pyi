@@ -19,10 +19,10 @@ from . import datasets as datasets
 
 __version__: str
 __all__ = [
-    "open", "Store", "Episode", "World", "SceneGraph", "RobotGraph", "Node", "Edge",
+    "open", "Store", "Episode", "EpisodeInfo", "World", "SceneGraph", "RobotGraph", "Node", "Edge",
     "Subtask", "Task", "ChangeSet", "StageInfo", "SceneInfo", "TaskInfo", "ApplyResult",
     "ImportReport", "ExportReport", "diff", "apply", "violations", "start_world",
-    "parse_tasks", "dsg_load", "dsg_dump", "ACTIONS", "Planner", "datasets", "Error", "InvalidArgumentError",
+    "parse_tasks", "dsg_load", "dsg_dump", "ACTIONS", "Planner", "Prediction", "LoopResult", "LoopStep", "StepResult", "datasets", "Error", "InvalidArgumentError",
     "NotFoundError", "BadInputError", "PreconditionError", "SchemaError", "StorageError",
     "ReadOnlyError", "FullError", "BusyError", "ModelError", "TooLargeError", "TimeoutError",
     "InternalError",
@@ -138,13 +138,7 @@ class Edge:
     source: int
     target: int
     label: str
-    # The bindings declare (id, type='in', source, target, label=''): `type` has
-    # a default but `source` and `target` after it do not, so either pass all
-    # four positionally or pass source and target by keyword.
-    @overload
-    def __init__(self, id: int, type: str, source: int, target: int, label: str = "") -> None: ...
-    @overload
-    def __init__(self, id: int, *, source: int, target: int, type: str = "in", label: str = "") -> None: ...
+    def __init__(self, id: int, source: int, target: int, type: str = "in", label: str = "") -> None: ...
 
 class SceneGraph:
     """A scene graph: nodes and edges in file order (a tree of `in` edges
@@ -354,8 +348,6 @@ class TaskInfo:
     def task(self) -> Task:
         """The dataset task (task.id is the dataset's K)."""
 
-# Episode.info()'s type.  Not re-exported by sgdb/__init__.py at run time:
-# it is sgdb._core.EpisodeInfo (tests/python/test_stubs.py knows).
 class EpisodeInfo:
     @property
     def id(self) -> int: ...
@@ -655,6 +647,14 @@ class LoopResult:
     @property
     def masked(self) -> int:
         """Steps where masking changed the network's choice."""
+    @property
+    def undo_avoided(self) -> int: ...
+    @property
+    def moved_first(self) -> int: ...
+    @property
+    def noop_avoided(self) -> int: ...
+    @property
+    def revisit_avoided(self) -> int: ...
     @property
     def parts(self) -> list[str]: ...
     @property

@@ -23,3 +23,22 @@ add_test(NAME test_python
   COMMAND ${SGDB_PYTHON_EXECUTABLE} -m pytest -q -rs -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR})
 set_tests_properties(test_python PROPERTIES LABELS python TIMEOUT 900
   ENVIRONMENT "${SGDB_PYTEST_ENV}")
+
+# The examples of examples/python run start to end (each exits 0, skipping
+# what this machine lacks: the planner, pandas, networkx, PyTorch).
+foreach(example robot_loop train_torch)
+  add_test(NAME example_python_${example}
+    COMMAND ${SGDB_PYTHON_EXECUTABLE} ${PROJECT_SOURCE_DIR}/examples/python/${example}.py)
+  set_tests_properties(example_python_${example} PROPERTIES LABELS python TIMEOUT 300
+    ENVIRONMENT "${SGDB_PYTEST_ENV}")
+endforeach()
+if(EXISTS ${SGDB_GRID_MINI}/scene.2.instr.json)
+  add_test(NAME example_python_notebook_tour
+    COMMAND ${SGDB_PYTHON_EXECUTABLE} ${PROJECT_SOURCE_DIR}/examples/python/notebook_tour.py
+            ${SGDB_GRID_MINI} ${CMAKE_CURRENT_BINARY_DIR}/tour-stage.png)
+  set_tests_properties(example_python_notebook_tour PROPERTIES LABELS python TIMEOUT 300
+    ENVIRONMENT "${SGDB_PYTEST_ENV}")
+else()
+  message(STATUS "tests/python: no shared GRID scene at ${SGDB_GRID_MINI}; "
+                 "example_python_notebook_tour not added")
+endif()

@@ -82,3 +82,16 @@ def test_import_is_all_or_nothing(tmp_path, grid_mini):
             s.import_grid(tmp_path / "nowhere")
         with pytest.raises(sgdb.InvalidArgumentError):
             s.import_grid(grid_mini, threads=100000)
+
+
+def test_networkx_edges_go_container_to_content(mini_db):
+    nx = pytest.importorskip("networkx")  # noqa: F841
+    with sgdb.open(mini_db, read_only=True) as s:
+        # an episode with a place_to: GRID writes the placed object's edge the other way
+        ep = next(e for e in s.episodes()
+                  if any(st.subtask is not None and st.subtask.action == "place_to" for st in e.stages()))
+        w = ep.current()
+        g = w.to_networkx(robot=False)
+        ins = [(a, b) for a, b, d in g.edges(data=True) if d["type"] == "in"]
+        assert len(ins) == len(w.scene.edges)
+        assert all(w.scene.container_of(b) == a for a, b in ins)

@@ -136,7 +136,7 @@ def test_observe(home):
         moved.add_node(n)
     for e in edges:
         if e.target == teacup.id:
-            e = sgdb.Edge(e.id, e.type, kitchen_table.id, teacup.id, e.label)
+            e = sgdb.Edge(e.id, kitchen_table.id, teacup.id, e.type, e.label)
         moved.add_edge(e)
     s = ep.observe(sgdb.World(w.robot, moved))
     assert s == 1

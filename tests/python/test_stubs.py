@@ -37,13 +37,7 @@ STUBS = {
 # Stub names that are not attributes of their module at run time, and where
 # they live instead.  The result types of sgdb.Planner come from sgdb._planner
 # (through sgdb._planner_api); Episode.info()'s type is not re-exported.
-ELSEWHERE = {
-    ("sgdb", "EpisodeInfo"): "sgdb._core",
-    ("sgdb", "Prediction"): "sgdb._planner_api",
-    ("sgdb", "LoopResult"): "sgdb._planner_api",
-    ("sgdb", "LoopStep"): "sgdb._planner_api",
-    ("sgdb", "StepResult"): "sgdb._planner_api",
-}
+ELSEWHERE: dict = {}
 # What needs sgdb._planner (LibTorch): skipped when the build has no planner.
 PLANNER_NAMES = {"Planner", "Prediction", "LoopResult", "LoopStep", "StepResult"}
 

@@ -124,9 +124,9 @@ def test_build_a_world_by_hand():
     g.add_node(sgdb.Node(1, "room", "kitchen"))
     g.add_node(sgdb.Node(2, "large_object", "table", operations=["place_to"]))
     g.add_node(sgdb.Node(3, "small_object", "mug", color="red", operations=["pick"]))
-    g.add_edge(sgdb.Edge(0, "in", 0, 1))
-    g.add_edge(sgdb.Edge(1, "in", 1, 2))
-    g.add_edge(sgdb.Edge(2, "in", 2, 3))
+    g.add_edge(sgdb.Edge(0, 0, 1))
+    g.add_edge(sgdb.Edge(1, 1, 2, "in"))
+    g.add_edge(sgdb.Edge(2, 2, 3, type="in"))
     with pytest.raises(sgdb.BadInputError):
         g.add_node(sgdb.Node(3, "small_object", "again"))
     w = sgdb.start_world(g, near=2)
