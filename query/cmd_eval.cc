@@ -1,6 +1,10 @@
 // sgdb eval [--model MODEL.pt] DATASET_DIR [DATASET_DIR...] [--json] [--variant V]
 //           [--batch-size B] [--threads T] [--latency N] [--encoder-path P]
+// sgdb eval --closed-loop DATASET_DIR...          closed-loop success on the datasets' tasks
+// sgdb eval --suite FILE... [--replay]            hand-written suites (planner/suite.h)
+#include <filesystem>
 #include <fstream>
+#include <functional>
 #include <iostream>
 #include <memory>
 
@@ -14,6 +18,7 @@
 #ifdef SGDB_HAVE_PLANNER
 #include "planner/closed_loop.h"
 #include "planner/planner.h"
+#include "planner/suite.h"
 #include "query/loop_flags.h"
 #endif
 
@@ -32,6 +37,8 @@ struct Options {
   planner::LoopOptions loop;  // closed loop: --max-steps, --no-mask, ... (addLoopFlags)
 #endif
   std::string failures;  // closed loop: JSON lines of the tasks that fail
+  std::vector<std::string> suites;  // --suite FILE...
+  bool replay = false;
 };
 
 #ifdef SGDB_HAVE_PLANNER
@@ -103,8 +110,50 @@ void runClosedLoop(const Options& o) {
 }
 #endif
 
+// Hand-written suites: every task planned in the closed loop (or, with
+// --replay, its reference solution executed) and checked against its goal.
+void runSuite(const Options& o) {
+  std::vector<std::filesystem::path> files(o.suites.begin(), o.suites.end());
+  std::vector<std::string> skipped;
+  auto suites = planner::readSuites(files, {}, &skipped);
+  for (const auto& s : skipped) fmt::print(stderr, "skipped {}\n", s);
+  std::unique_ptr<planner::Planner> p;
+  if (!o.replay) {
+    planner::PlannerOptions po;
+    po.model = o.model;
+    po.encoder_path = o.encoder_path;
+    po.threads = 1;
+    p = planner::Planner::load(po);
+  }
+  std::function<void(std::size_t, std::size_t)> progress;
+  if (!o.quiet)
+    progress = [](std::size_t done, std::size_t total) {
+      if (done % 10 == 0 || done == total) fmt::print(stderr, "\rsuite: {}/{} tasks", done, total);
+      if (done == total) fmt::print(stderr, "\n");
+    };
+  auto rep = planner::runSuites(p.get(), suites, o.loop, o.replay, progress);
+  if (!o.failures.empty()) {
+    std::ofstream out(o.failures, std::ios::binary | std::ios::trunc);
+    auto j = nlohmann::json::parse(rep.json());
+    for (const auto& r : j["results"])
+      if (!r["success"].get<bool>()) out << r.dump() << "\n";
+    if (!out)
+      throw engine::Error(engine::Code::kStorage,
+                          fmt::format("--failures {}: cannot write the file", o.failures));
+  }
+  std::cout << (o.json ? rep.json() + "\n" : rep.text());
+  if (o.replay && rep.overall.success != rep.overall.tasks)
+    throw engine::Error(engine::Code::kBadInput,
+                        fmt::format("{} of {} reference solutions do not reach their goal",
+                                    rep.overall.tasks - rep.overall.success, rep.overall.tasks));
+}
+
 void run(const Options& o) {
 #ifdef SGDB_HAVE_PLANNER
+  if (!o.suites.empty()) return runSuite(o);
+  if (o.replay) throw engine::Error(engine::Code::kInvalidArgument, "--replay needs --suite");
+  if (o.datasets.empty())
+    throw engine::Error(engine::Code::kInvalidArgument, "give DATASET_DIR... or --suite FILE...");
   if (o.closed_loop) return runClosedLoop(o);
   if (!o.failures.empty())
     throw engine::Error(engine::Code::kInvalidArgument,
@@ -142,8 +191,14 @@ void setup(CLI::App& app) {
       "teacher-forced evaluation of a GRID model on GRID-layout directories (the tasks listed in "
       "scene.N.instr.json): action, object, subtask and task accuracy, by task length and type");
   sub->add_option("DATASET_DIR", o->datasets,
-                  "GRID-layout directories or sgdb databases (imported tasks)")
-      ->required();
+                  "GRID-layout directories or sgdb databases (imported tasks)");
+  sub->add_option("--suite", o->suites,
+                  "hand-written suite files (tests/data/ood/*.tasks.json): closed-loop success "
+                  "against each task's goal, by suite and by tag")
+      ->expected(1, -1);
+  sub->add_flag("--replay", o->replay,
+                "with --suite: execute each task's reference solution instead of planning (a "
+                "check of the suite; fails unless every solution reaches its goal)");
   sub->add_option("--model", o->model, "checkpoint (default: the shipped model)");
   sub->add_option("--variant", o->variant,
                   "ablation variant the model must be (full, no-gat, no-enhancer, "

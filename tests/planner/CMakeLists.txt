@@ -12,3 +12,12 @@ sgdb_add_test(test_planner ${SGDB_PLANNER_TEST_SOURCES} LIBS sgdb::planner ${TOR
 # Tests include torch too.  Their own precompiled header: REUSE_FROM sgdb_planner is refused by
 # GCC (the library is built -fPIC, executables -fPIE).
 target_precompile_headers(test_planner PRIVATE ${PROJECT_SOURCE_DIR}/planner/torch_pch.h)
+
+# The hand-written out-of-distribution suite (tests/data/ood) stays valid:
+# every task's reference solution reaches its goal under the store's updater.
+if(TARGET sgdb)
+  file(GLOB SGDB_OOD_SUITES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/tests/data/ood/*.tasks.json)
+  add_test(NAME ood_suite_replay
+    COMMAND $<TARGET_FILE:sgdb> eval --suite ${SGDB_OOD_SUITES} --replay --quiet)
+  set_tests_properties(ood_suite_replay PROPERTIES ENVIRONMENT "SGDB_GRID_MINI=${SGDB_GRID_MINI}")
+endif()
