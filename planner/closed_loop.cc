@@ -4,6 +4,7 @@
 
 #include <cctype>
 #include <chrono>
+#include <cmath>
 #include <map>
 #include <set>
 #include <unordered_map>
@@ -169,6 +170,42 @@ bool namesAnObject(std::string_view text, const engine::SceneGraph& scene) {
 
 }  // namespace
 
+std::vector<std::string> namedObjects(std::string_view text, const engine::SceneGraph& scene) {
+  auto padded = [](std::string_view s) {
+    std::string out = " ";
+    for (char c : s) {
+      const auto u = static_cast<unsigned char>(c);
+      out += std::isalnum(u) ? static_cast<char>(std::tolower(u)) : ' ';
+    }
+    return out + ' ';
+  };
+  std::string t = padded(text);
+  // Longest labels first; a match blanks its words out of `t`, so "table"
+  // does not match again inside "kitchen table".
+  std::vector<std::string> labels;
+  std::set<std::string> seen;
+  for (const auto& n : scene.nodes())
+    if (!n.blank() && !n.label.empty() && n.type != "room" && n.type != "floor" &&
+        seen.insert(n.label).second)
+      labels.push_back(n.label);
+  std::stable_sort(labels.begin(), labels.end(),
+                   [](const std::string& a, const std::string& b) { return a.size() > b.size(); });
+  std::vector<std::pair<std::size_t, std::string>> found;  // (first position, label)
+  for (const auto& l : labels) {
+    const std::string p = padded(l);
+    std::size_t first = std::string::npos;
+    for (auto at = t.find(p); at != std::string::npos; at = t.find(p, at + 1)) {
+      if (first == std::string::npos) first = at;
+      for (std::size_t i = at + 1; i + 1 < at + p.size(); ++i) t[i] = '#';
+    }
+    if (first != std::string::npos) found.emplace_back(first, l);
+  }
+  std::sort(found.begin(), found.end());
+  std::vector<std::string> out;
+  for (auto& f : found) out.push_back(std::move(f.second));
+  return out;
+}
+
 std::vector<std::string> splitInstruction(std::string_view text, int max_tokens) {
   if (static_cast<int>(tokenCount(text)) <= max_tokens) return {std::string(text)};
   std::vector<std::string> parts;
@@ -239,6 +276,10 @@ std::string LoopResult::json() const {
   j["revisit_avoided"] = revisit_avoided;
   if (parts.size() > 1) j["parts"] = parts;
   j["total_ms"] = total_ms;
+  auto& conf = j["confidence"] = nlohmann::ordered_json::array();
+  for (const auto& s : steps) conf.push_back(std::round(s.confidence * 1000) / 1000);
+  j["untouched"] = untouched;
+  j["doubtful"] = doubtful;
   return j.dump();
 }
 
@@ -426,6 +467,18 @@ LoopResult runLoop(storage::Store& store, storage::EpisodeId ep, const Planner& 
                 : std::vector<std::string>{std::string(instruction)};
   std::size_t part = 0;
   int part_steps = 0;  // subtasks executed for the current part
+  // What the instruction names, and what the executed steps touched: the
+  // subtask's object and the objects it is in or on (a "from X" source).
+  const std::vector<std::string> named = namedObjects(instruction, w.scene);
+  std::set<std::string> touched;
+  auto touch = [&touched](const World& at, const engine::Subtask& s) {
+    touched.insert(s.label);
+    for (auto c = at.scene.containerOf(s.object); c; c = at.scene.containerOf(*c)) {
+      const engine::Node* n = at.scene.findNode(*c);
+      if (!n || n->type == "room" || n->type == "floor") break;
+      touched.insert(n->label);
+    }
+  };
   for (int step = 0;; ++step) {
     if (step >= opt.max_steps) {
       r.reason = StopReason::kStepLimit;
@@ -439,6 +492,7 @@ LoopResult runLoop(storage::Store& store, storage::EpisodeId ep, const Planner& 
     ls.stage = r.final_stage;
     ls.part = static_cast<int>(part);
     ls.network_choice = p.subtask;
+    ls.top_confidence = probabilityOf(p, p.subtask);
     ls.predict_ms = ms(t0, t1);
     // A part of a split instruction that names an object is not done before
     // it has done something: a network answers finish right after a goal is
@@ -453,6 +507,8 @@ LoopResult runLoop(storage::Store& store, storage::EpisodeId ep, const Planner& 
       break;
     }
     ls.subtask = *c.subtask;
+    ls.confidence = probabilityOf(p, ls.subtask);
+    if (ls.subtask.action != engine::Action::kFinish) touch(w, ls.subtask);
     ls.undo_avoided = c.undo_avoided;
     ls.moved_first = c.moved_first;
     ls.noop_avoided = c.noop_avoided;
@@ -474,6 +530,7 @@ LoopResult runLoop(storage::Store& store, storage::EpisodeId ep, const Planner& 
       r.moved_first += ls.moved_first ? 1 : 0;
       r.noop_avoided += ls.noop_avoided ? 1 : 0;
       r.revisit_avoided += ls.revisit_avoided ? 1 : 0;
+      if (ls.top_confidence < opt.doubtful_below) r.doubtful.push_back(static_cast<int>(r.steps.size()));
       r.steps.push_back(ls);
       if (opt.on_step) opt.on_step(r.steps.back());
       if (ar.finished) {
@@ -496,6 +553,8 @@ LoopResult runLoop(storage::Store& store, storage::EpisodeId ep, const Planner& 
       break;
     }
   }
+  for (const auto& label : named)
+    if (!touched.count(label)) r.untouched.push_back(label);
   r.total_ms = ms(t_start, Clock::now());
   return r;
 }

@@ -74,6 +74,9 @@ struct LoopOptions {
   // joined to the part before (partsToPlan).  An instruction that fits is
   // planned whole, as before.
   bool split_long = true;
+  // A step whose network's own first choice had a lower probability than this
+  // is reported as doubtful (LoopResult::doubtful).
+  double doubtful_below = 0.5;
   // Called after each executed step (for printing as the robot goes).
   std::function<void(const struct LoopStep&)> on_step;
 };
@@ -88,6 +91,8 @@ struct LoopStep {
   bool noop_avoided = false;       // the best pair changed nothing
   bool revisit_avoided = false;    // the best pair walked back to a state of this leg
   int part = 0;                    // the instruction part planned (0 unless split)
+  double confidence = 0;           // the network's probability of `subtask` (planner::probabilityOf)
+  double top_confidence = 0;       // ... of its own first choice, network_choice
   double predict_ms = 0;           // network time
   double step_ms = 0;              // predict + mask + apply + store write
 };
@@ -95,9 +100,19 @@ struct LoopStep {
 enum class StopReason { kFinished, kStepLimit, kLoop, kNoFeasible, kRefused };
 std::string_view stopReasonName(StopReason r);
 
+// What the robot can check about a plan, besides `finished` (which only means
+// "the network said finish"): the objects the instruction names that no step
+// touched, and the steps where the network was unsure.
 struct LoopResult {
   std::vector<LoopStep> steps;
-  bool finished = false;
+  bool finished = false;  // the network said finish (not: the instruction is done)
+  // Labels of scene objects the instruction names (namedObjects) that no
+  // executed step touched: no subtask named the object or an object in or on
+  // it.  Non-empty after a finish: the plan likely skipped part of the task.
+  std::vector<std::string> untouched;
+  // Indices into `steps` whose top_confidence was below
+  // LoopOptions::doubtful_below.
+  std::vector<int> doubtful;
   StopReason reason = StopReason::kFinished;
   std::string detail;  // human-readable reason
   engine::StageIndex final_stage = 0;
@@ -110,8 +125,8 @@ struct LoopResult {
   double total_ms = 0;
   // {"subtasks": [...], "finished": bool, "stages": N, "stop": "...", "masked": M,
   //  "undo_avoided": U, "moved_first": F, "noop_avoided": N,
-  //  "revisit_avoided": R, "total_ms": T,
-  //  "parts": [...] (only when split)}
+  //  "revisit_avoided": R, "total_ms": T, "confidence": [per step],
+  //  "untouched": [...], "doubtful": [step indices], "parts": [...] (only when split)}
   std::string json() const;
 };
 
@@ -206,6 +221,12 @@ std::string stateKey(const engine::World& w);
 // the connective starts the next part).  A part may still be too long when no
 // connective splits it.  An instruction that fits is returned whole.
 std::vector<std::string> splitInstruction(std::string_view text, int max_tokens);
+
+// The labels of the scene's objects (not rooms, not blank) that `text` names:
+// the label as whole words, case-insensitive, a label inside a longer named
+// label's words not counted again ("table" in "the kitchen table" is the
+// kitchen table).  Each label once, in order of first mention.
+std::vector<std::string> namedObjects(std::string_view text, const engine::SceneGraph& scene);
 
 // The parts the loop plans, from splitInstruction's, given the scene: leading
 // parts that name no object of the scene are a preamble ("I have some tasks

@@ -3,6 +3,7 @@
 #include <fmt/format.h>
 
 #include <algorithm>
+#include <cmath>
 #include <chrono>
 #include <nlohmann/json.hpp>
 #include <numeric>
@@ -158,6 +159,14 @@ std::vector<Prediction> Planner::predictBatch(
     throw Error(Code::kModel, fmt::format("planning step failed: {}", e.what_without_backtrace()));
   }
   return out;
+}
+
+double probabilityOf(const Prediction& p, const engine::Subtask& s) {
+  const double a = std::exp(p.action_scores[static_cast<int>(s.action)]);
+  if (s.action == engine::Action::kFinish) return a;
+  for (const auto& [id, lp] : p.object_scores)
+    if (id == s.object) return a * std::exp(lp);
+  return 0;
 }
 
 std::optional<engine::Subtask> bestFeasible(

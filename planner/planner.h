@@ -114,6 +114,10 @@ class Planner {
   std::unique_ptr<Impl> impl_;
 };
 
+// The probability the network gives subtask `s` in prediction `p`: P(action)
+// x P(object) (finish: P(action) alone); 0 for an object it did not score.
+double probabilityOf(const Prediction& p, const engine::Subtask& s);
+
 // The most probable (action, object) pair that `profile` finds executable in
 // `world` (no violations), scoring a pair by action + object log-probability
 // (finish is scored by its action alone and names floor 0).  Considers the

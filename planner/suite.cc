@@ -194,6 +194,8 @@ SuiteReport runSuites(const Planner* planner, const std::vector<Suite>& suites,
         for (const auto& st : lr.steps) r.planned.push_back(st.subtask.str());
         r.finished = lr.finished;
         r.stop = std::string(stopReasonName(lr.reason));
+        r.untouched = lr.untouched;
+        r.doubtful = !lr.doubtful.empty();
       }
       const engine::World fin = store->current(ep);
       for (const auto& u : test->unmet(fin)) r.unmet.push_back(u.text);
@@ -208,6 +210,8 @@ SuiteReport runSuites(const Planner* planner, const std::vector<Suite>& suites,
       add(rep.by_suite[s.name]);
       for (const auto& g : t.tags) add(rep.by_tag[g]);
       rep.false_finish += r.finished && !r.success;
+      rep.false_finish_flagged += r.finished && !r.success && r.flagged();
+      rep.success_flagged += r.success && r.flagged();
       rep.tasks.push_back(std::move(r));
       if (progress) progress(++done, total);
     }
@@ -223,6 +227,8 @@ std::string SuiteReport::json() const {
   j["success_rate"] = overall.rate();
   j["finished"] = overall.finished;
   j["false_finish"] = false_finish;
+  j["false_finish_flagged"] = false_finish_flagged;
+  j["success_flagged"] = success_flagged;
   auto& bs = j["by_suite"] = ojson::object();
   for (const auto& [k, v] : by_suite) bs[k] = countJson(v);
   auto& bt = j["by_tag"] = ojson::object();
@@ -238,6 +244,8 @@ std::string SuiteReport::json() const {
                   {"stop", r.stop},
                   {"planned", r.planned},
                   {"unmet", r.unmet},
+                  {"untouched", r.untouched},
+                  {"doubtful", r.doubtful},
                   {"ms", r.ms}});
   return j.dump();
 }
@@ -247,6 +255,10 @@ std::string SuiteReport::text() const {
   s += fmt::format("suite: {} tasks, success {:.1f}% ({}), finished {}, finished without the goal {}\n",
                    overall.tasks, 100 * overall.rate(), overall.success, overall.finished,
                    false_finish);
+  if (!model.empty())
+    s += fmt::format("  the plan flagged {} of the {} finishes without the goal (an object it never "
+                     "touched, or a doubtful step), and {} of the {} successes\n",
+                     false_finish_flagged, false_finish, success_flagged, overall.success);
   s += "by suite:\n";
   for (const auto& [k, v] : by_suite)
     s += fmt::format("  {:<16} {:>4} tasks  success {:5.1f}%\n", k, v.tasks, 100 * v.rate());

@@ -62,6 +62,11 @@ struct SuiteTaskResult {
   std::string stop;
   std::vector<std::string> planned;
   std::vector<std::string> unmet;  // the goal parts not met in the final world
+  // What the plan itself says (LoopResult): named objects no step touched, and
+  // whether some step's network choice was doubtful.  "Flagged" = either.
+  std::vector<std::string> untouched;
+  bool doubtful = false;
+  bool flagged() const { return !untouched.empty() || doubtful; }
   double ms = 0;
 };
 
@@ -77,6 +82,9 @@ struct SuiteReport {
   std::map<std::string, SuiteCount> by_suite, by_tag;
   // finished but the goal not reached: the plan said it was done and was not.
   std::int64_t false_finish = 0;
+  // Of those, the ones the plan flagged itself; and successes it flagged
+  // (false alarms).
+  std::int64_t false_finish_flagged = 0, success_flagged = 0;
   std::string json() const;  // {"model", "tasks", "success", "success_rate", "false_finish",
                              //  "by_suite": {...}, "by_tag": {...}, "results": [...]}
   std::string text() const;  // the same for people

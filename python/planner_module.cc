@@ -43,24 +43,16 @@ LoopOptions loopOptions(const py::dict& kw) {
     else if (key == "avoid_noop") o.avoid_noop = v.cast<bool>();
     else if (key == "avoid_revisit") o.avoid_revisit = v.cast<bool>();
     else if (key == "split_long") o.split_long = v.cast<bool>();
+    else if (key == "doubtful_below") o.doubtful_below = v.cast<double>();
     else
       throw Error(Code::kInvalidArgument,
                   fmt::format("plan: unknown loop option '{}' (max_steps, mask_infeasible, "
                               "top_objects, detect_loops, avoid_undo, place_in_room, avoid_noop, "
-                              "avoid_revisit, split_long)",
+                              "avoid_revisit, split_long, doubtful_below)",
                               key));
   }
   if (o.max_steps < 1) throw Error(Code::kInvalidArgument, "plan: max_steps must be at least 1");
   return o;
-}
-
-// The probability the network gave pair `s` (action x object; finish: action alone).
-double pairProbability(const Prediction& p, const engine::Subtask& s) {
-  double a = std::exp(p.action_scores[static_cast<int>(s.action)]);
-  if (s.action == engine::Action::kFinish) return a;
-  for (const auto& [id, lp] : p.object_scores)
-    if (id == s.object) return a * std::exp(lp);
-  return 0;
 }
 
 struct StepResult {
@@ -108,7 +100,7 @@ PYBIND11_MODULE(_planner, m) {
             return array(v, {static_cast<py::ssize_t>(v.size())});
           },
           "float32[N], aligned with object_ids")
-      .def("probability", &pairProbability, py::arg("subtask"),
+      .def("probability", &planner::probabilityOf, py::arg("subtask"),
            "The probability the network gives a subtask (action x object).")
       .def(
           "best_feasible",
@@ -118,7 +110,7 @@ PYBIND11_MODULE(_planner, m) {
           py::arg("world"), py::arg("profile") = "grid", py::arg("top_objects") = 16,
           "The most probable executable subtask in `world` (None when none of the top pairs is).")
       .def("__repr__", [](const Prediction& p) {
-        return fmt::format("Prediction('{}', p={:.3f})", p.subtask.str(), pairProbability(p, p.subtask));
+        return fmt::format("Prediction('{}', p={:.3f})", p.subtask.str(), planner::probabilityOf(p, p.subtask));
       });
 
   py::class_<planner::LoopStep>(m, "LoopStep")
@@ -131,6 +123,10 @@ PYBIND11_MODULE(_planner, m) {
       .def_readonly("noop_avoided", &planner::LoopStep::noop_avoided)
       .def_readonly("revisit_avoided", &planner::LoopStep::revisit_avoided)
       .def_readonly("part", &planner::LoopStep::part)
+      .def_readonly("confidence", &planner::LoopStep::confidence,
+                    "the network's probability of the executed subtask")
+      .def_readonly("top_confidence", &planner::LoopStep::top_confidence,
+                    "the network's probability of its own first choice")
       .def_readonly("predict_ms", &planner::LoopStep::predict_ms)
       .def_readonly("step_ms", &planner::LoopStep::step_ms)
       .def("__repr__", [](const planner::LoopStep& s) {
@@ -159,6 +155,10 @@ PYBIND11_MODULE(_planner, m) {
       .def_readonly("noop_avoided", &planner::LoopResult::noop_avoided)
       .def_readonly("revisit_avoided", &planner::LoopResult::revisit_avoided)
       .def_readonly("parts", &planner::LoopResult::parts)
+      .def_readonly("untouched", &planner::LoopResult::untouched,
+                    "objects the instruction names that no step touched")
+      .def_readonly("doubtful", &planner::LoopResult::doubtful,
+                    "indices of the steps whose network's first choice had a low probability")
       .def_readonly("total_ms", &planner::LoopResult::total_ms)
       .def("to_json", &planner::LoopResult::json, "The same JSON as `sgdb plan --json`.")
       .def("__repr__", [](const planner::LoopResult& r) {
@@ -288,7 +288,7 @@ PYBIND11_MODULE(_planner, m) {
               r.network_choice = c.network_choice;
               r.masked = c.masked();
               r.stage = info.latest;
-              if (c.subtask) r.confidence = pairProbability(pred, *c.subtask);
+              if (c.subtask) r.confidence = planner::probabilityOf(pred, *c.subtask);
               if (apply && c.subtask) st.applySubtask(e.id, *c.subtask);
               return r;
             });

@@ -8,6 +8,7 @@
 #include <optional>
 
 #include <fmt/format.h>
+#include <fmt/ranges.h>
 #include <CLI/CLI.hpp>
 
 #include "engine/effects.h"
@@ -103,9 +104,11 @@ void setupPlan(CLI::App& app) {
         if (s.revisit_avoided) why += "; refused a move back";
         if (s.moved_first) why += "; in another room: went there first";
         fmt::print(
-            "  stage {:>2}: {:<32}{}{}  ({:.1f} ms)\n", s.stage, s.subtask.str(),
-            s.part ? fmt::format(" [part {}]", s.part + 1) : "",
-            s.masked ? fmt::format(" [network said: {}{}]", s.network_choice.str(), why) : "",
+            "  stage {:>2}: {:<32} p={:.2f}{}{}  ({:.1f} ms)\n", s.stage, s.subtask.str(),
+            s.confidence, s.part ? fmt::format(" [part {}]", s.part + 1) : "",
+            s.masked ? fmt::format(" [network said: {} p={:.2f}{}]", s.network_choice.str(),
+                                   s.top_confidence, why)
+                     : "",
             s.step_ms);
       };
     if (!o->json) {
@@ -142,8 +145,18 @@ void setupPlan(CLI::App& app) {
           masking += fmt::format(", {} going to another room before placing", r.moved_first);
       }
       fmt::print("{} after {} subtask(s), {} stage(s), {:.1f} ms{}{}\n",
-                 r.finished ? "finished" : "stopped", r.steps.size(), r.final_stage + 1, r.total_ms,
-                 masking, r.detail.empty() ? "" : "; " + r.detail);
+                 r.finished ? "finished (the network said finish)" : "stopped", r.steps.size(),
+                 r.final_stage + 1, r.total_ms, masking, r.detail.empty() ? "" : "; " + r.detail);
+      if (!r.untouched.empty())
+        fmt::print("warning: the instruction names {}, which no step touched: the plan may have "
+                   "skipped part of the task\n",
+                   fmt::join(r.untouched, ", "));
+      if (!r.doubtful.empty()) {
+        std::vector<std::string> at;
+        for (int i : r.doubtful) at.push_back(fmt::format("{}", r.steps[i].stage));
+        fmt::print("warning: the network was unsure at stage {} (its first choice below {:.0f} %)\n",
+                   fmt::join(at, ", "), 100 * lo.doubtful_below);
+      }
     }
     if (!r.finished) cli::setExitCode(1);
   });

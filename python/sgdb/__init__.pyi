@@ -580,6 +580,7 @@ class _LoopOptions(TypedDict, total=False):
     avoid_noop: bool
     avoid_revisit: bool
     split_long: bool
+    doubtful_below: float
 
 class Prediction:
     """One planning step: the decoded subtask and the network's distributions
@@ -623,6 +624,12 @@ class LoopStep:
     @property
     def part(self) -> int: ...
     @property
+    def confidence(self) -> float:
+        """The network's probability of the executed subtask."""
+    @property
+    def top_confidence(self) -> float:
+        """The network's probability of its own first choice."""
+    @property
     def predict_ms(self) -> float: ...
     @property
     def step_ms(self) -> float: ...
@@ -647,6 +654,12 @@ class LoopResult:
     @property
     def masked(self) -> int:
         """Steps where masking changed the network's choice."""
+    @property
+    def untouched(self) -> list[str]:
+        """Objects the instruction names that no step touched."""
+    @property
+    def doubtful(self) -> list[int]:
+        """Indices of the steps whose network's first choice had a low probability."""
     @property
     def undo_avoided(self) -> int: ...
     @property

@@ -457,3 +457,26 @@ TEST_CASE("splitInstruction: whole when it fits, else sentences, then clauses") 
 
 }  // namespace
 }  // namespace sgdb::planner
+
+TEST_CASE("namedObjects: whole-word labels, the longest first, rooms left out, first mention order") {
+  sgdb::engine::SceneGraph g;
+  auto add = [&](sgdb::engine::NodeId id, const char* type, const char* label) {
+    sgdb::engine::Node n;
+    n.id = id;
+    n.type = type;
+    n.label = label;
+    g.addNode(n);
+  };
+  add(0, "floor", "");
+  add(1, "room", "kitchen");
+  add(2, "large_object", "kitchen table");
+  add(3, "large_object", "table");
+  add(4, "small_object", "mug");
+  add(5, "small_object", "mug");  // a repeated label counts once
+  using V = std::vector<std::string>;
+  CHECK(sgdb::planner::namedObjects("Put the mug on the kitchen table in the kitchen", g) == V{"mug", "kitchen table"});
+  CHECK(sgdb::planner::namedObjects("the kitchen table, then the table", g) == V{"kitchen table", "table"});
+  CHECK(sgdb::planner::namedObjects("MUG! to the Table.", g) == V{"mug", "table"});
+  CHECK(sgdb::planner::namedObjects("two mugs on a tablecloth", g).empty());
+  CHECK(sgdb::planner::namedObjects("go to the kitchen", g).empty());
+}

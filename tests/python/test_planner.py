@@ -120,3 +120,19 @@ def test_predict_from_threads(planner, home):
     for t in ts:
         t.join()
     assert out == [ref] * 4
+
+
+def test_plan_says_what_it_did_not_do(planner, home):
+    """Honest answers: a confidence per step, doubtful steps, and the named
+    objects no step touched (here after a step limit of one subtask)."""
+    store, ep = home
+    r = planner.plan(ep, "Take the teacup to the kitchen table", max_steps=1)
+    assert r.stop == "step limit" or r.finished
+    for s in r.steps:
+        assert 0 <= s.confidence <= 1 and 0 <= s.top_confidence <= 1
+    assert r.doubtful == [i for i, s in enumerate(r.steps) if s.top_confidence < 0.5]
+    done = {s.subtask.label for s in r.steps if s.subtask.action != "finish"}
+    assert r.untouched == [x for x in ("teacup", "kitchen table") if x not in done]
+    assert r.untouched  # one subtask cannot touch both
+    j = json.loads(r.to_json())
+    assert j["untouched"] == r.untouched and len(j["confidence"]) == len(r.steps)
