@@ -60,6 +60,7 @@ py::handle errorClass(engine::Code code);
 void bindErrors(py::module_& m);
 void bindTypes(py::module_& m);
 void bindStore(py::module_& m);
+void bindGoals(py::module_& m);
 void bindDsg(py::module_& m, py::class_<PyStore, std::shared_ptr<PyStore>>& store);
 
 }  // namespace sgdb::python

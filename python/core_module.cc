@@ -85,5 +85,6 @@ PYBIND11_MODULE(_core, m) {
   m.doc() = "sgdb's C++ core (store, worlds, SQL); use the `sgdb` package.";
   sgdb::python::bindErrors(m);
   sgdb::python::bindTypes(m);
+  sgdb::python::bindGoals(m);
   sgdb::python::bindStore(m);
 }

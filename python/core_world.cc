@@ -5,6 +5,7 @@
 #include <sstream>
 
 #include "engine/effects.h"
+#include "engine/goal.h"
 #include "engine/grid_json.h"
 #include "engine/types.h"
 #include "python/bindings.h"
@@ -270,6 +271,50 @@ void bindTypes(py::module_& m) {
     for (int i = 0; i < kActionCount; ++i) a.append(std::string(actionName(static_cast<Action>(i))));
     return a;
   }();
+}
+
+}  // namespace sgdb::python
+
+namespace sgdb::python {
+
+void bindGoals(py::module_& m) {
+  using namespace engine;
+  py::class_<Goal>(m, "Goal",
+                   "What a task must reach, as facts over the node ids of a reference world "
+                   "(engine/goal.h): in(object, target), holds(object), hand_empty, "
+                   "state(object, 'open'|'closed'), near(object), room(room); with "
+                   "others_unchanged, every other object stays where it was.")
+      .def_static(
+          "from_json",
+          [](const std::string& text, const World* world) { return Goal::fromJson(text, world); },
+          py::arg("text"), py::arg("world") = nullptr,
+          "Parses goal JSON ({\"facts\": [...], \"others_unchanged\": true}); with `world`, "
+          "every node must exist there and a given label must match.")
+      .def(
+          "to_json", [](const Goal& g, const World* w) { return g.toJson(w); },
+          py::arg("world") = nullptr, "The goal JSON (with `world`: labels beside the ids).")
+      .def("describe", &Goal::str, py::arg("world"),
+           "One line for people: 'in(pear 45, desk 37); state(dresser 36, closed)'.")
+      .def_readwrite("others_unchanged", &Goal::others_unchanged)
+      .def_property_readonly("empty", &Goal::empty)
+      .def("__len__", [](const Goal& g) { return g.facts.size(); });
+  py::class_<GoalTest>(m, "GoalTest",
+                       "A goal resolved against its reference world (node ids -> object uids), "
+                       "cheap to check on many worlds.")
+      .def(py::init<const Goal&, const World&>(), py::arg("goal"), py::arg("reference"))
+      .def("satisfied", &GoalTest::satisfied, py::arg("world"))
+      .def("unmet_count", &GoalTest::unmetCount, py::arg("world"))
+      .def(
+          "unmet",
+          [](const GoalTest& t, const World& w) {
+            std::vector<std::string> out;
+            for (const auto& u : t.unmet(w)) out.push_back(u.text);
+            return out;
+          },
+          py::arg("world"), "Each unmet part, for people ('pear 45 is on table 12, not on desk 37').");
+  m.def("goal_between", &goalBetween, py::arg("reference"), py::arg("final"),
+        py::arg("with_near") = false,
+        "The goal a final world reaches from `reference` (objects matched by uid).");
 }
 
 }  // namespace sgdb::python

@@ -33,6 +33,8 @@ from ._core import (  # noqa: F401  (re-exported)
     Episode,
     EpisodeInfo,
     Error,
+    Goal,
+    GoalTest,
     ExportReport,
     FullError,
     ImportReport,
@@ -60,6 +62,7 @@ from ._core import (  # noqa: F401  (re-exported)
     diff,
     dsg_dump,
     dsg_load,
+    goal_between,
     parse_tasks,
     start_world,
     violations,
@@ -68,7 +71,7 @@ from ._core import (  # noqa: F401  (re-exported)
 __version__ = "0.1.0"
 
 __all__ = [
-    "open", "Store", "Episode", "EpisodeInfo", "World", "SceneGraph", "RobotGraph", "Node", "Edge",
+    "open", "Store", "Episode", "EpisodeInfo", "World", "Goal", "GoalTest", "goal_between", "SceneGraph", "RobotGraph", "Node", "Edge",
     "Subtask", "Task", "ChangeSet", "StageInfo", "SceneInfo", "TaskInfo", "ApplyResult",
     "ImportReport", "ExportReport", "diff", "apply", "violations", "start_world",
     "parse_tasks", "dsg_load", "dsg_dump", "ACTIONS", "Planner", "Prediction", "LoopResult", "LoopStep", "StepResult", "datasets", "Error", "InvalidArgumentError",

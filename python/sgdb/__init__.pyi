@@ -19,7 +19,7 @@ from . import datasets as datasets
 
 __version__: str
 __all__ = [
-    "open", "Store", "Episode", "EpisodeInfo", "World", "SceneGraph", "RobotGraph", "Node", "Edge",
+    "open", "Store", "Episode", "EpisodeInfo", "World", "Goal", "GoalTest", "goal_between", "SceneGraph", "RobotGraph", "Node", "Edge",
     "Subtask", "Task", "ChangeSet", "StageInfo", "SceneInfo", "TaskInfo", "ApplyResult",
     "ImportReport", "ExportReport", "diff", "apply", "violations", "start_world",
     "parse_tasks", "dsg_load", "dsg_dump", "ACTIONS", "Planner", "Prediction", "LoopResult", "LoopStep", "StepResult", "datasets", "Error", "InvalidArgumentError",
@@ -266,6 +266,35 @@ class ChangeSet:
     def robot_slots(self) -> list[tuple[Node | None, Node | None]]: ...
     def empty(self) -> bool: ...
     def __bool__(self) -> bool: ...
+
+class Goal:
+    """What a task must reach, as facts over the node ids of a reference world
+    (engine/goal.h): in(object, target), holds(object), hand_empty,
+    state(object, 'open'|'closed'), near(object), room(room); with
+    others_unchanged, every other object stays where it was."""
+
+    others_unchanged: bool
+    @staticmethod
+    def from_json(text: str, world: World | None = None) -> Goal:
+        """Parses goal JSON; with `world`, nodes must exist there and labels match."""
+    def to_json(self, world: World | None = None) -> str: ...
+    def describe(self, world: World) -> str:
+        """One line for people: 'in(pear 45, desk 37); state(dresser 36, closed)'."""
+    @property
+    def empty(self) -> bool: ...
+    def __len__(self) -> int: ...
+
+class GoalTest:
+    """A goal resolved against its reference world, cheap to check on many worlds."""
+
+    def __init__(self, goal: Goal, reference: World) -> None: ...
+    def satisfied(self, world: World) -> bool: ...
+    def unmet_count(self, world: World) -> int: ...
+    def unmet(self, world: World) -> list[str]:
+        """Each unmet part, for people."""
+
+def goal_between(reference: World, final: World, with_near: bool = False) -> Goal:
+    """The goal a final world reaches from `reference` (objects matched by uid)."""
 
 def diff(a: World, b: World) -> ChangeSet:
     """The change from world `a` to world `b` (by node id, edge id and slot)."""

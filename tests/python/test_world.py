@@ -134,3 +134,26 @@ def test_build_a_world_by_hand():
     assert w.robot.held.label == "mug"
     sgdb.apply(w, "place_to table 2")
     assert not w.robot.holding
+
+
+def test_goals(home):
+    store, ep = home
+    w0 = ep.current()
+    g = sgdb.Goal.from_json('{"facts": [{"fact": "in", "object": 3, "label": "teacup", '
+                            '"target": 10, "target_label": "kitchen table"}]}', w0)
+    assert len(g) == 1 and g.others_unchanged and not g.empty
+    assert "teacup 3" in g.describe(w0) and "kitchen table 10" in g.describe(w0)
+    t = sgdb.GoalTest(g, w0)
+    assert not t.satisfied(w0) and t.unmet_count(w0) == 1
+    assert "teacup" in t.unmet(w0)[0]
+    for s in ["move teacup 3", "pick teacup 3", "move kitchen table 10", "place_to kitchen table 10"]:
+        ep.apply(s)
+    w = ep.current()
+    assert t.satisfied(w) and t.unmet(w) == []
+    back = sgdb.goal_between(w0, w)
+    assert sgdb.GoalTest(back, w0).satisfied(w)
+    assert sgdb.Goal.from_json(g.to_json(w0), w0).describe(w0) == g.describe(w0)
+    with pytest.raises(sgdb.InvalidArgumentError):
+        sgdb.Goal.from_json('{"facts": [{"fact": "fly"}]}')
+    with pytest.raises(sgdb.InvalidArgumentError):  # label does not match node 3
+        sgdb.Goal.from_json('{"facts": [{"fact": "holds", "object": 3, "label": "apple"}]}', w0)
