@@ -31,7 +31,7 @@ double ms(Clock::time_point a, Clock::time_point b) {
 }
 
 // uid -> (container uid, state) for every object.
-std::map<engine::ObjectUid, std::pair<engine::ObjectUid, std::string>> placements(const World& w) {
+std::map<engine::ObjectUid, std::pair<engine::ObjectUid, std::string>> placementMap(const World& w) {
   std::map<engine::ObjectUid, std::pair<engine::ObjectUid, std::string>> m;
   for (const auto& n : w.scene.nodes()) {
     if (n.blank() || n.uid == 0) continue;
@@ -70,7 +70,7 @@ std::string stateKey(const World& w) {
 
 std::string placementKey(const World& w) {
   std::string k = fmt::format("held {};", w.robot.slot(engine::Slot::kHeld).uid);
-  for (const auto& [uid, pl] : placements(w))
+  for (const auto& [uid, pl] : placementMap(w))
     k += fmt::format("{}:{}:{};", uid, pl.first, pl.second);
   return k;
 }
@@ -580,7 +580,7 @@ std::optional<engine::Subtask> moveBeforePlace(const World& w, const engine::Sub
 }
 
 bool sameGoalState(const World& got, const World& want, std::string* why) {
-  auto a = placements(got), b = placements(want);
+  auto a = placementMap(got), b = placementMap(want);
   auto fail = [&](std::string msg) {
     if (why) *why = std::move(msg);
     return false;

@@ -12,6 +12,7 @@
 #include <variant>
 
 #include "engine/effects.h"
+#include "engine/goal.h"
 #include "engine/grid_json.h"
 #include "python/bindings.h"
 #include "query/functions.h"
@@ -503,6 +504,43 @@ void bindStore(py::module_& m) {
           },
           py::arg("a"), py::arg("b") = py::none(),
           "The ChangeSet from stage a to stage b (default: the newest).")
+      .def(
+          "set_goal",
+          [](PyEpisode& e, const py::handle& goal, std::optional<engine::StageIndex> stage,
+             const std::string& source) {
+            std::optional<engine::Goal> g;
+            std::string text;
+            if (py::isinstance<engine::Goal>(goal)) g = goal.cast<engine::Goal>();
+            else if (py::isinstance<py::str>(goal)) text = goal.cast<std::string>();
+            else text = py::module_::import("json").attr("dumps")(goal).cast<std::string>();
+            withStore(*e.store, [&](storage::Store& s) {
+              if (!g) {
+                const engine::World ref = s.snapshot(e.id, stage ? *stage : s.latestStage(e.id));
+                g = engine::Goal::fromJson(text, &ref);  // labels checked against the stage
+              }
+              s.setGoal(e.id, *g, stage, source);
+              return 0;
+            });
+          },
+          py::arg("goal"), py::arg("stage") = py::none(), py::arg("source") = "caller",
+          "Stores the episode's goal (a Goal, goal JSON text or a dict) over the node ids of "
+          "`stage` (default: the newest); SQL shows it as goal_of(episode).")
+      .def(
+          "goal",
+          [](PyEpisode& e) -> py::object {
+            auto g = withStore(*e.store, [&](storage::Store& s) { return s.goal(e.id); });
+            if (!g) return py::none();
+            return py::make_tuple(g->goal, g->stage, g->source);
+          },
+          "(Goal, reference stage, source), or None without a goal.")
+      .def(
+          "clear_goal",
+          [](PyEpisode& e) {
+            withStore(*e.store, [&](storage::Store& s) {
+              s.clearGoal(e.id);
+              return 0;
+            });
+          })
       .def("__repr__", [](PyEpisode& e) { return fmt::format("Episode({})", e.id); })
       .def("__eq__", [](const PyEpisode& a, const PyEpisode& b) {
         return a.store == b.store && a.id == b.id;

@@ -35,6 +35,7 @@ add_library(sgdb_query
   vtab_scene_at.cc
   vtab_edges_at.cc
   vtab_robot_at.cc
+  vtab_goal_of.cc
   vtab_diff.cc
   vtab_history.cc
   shell.cc

@@ -2,7 +2,10 @@
 //   sgdb plan --db F --episode E "INSTRUCTION"            plan on a stored episode
 //   sgdb plan --db F --scene NAME [--near ID] "INSTRUCTION"  new episode on a stored scene
 //   sgdb plan --scene-graph SG.json --robot RG.json [--json] "INSTRUCTION"
+// --goal JSON|@FILE stores the episode's goal (engine/goal.h, over the node ids
+// of the stage planning starts from); the result then says whether it was met.
 #include <filesystem>
+#include <fstream>
 #include <iostream>
 #include <memory>
 #include <optional>
@@ -10,9 +13,11 @@
 #include <fmt/format.h>
 #include <fmt/ranges.h>
 #include <CLI/CLI.hpp>
+#include <nlohmann/json.hpp>
 
 #include "engine/effects.h"
 #include "engine/error.h"
+#include "engine/goal.h"
 #include "engine/grid_json.h"
 #include "planner/closed_loop.h"
 #include "planner/planner.h"
@@ -30,7 +35,7 @@ using engine::Error;
 
 void setupPlan(CLI::App& app) {
   struct O {
-    std::string db, scene, scene_graph, robot, instruction, model, profile = "grid";
+    std::string db, scene, scene_graph, robot, instruction, model, profile = "grid", goal;
     std::optional<std::int64_t> episode, near, holding;
     bool json = false, quiet = false;
     planner::LoopOptions loop;  // --max-steps, --no-mask, --allow-undo, ... (addLoopFlags)
@@ -49,6 +54,10 @@ void setupPlan(CLI::App& app) {
   sub->add_option("--model", o->model, "planner checkpoint (default: the shipped model)");
   sub->add_option("--profile", o->profile, "effect profile for a new episode")
       ->capture_default_str();
+  sub->add_option("--goal", o->goal,
+                  "the goal as JSON, or @FILE (engine/goal.h facts over the node ids of the stage "
+                  "planning starts from): stored with the episode (SQL: goal_of(episode)); the "
+                  "result says whether it was met");
   addLoopFlags(*sub, o->loop);
   sub->add_flag("--json", o->json, "print one JSON object");
   sub->add_flag("--quiet", o->quiet, "do not print each step");
@@ -62,10 +71,17 @@ void setupPlan(CLI::App& app) {
     if (!o->db.empty())
       po.embedding_store = std::make_shared<planner::SqliteEmbeddingStore>(*store);
     auto planner = planner::Planner::load(po);
+    std::string goal_text = o->goal;
+    if (!goal_text.empty() && goal_text[0] == '@')
+      goal_text = engine::grid::readFile(goal_text.substr(1));
+    std::optional<engine::Goal> new_goal;  // checked before anything is written
     storage::EpisodeId ep = 0;
+    auto txn = store->beginWrite();  // the new episode and its goal, or neither
     if (o->episode) {
       ep = *o->episode;
       store->episode(ep);  // throws kNotFound
+      const engine::World now = store->current(ep);
+      if (!goal_text.empty()) new_goal = engine::Goal::fromJson(goal_text, &now);
     } else {
       storage::NewEpisode ne;
       ne.instruction = o->instruction;
@@ -93,7 +109,15 @@ void setupPlan(CLI::App& app) {
         throw Error(Code::kInvalidArgument,
                     "say where to plan: --episode E, --scene NAME, or --scene-graph SG.json");
       }
+      if (!goal_text.empty()) new_goal = engine::Goal::fromJson(goal_text, &w0);
       ep = store->createEpisode(ne, w0);
+    }
+    if (new_goal) store->setGoal(ep, *new_goal, std::nullopt, "caller");
+    txn.commit();
+    const auto goal = store->goal(ep);
+    if (goal && !o->json) {
+      const engine::World ref = store->snapshot(ep, goal->stage);
+      fmt::print("goal ({}, stage {}): {}\n", goal->source, goal->stage, goal->goal.str(ref));
     }
     planner::LoopOptions lo = o->loop;
     if (!o->json && !o->quiet)
@@ -130,8 +154,16 @@ void setupPlan(CLI::App& app) {
       }
     }
     auto r = planner::runLoop(*store, ep, *planner, o->instruction, lo);
+    std::optional<std::vector<std::string>> unmet;  // with a goal: what is not met
+    if (goal) {
+      engine::GoalTest test(goal->goal, store->snapshot(ep, goal->stage));
+      unmet.emplace();
+      for (const auto& u : test.unmet(store->current(ep))) unmet->push_back(u.text);
+    }
     if (o->json) {
-      std::cout << r.json() << "\n";
+      auto j = nlohmann::ordered_json::parse(r.json());
+      if (unmet) j["goal"] = {{"met", unmet->empty()}, {"unmet", *unmet}};
+      std::cout << j.dump() << "\n";
     } else {
       std::string masking;
       if (r.masked) {
@@ -158,7 +190,13 @@ void setupPlan(CLI::App& app) {
                    fmt::join(at, ", "), 100 * lo.doubtful_below);
       }
     }
-    if (!r.finished) cli::setExitCode(1);
+    if (unmet && !o->json) {
+      if (unmet->empty())
+        fmt::print("goal met\n");
+      else
+        fmt::print("goal not met: {}\n", fmt::join(*unmet, "; "));
+    }
+    if (!r.finished || (unmet && !unmet->empty())) cli::setExitCode(1);
   });
 }
 

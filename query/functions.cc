@@ -21,7 +21,8 @@ int registerFunctionsNoThrow(sqlite3* db, std::string* err) {
   static const Step kSteps[] = {
       {"scene_at", registerSceneAt}, {"edges_at", registerEdgesAt},
       {"robot_at", registerRobotAt}, {"diff", registerDiff},
-      {"history", registerHistory},  {"scalar functions", registerScalars},
+      {"history", registerHistory},  {"goal_of", registerGoalOf},
+      {"scalar functions", registerScalars},
   };
   for (const auto& s : kSteps) {
     int rc = s.fn(db);
@@ -55,6 +56,9 @@ const std::vector<SqlObject>& sqlSurface() {
       {"history", "table", "history(episode, object)",
        "an object's intervals: stage_from stage_to place node type label color state "
        "container container_label room room_label uid"},
+      {"goal_of", "table", "goal_of(episode [, stage])",
+       "the episode's goal, one row per fact: fact_index fact object label target target_label "
+       "state part met why source ref_stage"},
       {"latest_stage", "scalar", "latest_stage(episode)", "the episode's newest stage"},
       {"room_of", "scalar", "room_of(episode, stage, node)", "label of the node's room"},
       {"path", "scalar", "path(episode, stage, from_node, to_node)",

@@ -14,6 +14,7 @@
 //   robot_at(episode [, stage])                 the robot's 4 slots
 //   diff(episode [, from_stage [, to_stage]])   added / removed / changed rows
 //   history(episode, object)                    an object's placements and states over time
+//   goal_of(episode [, stage])                  the episode's goal, a row per fact, met or not
 // A stage omitted or NULL means the episode's latest stage (the "now" form).
 //
 // Scalar functions (query/sql_scalar.cc):

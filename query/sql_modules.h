@@ -10,6 +10,7 @@ namespace sgdb::query {
 int registerSceneAt(sqlite3* db);
 int registerEdgesAt(sqlite3* db);
 int registerRobotAt(sqlite3* db);
+int registerGoalOf(sqlite3* db);
 int registerDiff(sqlite3* db);
 int registerHistory(sqlite3* db);
 int registerScalars(sqlite3* db);

@@ -757,6 +757,48 @@ StageIndex Store::appendStage(EpisodeId id, const World& prev, const World& next
   return q;
 }
 
+void Store::setGoal(EpisodeId id, const engine::Goal& g, std::optional<StageIndex> stage,
+                    std::string_view source) {
+  WriteScope w(*impl_);
+  const StageIndex at = stage ? *stage : impl_->latest(id);
+  const World ref = snapshot(id, at);  // kNotFound names the stage range
+  // Node ids and labels against the reference stage, then the test itself.
+  const engine::Goal checked = engine::Goal::fromJson(g.toJson(), &ref);
+  engine::GoalTest test(checked, ref);
+  Statement& st = impl_->stmt(
+      "INSERT INTO goal(episode_id, stage, goal, source) VALUES (?1, ?2, ?3, ?4) "
+      "ON CONFLICT(episode_id) DO UPDATE SET stage = excluded.stage, goal = excluded.goal, "
+      "source = excluded.source, created = julianday('now')");
+  st.bind(1, id).bind(2, static_cast<std::int64_t>(at)).bind(3, checked.toJson(&ref)).bind(4, source);
+  st.run();
+  w.commit();
+}
+
+std::optional<StoredGoal> Store::goal(EpisodeId id) const {
+  impl_->sceneOfEpisode(id);  // kNotFound for an unknown episode
+  Statement& st = impl_->stmt("SELECT stage, goal, source FROM goal WHERE episode_id = ?1");
+  st.bind(1, id);
+  std::optional<StoredGoal> out;
+  if (st.step()) {
+    StoredGoal g;
+    g.stage = static_cast<StageIndex>(st.integer(0));
+    g.goal = engine::Goal::fromJson(st.textView(1));
+    g.source = st.text(2);
+    out = std::move(g);
+  }
+  st.reset();
+  return out;
+}
+
+void Store::clearGoal(EpisodeId id) {
+  WriteScope w(*impl_);
+  impl_->sceneOfEpisode(id);
+  Statement& st = impl_->stmt("DELETE FROM goal WHERE episode_id = ?1");
+  st.bind(1, id);
+  st.run();
+  w.commit();
+}
+
 void Store::recordSubtask(EpisodeId id, const engine::Subtask& s, bool finished) {
   WriteScope w(*impl_);
   StageIndex p = impl_->latest(id);

@@ -29,6 +29,7 @@
 #include <vector>
 
 #include "engine/effects.h"
+#include "engine/goal.h"
 #include "engine/types.h"
 
 namespace sgdb::storage {
@@ -95,6 +96,14 @@ struct NewEpisode {
   std::string profile = "grid";
 };
 
+// The goal an episode must reach (engine/goal.h), its facts over the node ids
+// of stage `stage`.
+struct StoredGoal {
+  engine::Goal goal;
+  StageIndex stage = 0;
+  std::string source;  // "caller" (passed in), or what produced it
+};
+
 struct ApplyResult {
   StageIndex stage = 0;  // the stage written (or, for finish, the final stage)
   engine::ChangeSet changes;
@@ -155,6 +164,18 @@ class Store {
   // kPrecondition (nothing written) when a precondition fails, kInvalidArgument
   // when the episode is already finished.
   ApplyResult applySubtask(EpisodeId id, const engine::Subtask& s, engine::ApplyOptions opt = {});
+
+  // ---- goals ----
+  // Stores (or replaces) the goal of episode `id`, its node ids those of stage
+  // `stage` (nullopt: the latest).  Checked first against that stage: every
+  // node must exist and given labels match (Error(kInvalidArgument) /
+  // kNotFound naming the fact), and engine::GoalTest must accept it.
+  void setGoal(EpisodeId id, const engine::Goal& g, std::optional<StageIndex> stage = {},
+               std::string_view source = "caller");
+  // nullopt when the episode has no goal.  Throws kNotFound for an unknown episode.
+  std::optional<StoredGoal> goal(EpisodeId id) const;
+  // Removes the episode's goal (no-op without one).
+  void clearGoal(EpisodeId id);
 
   // Writes an externally observed world (a person moved an object, a door
   // closed) as a new stage with cause kObservation; returns its index.

@@ -447,6 +447,12 @@ class Episode:
     def id(self) -> int: ...
     @property
     def store(self) -> Store: ...
+    def set_goal(self, goal: Goal | str | dict[str, Any], stage: int | None = None,
+                 source: str = "caller") -> None:
+        """Stores the episode's goal over the node ids of `stage` (default: the newest)."""
+    def goal(self) -> tuple[Goal, int, str] | None:
+        """(Goal, reference stage, source), or None without a goal."""
+    def clear_goal(self) -> None: ...
     def info(self) -> EpisodeInfo:
         """Everything about the episode in one read."""
     @property

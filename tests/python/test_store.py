@@ -185,3 +185,22 @@ def test_not_an_sgdb_file(tmp_path):
     c.close()
     with pytest.raises(sgdb.SchemaError):
         sgdb.open(p)
+
+
+def test_episode_goal(home):
+    store, ep = home
+    assert ep.goal() is None
+    ep.set_goal({"facts": [{"fact": "in", "object": 3, "label": "teacup", "target": 10,
+                            "target_label": "kitchen table"}]})
+    g, stage, source = ep.goal()
+    assert stage == 0 and source == "caller" and len(g) == 1
+    rows = store.sql("SELECT fact, label, target_label, met FROM goal_of(?) ORDER BY fact_index",
+                     (ep.id,))
+    assert rows == [("others_unchanged", None, None, 1), ("in", "teacup", "kitchen table", 0)]
+    with pytest.raises(sgdb.InvalidArgumentError, match="not 'apple'"):
+        ep.set_goal('{"facts": [{"fact": "holds", "object": 3, "label": "apple"}]}')
+    assert ep.goal()[0].describe(ep.stage(0)) == g.describe(ep.stage(0))  # unchanged
+    ep.set_goal(sgdb.Goal.from_json('{"facts": [{"fact": "near", "object": 10}]}'), source="test")
+    assert ep.goal()[2] == "test"
+    ep.clear_goal()
+    assert ep.goal() is None

@@ -85,3 +85,35 @@ TEST_CASE("sgdb plan / eval: the same loop flags, and each one reaches the loop"
 
 }  // namespace
 }  // namespace sgdb::testing
+
+namespace sgdb::testing {
+namespace {
+
+TEST_CASE("sgdb plan --goal: the goal is checked first, stored, and the result says if it was met") {
+  if (!havePlanner()) {
+    MESSAGE("skipped: this sgdb was built without the planner");
+    return;
+  }
+  const std::string goal =
+      R"('{"facts": [{"fact": "in", "object": 3, "label": "teacup", "target": 10, "target_label": "kitchen table"}]}')";
+  int status = -1;
+  auto j = planHome("--goal " + goal, &status);
+  REQUIRE(j.contains("goal"));
+  CHECK(j["goal"]["met"] == true);
+  CHECK(j["goal"]["unmet"].empty());
+  CHECK(status == 0);
+  // One step cannot carry the teacup: not met, exit 1, and it says what.
+  j = planHome("--max-steps 1 --goal " + goal, &status);
+  CHECK(j["goal"]["met"] == false);
+  REQUIRE(j["goal"]["unmet"].size() == 1);
+  CHECK(j["goal"]["unmet"][0].get<std::string>().find("teacup") != std::string::npos);
+  CHECK(status == 1);
+  // A goal naming node 3 as something else is refused before planning.
+  auto r = runCommand(planHomeCommand(
+      R"(--goal '{"facts": [{"fact": "holds", "object": 3, "label": "apple"}]}')"));
+  CHECK(r.status == 2);
+  CHECK(r.output.find("not 'apple'") != std::string::npos);
+}
+
+}  // namespace
+}  // namespace sgdb::testing

@@ -620,3 +620,34 @@ TEST_CASE("a version-1 database is migrated to version 2 (the views) when opened
                "SELECT count(*) FROM sqlite_schema WHERE type = 'view' AND name LIKE 'v_%'") ==
         std::vector<std::string>{"6"});
 }
+
+TEST_CASE("goal_of: the episode's goal a row per fact, met or not at any stage") {
+  auto db = storage::Store::open(":memory:");
+  query::registerFunctions(db->connection().handle());
+  auto sc = db->createScene("tiny", testing::tinyBlueprint());
+  auto ep = db->createEpisode({.scene = sc, .instruction = "apple into the cabinet"},
+                              testing::tinyWorld());
+  sqlite3* h = db->connection().handle();
+  CHECK(rowsOf(h, "SELECT * FROM goal_of(" + std::to_string(ep) + ")").empty());
+  const engine::World w0 = db->current(ep);
+  db->setGoal(ep, engine::Goal::fromJson(R"({"facts": [{"fact": "in", "object": 5, "target": 3},
+                   {"fact": "state", "object": 3, "state": "closed"}]})",
+                                         &w0));
+  const std::string q = "SELECT fact, label, target_label, state, met FROM goal_of(" +
+                        std::to_string(ep) + ") ORDER BY fact_index";
+  CHECK(rowsOf(h, q) == std::vector<std::string>{"others_unchanged|NULL|NULL|NULL|1",
+                                                 "in|apple|cabinet|NULL|0",
+                                                 "state|cabinet|NULL|closed|1"});
+  for (const char* s : {"move apple 5", "pick apple 5", "move cabinet 3", "RevOpen cabinet 3"})
+    db->applySubtask(ep, engine::Subtask::parse(s));
+  // The cabinet is open now: the state fact no longer holds, and says why.
+  auto now = rowsOf(h, "SELECT fact, met, why IS NOT NULL FROM goal_of(" + std::to_string(ep) +
+                           ") WHERE fact = 'state'");
+  CHECK(now == std::vector<std::string>{"state|0|1"});
+  // At stage 0 (the stage argument) it held.
+  CHECK(rowsOf(h, "SELECT met FROM goal_of(" + std::to_string(ep) + ", 0) WHERE fact = 'state'") ==
+        std::vector<std::string>{"1"});
+  std::string err;
+  rowsOf(h, "SELECT * FROM goal_of(999)", &err);
+  CHECK(err.find("no episode 999") != std::string::npos);
+}

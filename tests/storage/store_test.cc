@@ -311,3 +311,48 @@ TEST_CASE("the embedding table keys blobs by encoder id and text hash, across re
   CHECK_FALSE(t.get("enc-a", 1).has_value());
   CHECK(t.count("enc-a") == 1);
 }
+
+TEST_CASE("an episode's goal is stored, checked against its reference stage, replaced and cleared") {
+  Fixture f;
+  CHECK_FALSE(f.db->goal(f.ep).has_value());
+  // The apple (5, on the white table 2) into the cabinet (3), the cabinet closed.
+  const auto g = engine::Goal::fromJson(
+      R"({"facts": [{"fact": "in", "object": 5, "target": 3},
+                    {"fact": "state", "object": 3, "state": "closed"}]})");
+  f.db->setGoal(f.ep, g);
+  auto got = f.db->goal(f.ep);
+  REQUIRE(got.has_value());
+  CHECK(got->stage == 0);
+  CHECK(got->source == "caller");
+  REQUIRE(got->goal.facts.size() == 2);
+  CHECK(got->goal.facts[0] == g.facts[0]);
+  CHECK(got->goal.facts[1] == g.facts[1]);
+
+  // It survives reopening the file, and a later stage may be the reference.
+  f.db->applySubtask(f.ep, Subtask::parse("move apple 5"));
+  f.db->setGoal(f.ep, engine::Goal::fromJson(R"({"facts": [{"fact": "holds", "object": 5}]})"),
+                std::nullopt, "test");
+  const auto path = f.db->path();
+  f.db.reset();
+  f.db = storage::Store::open(path);
+  got = f.db->goal(f.ep);
+  REQUIRE(got.has_value());
+  CHECK(got->stage == 1);
+  CHECK(got->source == "test");
+  CHECK(got->goal.facts.size() == 1);
+
+  // Refused, nothing written: a node the reference stage lacks, a stage that
+  // does not exist, an unknown episode.
+  const auto missing = engine::Goal::fromJson(R"({"facts": [{"fact": "near", "object": 99}]})");
+  CHECK_THROWS_AS(f.db->setGoal(f.ep, missing), engine::Error);
+  CHECK_THROWS_AS(f.db->setGoal(f.ep, g, 7), engine::Error);
+  CHECK(f.db->goal(f.ep)->source == "test");
+  try {
+    f.db->goal(12345);
+    FAIL("no error for an unknown episode");
+  } catch (const engine::Error& e) {
+    CHECK(e.code() == Code::kNotFound);
+  }
+  f.db->clearGoal(f.ep);
+  CHECK_FALSE(f.db->goal(f.ep).has_value());
+}
