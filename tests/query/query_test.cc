@@ -598,7 +598,7 @@ TEST_CASE("sgdb sql, sgdb shell and sgdb render from the command line") {
   CHECK(fs::exists(d / "s.dot"));
 }
 
-TEST_CASE("a version-1 database is migrated to version 2 (the views) when opened") {
+TEST_CASE("a version-1 database is migrated to the latest (views, goals) when opened") {
   testing::TempDir d;
   std::string p = (d / "v1.db").string();
   {
@@ -614,11 +614,14 @@ TEST_CASE("a version-1 database is migrated to version 2 (the views) when opened
     sqlite3_close(db);
   }
   auto store = storage::Store::open(p);
-  CHECK(store->schemaVersion() == 2);
-  CHECK(storage::latestSchemaVersion() == 2);
+  CHECK(store->schemaVersion() == 3);
+  CHECK(storage::latestSchemaVersion() == 3);
   CHECK(rowsOf(store->connection().handle(),
                "SELECT count(*) FROM sqlite_schema WHERE type = 'view' AND name LIKE 'v_%'") ==
         std::vector<std::string>{"6"});
+  CHECK(rowsOf(store->connection().handle(),
+               "SELECT count(*) FROM sqlite_schema WHERE type = 'table' AND name = 'goal'") ==
+        std::vector<std::string>{"1"});
 }
 
 TEST_CASE("goal_of: the episode's goal a row per fact, met or not at any stage") {
