@@ -31,7 +31,8 @@ double ms(Clock::time_point a, Clock::time_point b) {
 }
 
 // uid -> (container uid, state) for every object.
-std::map<engine::ObjectUid, std::pair<engine::ObjectUid, std::string>> placementMap(const World& w) {
+std::map<engine::ObjectUid, std::pair<engine::ObjectUid, std::string>> placementMap(
+    const World& w) {
   std::map<engine::ObjectUid, std::pair<engine::ObjectUid, std::string>> m;
   for (const auto& n : w.scene.nodes()) {
     if (n.blank() || n.uid == 0) continue;
@@ -530,7 +531,8 @@ LoopResult runLoop(storage::Store& store, storage::EpisodeId ep, const Planner& 
       r.moved_first += ls.moved_first ? 1 : 0;
       r.noop_avoided += ls.noop_avoided ? 1 : 0;
       r.revisit_avoided += ls.revisit_avoided ? 1 : 0;
-      if (ls.top_confidence < opt.doubtful_below) r.doubtful.push_back(static_cast<int>(r.steps.size()));
+      if (ls.top_confidence < opt.doubtful_below)
+        r.doubtful.push_back(static_cast<int>(r.steps.size()));
       r.steps.push_back(ls);
       if (opt.on_step) opt.on_step(r.steps.back());
       if (ar.finished) {

@@ -91,10 +91,10 @@ struct LoopStep {
   bool noop_avoided = false;       // the best pair changed nothing
   bool revisit_avoided = false;    // the best pair walked back to a state of this leg
   int part = 0;                    // the instruction part planned (0 unless split)
-  double confidence = 0;           // the network's probability of `subtask` (planner::probabilityOf)
-  double top_confidence = 0;       // ... of its own first choice, network_choice
-  double predict_ms = 0;           // network time
-  double step_ms = 0;              // predict + mask + apply + store write
+  double confidence = 0;      // the network's probability of `subtask` (planner::probabilityOf)
+  double top_confidence = 0;  // ... of its own first choice, network_choice
+  double predict_ms = 0;      // network time
+  double step_ms = 0;         // predict + mask + apply + store write
 };
 
 enum class StopReason { kFinished, kStepLimit, kLoop, kNoFeasible, kRefused };

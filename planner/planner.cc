@@ -3,8 +3,8 @@
 #include <fmt/format.h>
 
 #include <algorithm>
-#include <cmath>
 #include <chrono>
+#include <cmath>
 #include <nlohmann/json.hpp>
 #include <numeric>
 
@@ -81,11 +81,10 @@ const ModelInfo& Planner::info() const { return impl_->info; }
 
 Features Planner::featurize(const engine::World& world, std::string_view instruction) const {
   const std::string text(instruction);
-  SampleFeatures f =
-      impl_->max_nodes > 0 && world.scene.nodes().size() > impl_->max_nodes
-          ? planner::featurize(candidateWorld(world, text, impl_->max_nodes), text, *impl_->cache,
-                               impl_->fo)
-          : planner::featurize(world, text, *impl_->cache, impl_->fo);
+  SampleFeatures f = impl_->max_nodes > 0 && world.scene.nodes().size() > impl_->max_nodes
+                         ? planner::featurize(candidateWorld(world, text, impl_->max_nodes), text,
+                                              *impl_->cache, impl_->fo)
+                         : planner::featurize(world, text, *impl_->cache, impl_->fo);
   auto floats = [](const torch::Tensor& t) {
     auto c = t.to(torch::kFloat).contiguous();
     return std::vector<float>(c.data_ptr<float>(), c.data_ptr<float>() + c.numel());
@@ -119,8 +118,8 @@ std::vector<Prediction> Planner::predictBatch(
     if (!w) throw Error(Code::kInvalidArgument, "predictBatch: null world");
     // A scene over the cap is read through its candidates (planner/candidates.h).
     if (impl_->max_nodes > 0 && w->scene.nodes().size() > impl_->max_nodes)
-      feats.push_back(
-          planner::featurize(candidateWorld(*w, text, impl_->max_nodes), text, *impl_->cache, impl_->fo));
+      feats.push_back(planner::featurize(candidateWorld(*w, text, impl_->max_nodes), text,
+                                         *impl_->cache, impl_->fo));
     else
       feats.push_back(planner::featurize(*w, text, *impl_->cache, impl_->fo));
   }

@@ -74,9 +74,9 @@ struct ModelInfo {
 // into NumPy arrays).  N = scene nodes read (blank nodes may be left out, and a
 // scene over PlannerOptions::max_nodes is read through its candidates).
 struct Features {
-  std::int64_t dim = 0;         // D: the text encoder's dimension
-  std::int64_t token_dim = 0;   // width of a node token (node fields x D, plus profiles)
-  std::int64_t words = 0;       // L: instruction tokens read (>= 1)
+  std::int64_t dim = 0;                  // D: the text encoder's dimension
+  std::int64_t token_dim = 0;            // width of a node token (node fields x D, plus profiles)
+  std::int64_t words = 0;                // L: instruction tokens read (>= 1)
   std::vector<float> word_tokens;        // [L, D]
   std::vector<float> instruction;        // [D] sentence embedding
   std::vector<float> robot;              // [4, token_dim]: robot, near, held, room

@@ -70,7 +70,9 @@ std::optional<engine::SceneGraph> readScene(const json& s, const fs::path& dir,
 }
 
 ojson countJson(const SuiteCount& c) {
-  return {{"tasks", c.tasks}, {"success", c.success}, {"finished", c.finished},
+  return {{"tasks", c.tasks},
+          {"success", c.success},
+          {"finished", c.finished},
           {"success_rate", c.rate()}};
 }
 
@@ -95,13 +97,16 @@ std::vector<Suite> readSuites(const std::vector<fs::path>& files, const fs::path
     if (!j.contains("scene")) bad(where, "'scene' is required");
     auto scene = readScene(j["scene"], f.parent_path(), grid_mini, where);
     if (!scene) {
-      if (skipped) skipped->push_back(fmt::format("{} (the shared grid-mini scene is not here: set "
-                                                  "SGDB_GRID_MINI)",
-                                                  where));
+      if (skipped)
+        skipped->push_back(
+            fmt::format("{} (the shared grid-mini scene is not here: set "
+                        "SGDB_GRID_MINI)",
+                        where));
       continue;
     }
     s.scene = std::move(*scene);
-    if (!j.contains("tasks") || !j["tasks"].is_array()) bad(where, "'tasks' (an array) is required");
+    if (!j.contains("tasks") || !j["tasks"].is_array())
+      bad(where, "'tasks' (an array) is required");
     for (std::size_t i = 0; i < j["tasks"].size(); ++i) {
       const json& t = j["tasks"][i];
       const std::string tw = fmt::format("{}: task {}", where, i);
@@ -200,7 +205,8 @@ SuiteReport runSuites(const Planner* planner, const std::vector<Suite>& suites,
       const engine::World fin = store->current(ep);
       for (const auto& u : test->unmet(fin)) r.unmet.push_back(u.text);
       r.success = r.finished && r.unmet.empty();
-      r.ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+      r.ms =
+          std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
       auto add = [&](SuiteCount& c) {
         c.tasks++;
         c.success += r.success;
@@ -251,14 +257,16 @@ std::string SuiteReport::json() const {
 }
 
 std::string SuiteReport::text() const {
-  std::string s = model.empty() ? "reference solutions (replay)\n" : fmt::format("model {}\n", model);
-  s += fmt::format("suite: {} tasks, success {:.1f}% ({}), finished {}, finished without the goal {}\n",
-                   overall.tasks, 100 * overall.rate(), overall.success, overall.finished,
-                   false_finish);
+  std::string s =
+      model.empty() ? "reference solutions (replay)\n" : fmt::format("model {}\n", model);
+  s += fmt::format(
+      "suite: {} tasks, success {:.1f}% ({}), finished {}, finished without the goal {}\n",
+      overall.tasks, 100 * overall.rate(), overall.success, overall.finished, false_finish);
   if (!model.empty())
-    s += fmt::format("  the plan flagged {} of the {} finishes without the goal (an object it never "
-                     "touched, or a doubtful step), and {} of the {} successes\n",
-                     false_finish_flagged, false_finish, success_flagged, overall.success);
+    s += fmt::format(
+        "  the plan flagged {} of the {} finishes without the goal (an object it never "
+        "touched, or a doubtful step), and {} of the {} successes\n",
+        false_finish_flagged, false_finish, success_flagged, overall.success);
   s += "by suite:\n";
   for (const auto& [k, v] : by_suite)
     s += fmt::format("  {:<16} {:>4} tasks  success {:5.1f}%\n", k, v.tasks, 100 * v.rate());

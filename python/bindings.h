@@ -25,7 +25,7 @@ struct SqlCache;  // python/core_store.cc: prepared statements of Store.sql
 struct PyStore {
   std::unique_ptr<storage::Store> store;
   std::shared_ptr<SqlCache> sql_cache;  // declared after store: finalized before it closes
-  std::recursive_mutex mu;  // recursive: a loop callback may read the store
+  std::recursive_mutex mu;              // recursive: a loop callback may read the store
   std::string path;
   bool read_only = false;
 

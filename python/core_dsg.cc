@@ -159,8 +159,9 @@ void bindDsg(py::module_& m, py::class_<PyStore, std::shared_ptr<PyStore>>& stor
       "returns (SceneInfo, report, ids).");
   store.def(
       "export_dsg",
-      [](PyStore& s, const py::handle& out, const py::handle& scene, std::optional<storage::EpisodeId> episode,
-         std::optional<engine::StageIndex> stage, const py::handle& labels, const py::handle& room_labels) {
+      [](PyStore& s, const py::handle& out, const py::handle& scene,
+         std::optional<storage::EpisodeId> episode, std::optional<engine::StageIndex> stage,
+         const py::handle& labels, const py::handle& room_labels) {
         if (scene.is_none() == !episode.has_value())
           throw Error(Code::kInvalidArgument, "export_dsg: give scene= or episode= (one of them)");
         dsg::ExportOptions o;
@@ -169,8 +170,10 @@ void bindDsg(py::module_& m, py::class_<PyStore, std::shared_ptr<PyStore>>& stor
         std::optional<std::string> name;
         std::int64_t sid = 0;
         if (!scene.is_none()) {
-          if (py::isinstance<py::str>(scene)) name = scene.cast<std::string>();
-          else sid = scene.cast<std::int64_t>();
+          if (py::isinstance<py::str>(scene))
+            name = scene.cast<std::string>();
+          else
+            sid = scene.cast<std::int64_t>();
         }
         const std::string path = out.is_none() ? std::string() : fsPath(out);
         std::string text = withStore(s, [&](storage::Store& st) {
@@ -192,8 +195,8 @@ void bindDsg(py::module_& m, py::class_<PyStore, std::shared_ptr<PyStore>>& stor
         return text;
       },
       py::arg("out") = py::none(), py::kw_only(), py::arg("scene") = py::none(),
-      py::arg("episode") = py::none(), py::arg("stage") = py::none(), py::arg("labels") = py::none(),
-      py::arg("room_labels") = py::none(),
+      py::arg("episode") = py::none(), py::arg("stage") = py::none(),
+      py::arg("labels") = py::none(), py::arg("room_labels") = py::none(),
       "A scene's blueprint or an episode's stage (default: the newest) as Spark-DSG "
       "JSON; written to `out` (via a temporary file and rename) when given; returns the text.");
 }

@@ -61,8 +61,9 @@ void bindErrors(py::module_& m) {
       {Code::kInternal, "InternalError", nullptr, "A bug in sgdb."},
   };
   for (const auto& s : specs) {
-    py::object bases = s.builtin ? py::object(py::make_tuple(py::handle(g_base), py::handle(s.builtin)))
-                                 : py::object(py::reinterpret_borrow<py::object>(g_base));
+    py::object bases = s.builtin
+                           ? py::object(py::make_tuple(py::handle(g_base), py::handle(s.builtin)))
+                           : py::object(py::reinterpret_borrow<py::object>(g_base));
     const std::string qual = std::string("sgdb.") + s.name;
     PyObject* cls = PyErr_NewExceptionWithDoc(qual.c_str(), s.doc, bases.ptr(), nullptr);
     if (!cls) throw py::error_already_set();

@@ -42,7 +42,8 @@ Value toValue(const py::handle& h, std::size_t i) {
     try {
       return h.cast<std::int64_t>();
     } catch (const py::cast_error&) {
-      throw Error(Code::kInvalidArgument, fmt::format("sql: parameter {} does not fit in 64 bits", i + 1));
+      throw Error(Code::kInvalidArgument,
+                  fmt::format("sql: parameter {} does not fit in 64 bits", i + 1));
     }
   }
   if (py::isinstance<py::float_>(h)) return h.cast<double>();
@@ -51,8 +52,8 @@ Value toValue(const py::handle& h, std::size_t i) {
       py::isinstance<py::memoryview>(h))
     return Blob{py::bytes(py::reinterpret_borrow<py::object>(h)).cast<std::string>()};
   throw Error(Code::kInvalidArgument,
-              fmt::format("sql: parameter {} has type {}; use None, int, float, str or bytes", i + 1,
-                          py::str(h.get_type().attr("__name__")).cast<std::string>()));
+              fmt::format("sql: parameter {} has type {}; use None, int, float, str or bytes",
+                          i + 1, py::str(h.get_type().attr("__name__")).cast<std::string>()));
 }
 
 struct SqlResult {
@@ -75,8 +76,12 @@ py::object toRows(const SqlResult& r) {
       const Value& v = row[c];
       PyObject* o = nullptr;
       switch (v.index()) {
-        case 1: o = PyLong_FromLongLong(std::get<1>(v)); break;
-        case 2: o = PyFloat_FromDouble(std::get<2>(v)); break;
+        case 1:
+          o = PyLong_FromLongLong(std::get<1>(v));
+          break;
+        case 2:
+          o = PyFloat_FromDouble(std::get<2>(v));
+          break;
         case 3: {
           const auto& str = std::get<3>(v);
           o = PyUnicode_DecodeUTF8(str.data(), static_cast<Py_ssize_t>(str.size()), "replace");
@@ -87,7 +92,8 @@ py::object toRows(const SqlResult& r) {
           o = PyBytes_FromStringAndSize(b.data(), static_cast<Py_ssize_t>(b.size()));
           break;
         }
-        default: o = Py_NewRef(Py_None);
+        default:
+          o = Py_NewRef(Py_None);
       }
       if (!o) throw py::error_already_set();
       PyTuple_SET_ITEM(t, static_cast<Py_ssize_t>(c), o);
@@ -111,7 +117,8 @@ Params toParams(const py::handle& params) {
     return p;
   }
   if (py::isinstance<py::str>(params) || !py::isinstance<py::sequence>(params))
-    throw Error(Code::kInvalidArgument, "sql: params must be a sequence (for ?) or a dict (for :name)");
+    throw Error(Code::kInvalidArgument,
+                "sql: params must be a sequence (for ?) or a dict (for :name)");
   std::size_t i = 0;
   for (auto v : params.cast<py::sequence>()) p.positional.push_back(toValue(v, i++));
   return p;
@@ -119,15 +126,22 @@ Params toParams(const py::handle& params) {
 
 void bindValue(storage::Statement& st, int i, const Value& v) {
   switch (v.index()) {
-    case 1: st.bind(i, std::get<1>(v)); break;
-    case 2: st.bind(i, std::get<2>(v)); break;
-    case 3: st.bind(i, std::string_view(std::get<3>(v))); break;
+    case 1:
+      st.bind(i, std::get<1>(v));
+      break;
+    case 2:
+      st.bind(i, std::get<2>(v));
+      break;
+    case 3:
+      st.bind(i, std::string_view(std::get<3>(v)));
+      break;
     case 4: {
       const auto& b = std::get<4>(v).bytes;
       st.bindBlob(i, b.data(), static_cast<int>(b.size()));
       break;
     }
-    default: st.bindNull(i);
+    default:
+      st.bindNull(i);
   }
 }
 
@@ -177,7 +191,8 @@ struct SqlCache {
         return *entries.front().st;
       }
     Entry e{std::move(key), nullptr};
-    e.st = std::make_unique<storage::Statement>(conn, std::string_view(e.key).substr(0, sql.size()));
+    e.st =
+        std::make_unique<storage::Statement>(conn, std::string_view(e.key).substr(0, sql.size()));
     if (!onlySpace(e.st->rest()))
       throw Error(Code::kInvalidArgument,
                   "sql: one statement per call (text follows the first statement)");
@@ -214,7 +229,9 @@ SqlResult runSql(PyStore& ps, const std::string& sql, const Params& params, bool
           idx = sqlite3_bind_parameter_index(st.handle(), (prefix + name).c_str());
           if (idx) break;
         }
-        if (!idx) throw Error(Code::kInvalidArgument, fmt::format("sql: no parameter :{} in the statement", name));
+        if (!idx)
+          throw Error(Code::kInvalidArgument,
+                      fmt::format("sql: no parameter :{} in the statement", name));
         bindValue(st, idx, v);
       }
     } else {
@@ -236,15 +253,22 @@ SqlResult runSql(PyStore& ps, const std::string& sql, const Params& params, bool
       row.reserve(cols);
       for (int c = 0; c < cols; ++c) {
         switch (sqlite3_column_type(st.handle(), c)) {
-          case SQLITE_INTEGER: row.emplace_back(st.integer(c)); break;
-          case SQLITE_FLOAT: row.emplace_back(st.real(c)); break;
-          case SQLITE_TEXT: row.emplace_back(st.text(c)); break;
+          case SQLITE_INTEGER:
+            row.emplace_back(st.integer(c));
+            break;
+          case SQLITE_FLOAT:
+            row.emplace_back(st.real(c));
+            break;
+          case SQLITE_TEXT:
+            row.emplace_back(st.text(c));
+            break;
           case SQLITE_BLOB: {
             const char* b = static_cast<const char*>(st.blob(c));
             row.emplace_back(Blob{std::string(b, b + st.bytes(c))});
             break;
           }
-          default: row.emplace_back(std::monostate{});
+          default:
+            row.emplace_back(std::monostate{});
         }
       }
       r.rows.push_back(std::move(row));
@@ -289,12 +313,14 @@ engine::SceneGraph toBlueprint(const py::handle& h) {
   if (py::isinstance<py::str>(h)) {
     auto s = h.cast<std::string>();
     auto first = s.find_first_not_of(" \t\r\n");
-    if (first != std::string::npos && s[first] == '{') return engine::grid::parseSceneGraph(s, "<json>");
+    if (first != std::string::npos && s[first] == '{')
+      return engine::grid::parseSceneGraph(s, "<json>");
     return engine::grid::readSceneGraph(s);
   }
   if (py::isinstance(h, os.attr("PathLike")))
     return engine::grid::readSceneGraph(os.attr("fspath")(h).cast<std::string>());
-  throw Error(Code::kInvalidArgument, "blueprint must be a SceneGraph, a file path or GRID JSON text");
+  throw Error(Code::kInvalidArgument,
+              "blueprint must be a SceneGraph, a file path or GRID JSON text");
 }
 
 PyEpisode episodeOf(const std::shared_ptr<PyStore>& s, EpisodeId id) {
@@ -364,8 +390,9 @@ void bindStore(py::module_& m) {
                                  "A stage of an episode: its index, its cause ('initial', "
                                  "'subtask', 'observation') and the subtask executed at it.")
       .def_readonly("stage", &storage::StageInfo::stage)
-      .def_property_readonly("cause",
-                             [](const storage::StageInfo& s) { return std::string(storage::causeName(s.cause)); })
+      .def_property_readonly(
+          "cause",
+          [](const storage::StageInfo& s) { return std::string(storage::causeName(s.cause)); })
       .def_readonly("subtask", &storage::StageInfo::subtask)
       .def("__repr__", [](const storage::StageInfo& s) {
         return fmt::format("StageInfo({}, {}{})", s.stage, storage::causeName(s.cause),
@@ -389,7 +416,8 @@ void bindStore(py::module_& m) {
       .def_readonly("files", &storage::ImportReport::files)
       .def_readonly("json_bytes", &storage::ImportReport::json_bytes)
       .def("__repr__", [](const storage::ImportReport& r) {
-        return fmt::format("ImportReport(scenes={}, tasks={}, stages={})", r.scenes, r.tasks, r.stages);
+        return fmt::format("ImportReport(scenes={}, tasks={}, stages={})", r.scenes, r.tasks,
+                           r.stages);
       });
   py::class_<storage::ExportReport>(m, "ExportReport")
       .def_readonly("files", &storage::ExportReport::files)
@@ -397,9 +425,9 @@ void bindStore(py::module_& m) {
 
   // Declared before Episode, whose signatures name it.
   py::class_<PyStore, std::shared_ptr<PyStore>> store(m, "Store",
-                                                "A versioned scene-graph database (SQLite).  "
-                                                "Open with sgdb.open().  Every write is one "
-                                                "transaction: a failed call writes nothing.");
+                                                      "A versioned scene-graph database (SQLite).  "
+                                                      "Open with sgdb.open().  Every write is one "
+                                                      "transaction: a failed call writes nothing.");
   py::class_<PyEpisode>(m, "Episode",
                         "One episode (a task being carried out) of a Store: its stages are "
                         "versions of the world.  Holds its Store open.")
@@ -422,11 +450,12 @@ void bindStore(py::module_& m) {
           [](PyEpisode& e) {
             return withStore(*e.store, [&](storage::Store& s) { return s.episode(e.id).task; });
           })
-      .def_property_readonly(
-          "instruction",
-          [](PyEpisode& e) {
-            return withStore(*e.store, [&](storage::Store& s) { return s.episode(e.id).instruction; });
-          })
+      .def_property_readonly("instruction",
+                             [](PyEpisode& e) {
+                               return withStore(*e.store, [&](storage::Store& s) {
+                                 return s.episode(e.id).instruction;
+                               });
+                             })
       .def_property_readonly(
           "origin",
           [](PyEpisode& e) {
@@ -498,7 +527,8 @@ void bindStore(py::module_& m) {
           "diff",
           [](PyEpisode& e, engine::StageIndex a, std::optional<engine::StageIndex> b) {
             auto [wa, wb] = withStore(*e.store, [&](storage::Store& s) {
-              return std::make_pair(s.snapshot(e.id, a), s.snapshot(e.id, b ? *b : s.latestStage(e.id)));
+              return std::make_pair(s.snapshot(e.id, a),
+                                    s.snapshot(e.id, b ? *b : s.latestStage(e.id)));
             });
             return engine::diffWorlds(wa, wb);
           },
@@ -510,9 +540,12 @@ void bindStore(py::module_& m) {
              const std::string& source) {
             std::optional<engine::Goal> g;
             std::string text;
-            if (py::isinstance<engine::Goal>(goal)) g = goal.cast<engine::Goal>();
-            else if (py::isinstance<py::str>(goal)) text = goal.cast<std::string>();
-            else text = py::module_::import("json").attr("dumps")(goal).cast<std::string>();
+            if (py::isinstance<engine::Goal>(goal))
+              g = goal.cast<engine::Goal>();
+            else if (py::isinstance<py::str>(goal))
+              text = goal.cast<std::string>();
+            else
+              text = py::module_::import("json").attr("dumps")(goal).cast<std::string>();
             withStore(*e.store, [&](storage::Store& s) {
               if (!g) {
                 const engine::World ref = s.snapshot(e.id, stage ? *stage : s.latestStage(e.id));
@@ -533,36 +566,37 @@ void bindStore(py::module_& m) {
             return py::make_tuple(g->goal, g->stage, g->source);
           },
           "(Goal, reference stage, source), or None without a goal.")
-      .def(
-          "clear_goal",
-          [](PyEpisode& e) {
-            withStore(*e.store, [&](storage::Store& s) {
-              s.clearGoal(e.id);
-              return 0;
-            });
-          })
+      .def("clear_goal",
+           [](PyEpisode& e) {
+             withStore(*e.store, [&](storage::Store& s) {
+               s.clearGoal(e.id);
+               return 0;
+             });
+           })
       .def("__repr__", [](PyEpisode& e) { return fmt::format("Episode({})", e.id); })
-      .def("__eq__", [](const PyEpisode& a, const PyEpisode& b) {
-        return a.store == b.store && a.id == b.id;
-      })
+      .def("__eq__", [](const PyEpisode& a,
+                        const PyEpisode& b) { return a.store == b.store && a.id == b.id; })
       .def("__hash__", [](const PyEpisode& e) {
         return py::hash(py::make_tuple(reinterpret_cast<std::uintptr_t>(e.store.get()), e.id));
       });
 
-  store
-      .def_property_readonly("path", [](const PyStore& s) { return s.path; })
+  store.def_property_readonly("path", [](const PyStore& s) { return s.path; })
       .def_property_readonly("read_only", [](const PyStore& s) { return s.read_only; })
       .def_property_readonly("closed", [](const PyStore& s) { return !s.store; })
       .def_property_readonly("schema_version",
-                             [](PyStore& s) { return withStore(s, [](storage::Store& st) { return st.schemaVersion(); }); })
-      .def("close",
-           [](PyStore& s) {
-             py::gil_scoped_release nogil;
-             std::lock_guard<std::recursive_mutex> lock(s.mu);
-             s.sql_cache.reset();
-             s.store.reset();
-           },
-           "Closes the database (later calls raise InvalidArgumentError).")
+                             [](PyStore& s) {
+                               return withStore(
+                                   s, [](storage::Store& st) { return st.schemaVersion(); });
+                             })
+      .def(
+          "close",
+          [](PyStore& s) {
+            py::gil_scoped_release nogil;
+            std::lock_guard<std::recursive_mutex> lock(s.mu);
+            s.sql_cache.reset();
+            s.store.reset();
+          },
+          "Closes the database (later calls raise InvalidArgumentError).")
       .def("__enter__", [](std::shared_ptr<PyStore> s) { return s; })
       .def("__exit__",
            [](PyStore& s, py::args) {
@@ -625,16 +659,21 @@ void bindStore(py::module_& m) {
             auto ref = sceneRef(scene);
             auto id = withStore(*s, [&](storage::Store& st) {
               const SceneId sc = resolve(st, ref);
-              engine::World w = world ? *world : engine::startWorld(st.blueprint(sc), near, holding);
-              return st.createEpisode(
-                  {.scene = sc, .task = task, .instruction = instruction, .origin = origin, .profile = profile},
-                  w);
+              engine::World w =
+                  world ? *world : engine::startWorld(st.blueprint(sc), near, holding);
+              return st.createEpisode({.scene = sc,
+                                       .task = task,
+                                       .instruction = instruction,
+                                       .origin = origin,
+                                       .profile = profile},
+                                      w);
             });
             return PyEpisode{s, id};
           },
-          py::arg("scene"), py::arg("instruction") = "", py::kw_only(), py::arg("near") = py::none(),
-          py::arg("holding") = py::none(), py::arg("world") = py::none(), py::arg("task") = py::none(),
-          py::arg("origin") = "api", py::arg("profile") = "grid",
+          py::arg("scene"), py::arg("instruction") = "", py::kw_only(),
+          py::arg("near") = py::none(), py::arg("holding") = py::none(),
+          py::arg("world") = py::none(), py::arg("task") = py::none(), py::arg("origin") = "api",
+          py::arg("profile") = "grid",
           "Starts an episode of a scene (name or id) at `world`, or at the blueprint with "
           "the robot near node `near` (and holding node `holding`).")
       .def(
@@ -690,7 +729,8 @@ void bindStore(py::module_& m) {
             Params p = toParams(params);
             if (write && s.read_only)
               throw Error(Code::kReadOnly, fmt::format("{}: opened read-only", s.path));
-            SqlResult r = withStore(s, [&](storage::Store&) { return runSql(s, sql, p, write, max_rows); });
+            SqlResult r =
+                withStore(s, [&](storage::Store&) { return runSql(s, sql, p, write, max_rows); });
             return py::make_tuple(r.columns, toRows(r));
           },
           py::arg("sql"), py::arg("params") = py::none(), py::arg("write") = false,

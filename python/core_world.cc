@@ -37,9 +37,7 @@ Subtask toSubtask(const py::handle& h) {
   return h.cast<Subtask>();
 }
 
-py::object nodeOrNone(const std::optional<Node>& n) {
-  return n ? py::cast(*n) : py::none();
-}
+py::object nodeOrNone(const std::optional<Node>& n) { return n ? py::cast(*n) : py::none(); }
 
 }  // namespace
 
@@ -73,7 +71,8 @@ void bindTypes(py::module_& m) {
       .def_readwrite("operations", &Node::operations)
       .def_readwrite("position", &Node::position)
       .def_readwrite("uid", &Node::uid)
-      .def_property_readonly("blank", &Node::blank, "True for GRID's left-behind node of a picked object")
+      .def_property_readonly("blank", &Node::blank,
+                             "True for GRID's left-behind node of a picked object")
       .def("has_operation", &Node::hasOperation, py::arg("op"))
       .def("same_as", &Node::sameAs, py::arg("other"),
            "Equality as GRID's comparison counts it (uid ignored).")
@@ -81,9 +80,10 @@ void bindTypes(py::module_& m) {
       .def("__repr__", &nodeRepr);
 
   py::class_<Edge>(m, "Edge", "An edge: id, type ('in' in scene graphs), source, target, label.")
-      .def(py::init([](EdgeId id, NodeId source, NodeId target, std::string type, std::string label) {
-             return Edge{id, std::move(type), source, target, std::move(label)};
-           }),
+      .def(py::init(
+               [](EdgeId id, NodeId source, NodeId target, std::string type, std::string label) {
+                 return Edge{id, std::move(type), source, target, std::move(label)};
+               }),
            py::arg("id"), py::arg("source"), py::arg("target"), py::arg("type") = "in",
            py::arg("label") = "")
       .def_readwrite("id", &Edge::id)
@@ -166,19 +166,22 @@ void bindTypes(py::module_& m) {
           "room", [](const RobotGraph& r) { return r.slot(Slot::kRoom); },
           [](RobotGraph& r, const Node& n) { r.slot(Slot::kRoom) = n; })
       .def_property_readonly("holding", &RobotGraph::holding)
-      .def_property_readonly("slots",
-                             [](const RobotGraph& r) {
-                               return std::vector<Node>(r.slots.begin(), r.slots.end());
-                             })
+      .def_property_readonly(
+          "slots",
+          [](const RobotGraph& r) { return std::vector<Node>(r.slots.begin(), r.slots.end()); })
       .def("same_as", &RobotGraph::sameAs, py::arg("other"))
       .def("__repr__", [](const RobotGraph& r) {
-        auto show = [](const Node& n) { return n.blank() ? std::string("-") : fmt::format("{} {}", n.label, n.id); };
+        auto show = [](const Node& n) {
+          return n.blank() ? std::string("-") : fmt::format("{} {}", n.label, n.id);
+        };
         return fmt::format("RobotGraph(near={}, held={}, room={})", show(r.slot(Slot::kNear)),
                            show(r.slot(Slot::kHeld)), show(r.slot(Slot::kRoom)));
       });
 
   py::class_<World>(m, "World", "The robot graph and the scene graph of one stage.")
-      .def(py::init([](const RobotGraph& r, const SceneGraph& s) { return World{r, s}; }),
+      .def(py::init([](const RobotGraph& r, const SceneGraph& s) {
+             return World{r, s};
+           }),
            py::arg("robot") = RobotGraph{}, py::arg("scene") = SceneGraph{})
       .def_readwrite("robot", &World::robot)
       .def_readwrite("scene", &World::scene)
@@ -209,28 +212,31 @@ void bindTypes(py::module_& m) {
       .def_readonly("type", &Task::type)
       .def_readonly("instruction", &Task::instruction)
       .def_readonly("subtasks", &Task::subtasks)
-      .def("__repr__", [](const Task& t) { return fmt::format("Task({}, '{}')", t.id, t.instruction); });
+      .def("__repr__",
+           [](const Task& t) { return fmt::format("Task({}, '{}')", t.id, t.instruction); });
 
   py::class_<ChangeSet>(m, "ChangeSet",
                         "What changed between two worlds: nodes as (before, after) pairs "
                         "(None before = added, None after = removed), edges added and "
                         "removed, robot slots changed.")
-      .def_property_readonly("nodes",
-                             [](const ChangeSet& c) {
-                               py::list out;
-                               for (const auto& n : c.nodes)
-                                 out.append(py::make_tuple(nodeOrNone(n.before), nodeOrNone(n.after)));
-                               return out;
-                             })
+      .def_property_readonly(
+          "nodes",
+          [](const ChangeSet& c) {
+            py::list out;
+            for (const auto& n : c.nodes)
+              out.append(py::make_tuple(nodeOrNone(n.before), nodeOrNone(n.after)));
+            return out;
+          })
       .def_readonly("edges_added", &ChangeSet::edges_added)
       .def_readonly("edges_removed", &ChangeSet::edges_removed)
-      .def_property_readonly("robot_slots",
-                             [](const ChangeSet& c) {
-                               py::list out;
-                               for (const auto& n : c.robot_slots)
-                                 out.append(py::make_tuple(nodeOrNone(n.before), nodeOrNone(n.after)));
-                               return out;
-                             })
+      .def_property_readonly(
+          "robot_slots",
+          [](const ChangeSet& c) {
+            py::list out;
+            for (const auto& n : c.robot_slots)
+              out.append(py::make_tuple(nodeOrNone(n.before), nodeOrNone(n.after)));
+            return out;
+          })
       .def("empty", &ChangeSet::empty)
       .def("__bool__", [](const ChangeSet& c) { return !c.empty(); })
       .def("__repr__", [](const ChangeSet& c) {
@@ -268,7 +274,8 @@ void bindTypes(py::module_& m) {
         "Parses a GRID scene.N.instr.json file's text into Tasks.");
   m.attr("ACTIONS") = [] {
     py::list a;
-    for (int i = 0; i < kActionCount; ++i) a.append(std::string(actionName(static_cast<Action>(i))));
+    for (int i = 0; i < kActionCount; ++i)
+      a.append(std::string(actionName(static_cast<Action>(i))));
     return a;
   }();
 }
@@ -311,7 +318,8 @@ void bindGoals(py::module_& m) {
             for (const auto& u : t.unmet(w)) out.push_back(u.text);
             return out;
           },
-          py::arg("world"), "Each unmet part, for people ('pear 45 is on table 12, not on desk 37').");
+          py::arg("world"),
+          "Each unmet part, for people ('pear 45 is on table 12, not on desk 37').");
   m.def("goal_between", &goalBetween, py::arg("reference"), py::arg("final"),
         py::arg("with_near") = false,
         "The goal a final world reaches from `reference` (objects matched by uid).");

@@ -34,16 +34,26 @@ LoopOptions loopOptions(const py::dict& kw) {
   LoopOptions o;
   for (auto [k, v] : kw) {
     const auto key = py::str(k).cast<std::string>();
-    if (key == "max_steps") o.max_steps = v.cast<int>();
-    else if (key == "mask_infeasible") o.mask_infeasible = v.cast<bool>();
-    else if (key == "top_objects") o.top_objects = v.cast<int>();
-    else if (key == "detect_loops") o.detect_loops = v.cast<bool>();
-    else if (key == "avoid_undo") o.avoid_undo = v.cast<bool>();
-    else if (key == "place_in_room") o.place_in_room = v.cast<bool>();
-    else if (key == "avoid_noop") o.avoid_noop = v.cast<bool>();
-    else if (key == "avoid_revisit") o.avoid_revisit = v.cast<bool>();
-    else if (key == "split_long") o.split_long = v.cast<bool>();
-    else if (key == "doubtful_below") o.doubtful_below = v.cast<double>();
+    if (key == "max_steps")
+      o.max_steps = v.cast<int>();
+    else if (key == "mask_infeasible")
+      o.mask_infeasible = v.cast<bool>();
+    else if (key == "top_objects")
+      o.top_objects = v.cast<int>();
+    else if (key == "detect_loops")
+      o.detect_loops = v.cast<bool>();
+    else if (key == "avoid_undo")
+      o.avoid_undo = v.cast<bool>();
+    else if (key == "place_in_room")
+      o.place_in_room = v.cast<bool>();
+    else if (key == "avoid_noop")
+      o.avoid_noop = v.cast<bool>();
+    else if (key == "avoid_revisit")
+      o.avoid_revisit = v.cast<bool>();
+    else if (key == "split_long")
+      o.split_long = v.cast<bool>();
+    else if (key == "doubtful_below")
+      o.doubtful_below = v.cast<double>();
     else
       throw Error(Code::kInvalidArgument,
                   fmt::format("plan: unknown loop option '{}' (max_steps, mask_infeasible, "
@@ -104,13 +114,16 @@ PYBIND11_MODULE(_planner, m) {
            "The probability the network gives a subtask (action x object).")
       .def(
           "best_feasible",
-          [](const Prediction& p, const engine::World& w, const std::string& profile, int top_objects) {
-            return planner::bestFeasible(p, w, engine::profile(profile), engine::kActionCount, top_objects);
+          [](const Prediction& p, const engine::World& w, const std::string& profile,
+             int top_objects) {
+            return planner::bestFeasible(p, w, engine::profile(profile), engine::kActionCount,
+                                         top_objects);
           },
           py::arg("world"), py::arg("profile") = "grid", py::arg("top_objects") = 16,
           "The most probable executable subtask in `world` (None when none of the top pairs is).")
       .def("__repr__", [](const Prediction& p) {
-        return fmt::format("Prediction('{}', p={:.3f})", p.subtask.str(), planner::probabilityOf(p, p.subtask));
+        return fmt::format("Prediction('{}', p={:.3f})", p.subtask.str(),
+                           planner::probabilityOf(p, p.subtask));
       });
 
   py::class_<planner::LoopStep>(m, "LoopStep")
@@ -143,9 +156,10 @@ PYBIND11_MODULE(_planner, m) {
                                return s;
                              })
       .def_readonly("finished", &planner::LoopResult::finished)
-      .def_property_readonly("stop", [](const planner::LoopResult& r) {
-        return std::string(planner::stopReasonName(r.reason));
-      })
+      .def_property_readonly("stop",
+                             [](const planner::LoopResult& r) {
+                               return std::string(planner::stopReasonName(r.reason));
+                             })
       .def_readonly("detail", &planner::LoopResult::detail)
       .def_readonly("final_stage", &planner::LoopResult::final_stage)
       .def_readonly("masked", &planner::LoopResult::masked,
@@ -162,24 +176,27 @@ PYBIND11_MODULE(_planner, m) {
       .def_readonly("total_ms", &planner::LoopResult::total_ms)
       .def("to_json", &planner::LoopResult::json, "The same JSON as `sgdb plan --json`.")
       .def("__repr__", [](const planner::LoopResult& r) {
-        return fmt::format("LoopResult({} steps, stop={})", r.steps.size(), planner::stopReasonName(r.reason));
+        return fmt::format("LoopResult({} steps, stop={})", r.steps.size(),
+                           planner::stopReasonName(r.reason));
       });
 
   py::class_<StepResult>(m, "StepResult",
                          "The next subtask for a robot that executes steps itself.")
-      .def_readonly("subtask", &StepResult::subtask, "The subtask to execute (None: nothing executable)")
+      .def_readonly("subtask", &StepResult::subtask,
+                    "The subtask to execute (None: nothing executable)")
       .def_readonly("network_choice", &StepResult::network_choice)
       .def_readonly("confidence", &StepResult::confidence,
                     "The network's probability of `subtask` (action x object)")
       .def_readonly("masked", &StepResult::masked,
                     "True when safe decoding changed the network's first choice")
       .def_readonly("stage", &StepResult::stage, "The stage it was planned at")
-      .def_property_readonly("finish", [](const StepResult& s) {
-        return s.subtask && s.subtask->action == engine::Action::kFinish;
-      })
+      .def_property_readonly("finish",
+                             [](const StepResult& s) {
+                               return s.subtask && s.subtask->action == engine::Action::kFinish;
+                             })
       .def("__repr__", [](const StepResult& s) {
-        return fmt::format("StepResult('{}', confidence={:.3f})", s.subtask ? s.subtask->str() : "-",
-                           s.confidence);
+        return fmt::format("StepResult('{}', confidence={:.3f})",
+                           s.subtask ? s.subtask->str() : "-", s.confidence);
       });
 
   py::class_<Planner, std::shared_ptr<Planner>>(m, "Planner")
@@ -204,7 +221,8 @@ PYBIND11_MODULE(_planner, m) {
                                d["path"] = i.path;
                                d["variant"] = i.variant;
                                d["encoder_id"] = i.encoder_id;
-                               d["config"] = py::module_::import("json").attr("loads")(i.config_json);
+                               d["config"] =
+                                   py::module_::import("json").attr("loads")(i.config_json);
                                d["epochs"] = i.epochs;
                                d["val_subtask_acc"] = i.val_subtask_acc;
                                d["max_words"] = i.max_words;
@@ -274,8 +292,9 @@ PYBIND11_MODULE(_planner, m) {
             return withStore(*e.store, [&](storage::Store& st) {
               const auto info = st.episode(e.id);
               if (info.finished)
-                throw Error(Code::kInvalidArgument,
-                            fmt::format("episode {} is already finished; start a new episode", e.id));
+                throw Error(
+                    Code::kInvalidArgument,
+                    fmt::format("episode {} is already finished; start a new episode", e.id));
               const std::string text = instruction ? *instruction : info.instruction;
               const auto& profile = engine::profile(info.profile);
               planner::StepDecoder dec(profile, o);
@@ -295,13 +314,11 @@ PYBIND11_MODULE(_planner, m) {
           },
           py::arg("episode"), py::arg("instruction") = py::none(), py::arg("apply") = false,
           py::arg("options") = py::dict())
-      .def(
-          "_sql_step",
-          [](const Planner& p, const engine::World& w, const std::string& instruction,
-             const std::string& profile) {
-            py::gil_scoped_release nogil;
-            auto pred = p.predict(w, instruction);
-            auto s = planner::bestFeasible(pred, w, engine::profile(profile));
-            return (s ? *s : pred.subtask).str();
-          });
+      .def("_sql_step", [](const Planner& p, const engine::World& w, const std::string& instruction,
+                           const std::string& profile) {
+        py::gil_scoped_release nogil;
+        auto pred = p.predict(w, instruction);
+        auto s = planner::bestFeasible(pred, w, engine::profile(profile));
+        return (s ? *s : pred.subtask).str();
+      });
 }

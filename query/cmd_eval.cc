@@ -36,7 +36,7 @@ struct Options {
 #ifdef SGDB_HAVE_PLANNER
   planner::LoopOptions loop;  // closed loop: --max-steps, --no-mask, ... (addLoopFlags)
 #endif
-  std::string failures;  // closed loop: JSON lines of the tasks that fail
+  std::string failures;             // closed loop: JSON lines of the tasks that fail
   std::vector<std::string> suites;  // --suite FILE...
   bool replay = false;
 };

@@ -127,13 +127,12 @@ void setupPlan(CLI::App& app) {
         if (s.noop_avoided) why += "; refused a subtask that changes nothing";
         if (s.revisit_avoided) why += "; refused a move back";
         if (s.moved_first) why += "; in another room: went there first";
-        fmt::print(
-            "  stage {:>2}: {:<32} p={:.2f}{}{}  ({:.1f} ms)\n", s.stage, s.subtask.str(),
-            s.confidence, s.part ? fmt::format(" [part {}]", s.part + 1) : "",
-            s.masked ? fmt::format(" [network said: {} p={:.2f}{}]", s.network_choice.str(),
-                                   s.top_confidence, why)
-                     : "",
-            s.step_ms);
+        fmt::print("  stage {:>2}: {:<32} p={:.2f}{}{}  ({:.1f} ms)\n", s.stage, s.subtask.str(),
+                   s.confidence, s.part ? fmt::format(" [part {}]", s.part + 1) : "",
+                   s.masked ? fmt::format(" [network said: {} p={:.2f}{}]", s.network_choice.str(),
+                                          s.top_confidence, why)
+                            : "",
+                   s.step_ms);
       };
     if (!o->json) {
       fmt::print("episode {}: \"{}\"\n", ep, o->instruction);
@@ -180,14 +179,16 @@ void setupPlan(CLI::App& app) {
                  r.finished ? "finished (the network said finish)" : "stopped", r.steps.size(),
                  r.final_stage + 1, r.total_ms, masking, r.detail.empty() ? "" : "; " + r.detail);
       if (!r.untouched.empty())
-        fmt::print("warning: the instruction names {}, which no step touched: the plan may have "
-                   "skipped part of the task\n",
-                   fmt::join(r.untouched, ", "));
+        fmt::print(
+            "warning: the instruction names {}, which no step touched: the plan may have "
+            "skipped part of the task\n",
+            fmt::join(r.untouched, ", "));
       if (!r.doubtful.empty()) {
         std::vector<std::string> at;
         for (int i : r.doubtful) at.push_back(fmt::format("{}", r.steps[i].stage));
-        fmt::print("warning: the network was unsure at stage {} (its first choice below {:.0f} %)\n",
-                   fmt::join(at, ", "), 100 * lo.doubtful_below);
+        fmt::print(
+            "warning: the network was unsure at stage {} (its first choice below {:.0f} %)\n",
+            fmt::join(at, ", "), 100 * lo.doubtful_below);
       }
     }
     if (unmet && !o->json) {

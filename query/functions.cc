@@ -19,9 +19,9 @@ int registerFunctionsNoThrow(sqlite3* db, std::string* err) {
     int (*fn)(sqlite3*);
   };
   static const Step kSteps[] = {
-      {"scene_at", registerSceneAt}, {"edges_at", registerEdgesAt},
-      {"robot_at", registerRobotAt}, {"diff", registerDiff},
-      {"history", registerHistory},  {"goal_of", registerGoalOf},
+      {"scene_at", registerSceneAt},         {"edges_at", registerEdgesAt},
+      {"robot_at", registerRobotAt},         {"diff", registerDiff},
+      {"history", registerHistory},          {"goal_of", registerGoalOf},
       {"scalar functions", registerScalars},
   };
   for (const auto& s : kSteps) {

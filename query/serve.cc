@@ -11,6 +11,7 @@
 
 #include "engine/effects.h"
 #include "engine/error.h"
+#include "engine/goal.h"
 #include "engine/grid_json.h"
 #include "query/sql_policy.h"
 #include "query/sql_session.h"
@@ -298,8 +299,27 @@ struct ServeSession::Impl {
       call.max_steps = static_cast<int>(steps);
     }
     if (!plan_) throw Error(Code::kInvalidArgument, "this sgdb was built without the planner");
+    // "goal" (plan only): stored with the episode first (checked against the
+    // latest stage; SQL goal_of(episode)), and the answer says if it was met.
+    if (loop && r.contains("goal")) {
+      if (call.info.finished)
+        throw Error(
+            Code::kInvalidArgument,
+            fmt::format("episode {} is already finished; start a new episode", call.episode));
+      const engine::World now = store_->current(call.episode);
+      store_->setGoal(call.episode, engine::Goal::fromJson(r["goal"].dump(), &now), std::nullopt,
+                      "caller");
+    }
     json out = json::parse(plan_(*store_, call));
     if (!out.is_object()) throw Error(Code::kInternal, "the plan handler did not answer an object");
+    if (loop) {
+      if (auto g = store_->goal(call.episode)) {
+        engine::GoalTest test(g->goal, store_->snapshot(call.episode, g->stage));
+        json unmet = json::array();
+        for (const auto& u : test.unmet(store_->current(call.episode))) unmet.push_back(u.text);
+        out["goal"] = {{"met", unmet.empty()}, {"unmet", unmet}};
+      }
+    }
     return out;
   }
 

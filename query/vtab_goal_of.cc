@@ -4,11 +4,9 @@
 //   CREATE TABLE goal_of(
 //     fact_index INTEGER,      -- position in the goal's facts; -1 for others_unchanged
 //     fact TEXT,               -- in | holds | hand_empty | state | near | room | others_unchanged
-//     object INTEGER,          -- the node (reference-stage id; NULL: none, -1: what the robot held)
-//     label TEXT,              -- its label
-//     target INTEGER,          -- in: the container or support
-//     target_label TEXT,
-//     state TEXT,              -- state: open | closed | a GRID state
+//     object INTEGER,          -- the node (reference-stage id; NULL: none, -1: what the robot
+//     held) label TEXT,              -- its label target INTEGER,          -- in: the container or
+//     support target_label TEXT, state TEXT,              -- state: open | closed | a GRID state
 //     part INTEGER,            -- the instruction part that asks for it (NULL: not known)
 //     met INTEGER,             -- 1 when the fact holds at `stage` (others_unchanged: nothing
 //                              --   else was disturbed)
@@ -21,7 +19,8 @@
 //
 //   SELECT fact, label, target_label, met FROM goal_of(3);
 //   SELECT count(*) = sum(met) AS done FROM goal_of(3);           -- the goal reached?
-//   SELECT e.episode_id FROM episode e WHERE EXISTS (SELECT 1 FROM goal_of(e.episode_id) WHERE NOT met);
+//   SELECT e.episode_id FROM episode e WHERE EXISTS (SELECT 1 FROM goal_of(e.episode_id) WHERE NOT
+//   met);
 //
 // An episode without a goal has no rows.
 //

@@ -769,7 +769,10 @@ void Store::setGoal(EpisodeId id, const engine::Goal& g, std::optional<StageInde
       "INSERT INTO goal(episode_id, stage, goal, source) VALUES (?1, ?2, ?3, ?4) "
       "ON CONFLICT(episode_id) DO UPDATE SET stage = excluded.stage, goal = excluded.goal, "
       "source = excluded.source, created = julianday('now')");
-  st.bind(1, id).bind(2, static_cast<std::int64_t>(at)).bind(3, checked.toJson(&ref)).bind(4, source);
+  st.bind(1, id)
+      .bind(2, static_cast<std::int64_t>(at))
+      .bind(3, checked.toJson(&ref))
+      .bind(4, source);
   st.run();
   w.commit();
 }

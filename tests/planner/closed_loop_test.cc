@@ -312,8 +312,9 @@ TEST_CASE("StepDecoder: the no-op rule and the move-back rule") {
   CHECK(resumed.choose(back2, held).subtask->str() == "move table 2");
 }
 
-TEST_CASE("no ground-truth task undoes its previous step, places in another room, has a step "
-          "that changes nothing or moves back: generated, long-horizon included") {
+TEST_CASE(
+    "no ground-truth task undoes its previous step, places in another room, has a step "
+    "that changes nothing or moves back: generated, long-horizon included") {
   for (bool long_horizon : {false, true}) {
     const auto bp = testing::generatedScene(long_horizon ? 50 : 40, long_horizon ? 21 : 20);
     engine::TaskOptions to;
@@ -358,8 +359,9 @@ TEST_CASE("no ground-truth task undoes its previous step, places in another room
 // The authors' data has a few degenerate tasks that ask to carry an object to
 // the container it already lies on (5 of grid-mini's 530): their last
 // place_to puts it back, which the undo rule refuses.  Nothing else undoes.
-TEST_CASE("GRID scene: only put-it-back-where-it-lies tasks undo their previous step; none "
-          "places in another room or has a step that changes nothing") {
+TEST_CASE(
+    "GRID scene: only put-it-back-where-it-lies tasks undo their previous step; none "
+    "places in another room or has a step that changes nothing") {
   SGDB_REQUIRE_GRID_MINI(dir);
   int tasks = 0, undos = 0, noops = 0, backs = 0;
   for (int sc : engine::grid::listScenes(dir)) {
@@ -409,8 +411,8 @@ TEST_CASE("partsToPlan: a preamble that names no object is dropped, a later such
   using V = std::vector<std::string>;
   CHECK(partsToPlan(V{"I have some tasks for you.", "Here is the plan.",
                       "Bring the yellow mug to the white table.", "Then take the Apple away."},
-                    scene) == V{"Bring the yellow mug to the white table.",
-                                "Then take the Apple away."});
+                    scene) ==
+        V{"Bring the yellow mug to the white table.", "Then take the Apple away."});
   // A clause that names nothing finishes the goal of the part before it.
   CHECK(partsToPlan(V{"Take the pen to the drawer.", "then close it.", "Next, go to the cup."},
                     scene) ==
@@ -434,10 +436,9 @@ TEST_CASE("splitInstruction: whole when it fits, else sentences, then clauses") 
       "I have errands for you. First, bring the red mug to the white table! "
       "Put the 3.5 kg box on the shelf? Finally, go to the sofa",
       12);
-  CHECK(parts == std::vector<std::string>{"I have errands for you.",
-                                          "First, bring the red mug to the white table!",
-                                          "Put the 3.5 kg box on the shelf?",
-                                          "Finally, go to the sofa"});
+  CHECK(parts == std::vector<std::string>{
+                     "I have errands for you.", "First, bring the red mug to the white table!",
+                     "Put the 3.5 kg box on the shelf?", "Finally, go to the sofa"});
   // A sentence still too long is cut before its connectives, which start the next part.
   parts = splitInstruction(
       "Please first get to the orange cantaloupe and shift it to the black sofa, next make your "
@@ -458,7 +459,8 @@ TEST_CASE("splitInstruction: whole when it fits, else sentences, then clauses") 
 }  // namespace
 }  // namespace sgdb::planner
 
-TEST_CASE("namedObjects: whole-word labels, the longest first, rooms left out, first mention order") {
+TEST_CASE(
+    "namedObjects: whole-word labels, the longest first, rooms left out, first mention order") {
   sgdb::engine::SceneGraph g;
   auto add = [&](sgdb::engine::NodeId id, const char* type, const char* label) {
     sgdb::engine::Node n;
@@ -474,8 +476,10 @@ TEST_CASE("namedObjects: whole-word labels, the longest first, rooms left out, f
   add(4, "small_object", "mug");
   add(5, "small_object", "mug");  // a repeated label counts once
   using V = std::vector<std::string>;
-  CHECK(sgdb::planner::namedObjects("Put the mug on the kitchen table in the kitchen", g) == V{"mug", "kitchen table"});
-  CHECK(sgdb::planner::namedObjects("the kitchen table, then the table", g) == V{"kitchen table", "table"});
+  CHECK(sgdb::planner::namedObjects("Put the mug on the kitchen table in the kitchen", g) ==
+        V{"mug", "kitchen table"});
+  CHECK(sgdb::planner::namedObjects("the kitchen table, then the table", g) ==
+        V{"kitchen table", "table"});
   CHECK(sgdb::planner::namedObjects("MUG! to the Table.", g) == V{"mug", "table"});
   CHECK(sgdb::planner::namedObjects("two mugs on a tablecloth", g).empty());
   CHECK(sgdb::planner::namedObjects("go to the kitchen", g).empty());

@@ -53,9 +53,9 @@ TEST_CASE("a suite's reference solution reaches its goal; a wrong one does not")
   CHECK(r.false_finish == 0);
 
   // Stops at the dining table: finished, but the goal is not met.
-  auto short_sol = readSuites({write(
-      d, "short.json",
-      homeSuite(kGoal, R"(["move teacup 3", "pick teacup 3", "place_to dining table 2",
+  auto short_sol = readSuites(
+      {write(d, "short.json",
+             homeSuite(kGoal, R"(["move teacup 3", "pick teacup 3", "place_to dining table 2",
                            "finish floor 0"])"))});
   auto r2 = runSuites(nullptr, short_sol, {}, true);
   CHECK(r2.overall.success == 0);
@@ -64,9 +64,9 @@ TEST_CASE("a suite's reference solution reaches its goal; a wrong one does not")
   CHECK(r2.tasks[0].unmet[0].find("teacup") != std::string::npos);
 
   // Others unchanged: moving the fork too breaks the goal.
-  auto extra = readSuites({write(
-      d, "extra.json",
-      homeSuite(kGoal, R"(["move teacup 3", "pick teacup 3", "move kitchen table 10",
+  auto extra = readSuites(
+      {write(d, "extra.json",
+             homeSuite(kGoal, R"(["move teacup 3", "pick teacup 3", "move kitchen table 10",
                            "place_to kitchen table 10", "move fork 4", "pick fork 4",
                            "move kitchen table 10", "place_to kitchen table 10",
                            "finish floor 0"])"))});
@@ -99,8 +99,9 @@ TEST_CASE("bad suite files are refused naming the file and the task") {
 
 TEST_CASE("a grid-mini suite is skipped, not failed, where the shared scene is absent") {
   TempDir d;
-  auto p = write(d, "gm.json",
-                 R"({"name": "gm", "scene": {"grid_mini": "scene.2.scene_graph.json"}, "tasks": []})");
+  auto p =
+      write(d, "gm.json",
+            R"({"name": "gm", "scene": {"grid_mini": "scene.2.scene_graph.json"}, "tasks": []})");
   std::vector<std::string> skipped;
   auto s = readSuites({p}, d.path() / "no-such-dir", &skipped);
   CHECK(s.empty());

@@ -89,7 +89,8 @@ TEST_CASE("sgdb plan / eval: the same loop flags, and each one reaches the loop"
 namespace sgdb::testing {
 namespace {
 
-TEST_CASE("sgdb plan --goal: the goal is checked first, stored, and the result says if it was met") {
+TEST_CASE(
+    "sgdb plan --goal: the goal is checked first, stored, and the result says if it was met") {
   if (!havePlanner()) {
     MESSAGE("skipped: this sgdb was built without the planner");
     return;
@@ -109,8 +110,8 @@ TEST_CASE("sgdb plan --goal: the goal is checked first, stored, and the result s
   CHECK(j["goal"]["unmet"][0].get<std::string>().find("teacup") != std::string::npos);
   CHECK(status == 1);
   // A goal naming node 3 as something else is refused before planning.
-  auto r = runCommand(planHomeCommand(
-      R"(--goal '{"facts": [{"fact": "holds", "object": 3, "label": "apple"}]}')"));
+  auto r = runCommand(
+      planHomeCommand(R"(--goal '{"facts": [{"fact": "holds", "object": 3, "label": "apple"}]}')"));
   CHECK(r.status == 2);
   CHECK(r.output.find("not 'apple'") != std::string::npos);
 }

@@ -229,6 +229,29 @@ TEST_CASE("ServeSession: requests it must refuse, and the plan handler") {
   CHECK(seen.loop);
   CHECK(seen.max_steps == 3);
   CHECK(seen.instruction.empty());
+  CHECK_FALSE(p.contains("goal"));  // the episode has none
+  // A goal with the plan: stored (goal_of), and the answer says it is not met
+  // (this handler plans nothing).
+  const json goal =
+      json::parse(R"({"facts": [{"fact": "in", "object": 3, "label": "teacup", "target": 10}]})");
+  auto pg = ask(s, {{"op", "plan"}, {"episode", 1}, {"goal", goal}});
+  CHECK(pg["ok"] == true);
+  CHECK(pg["goal"]["met"] == false);
+  REQUIRE(pg["goal"]["unmet"].size() == 1);
+  CHECK(pg["goal"]["unmet"][0].get<std::string>().find("teacup") != std::string::npos);
+  auto rows = ask(
+      s, {{"op", "sql"}, {"query", "SELECT fact, label, met FROM goal_of(1) ORDER BY fact_index"}});
+  CHECK(rows["rows"] == json::parse(R"([["others_unchanged", null, 1], ["in", "teacup", 0]])"));
+  // A goal that names node 3 wrongly is refused, and the stored one stays.
+  CHECK(code(s,
+             {{"op", "plan"},
+              {"episode", 1},
+              {"goal",
+               json::parse(R"({"facts": [{"fact": "holds", "object": 3, "label": "apple"}]})")}}) ==
+        "invalid argument");
+  CHECK(ask(s, {{"op", "sql"},
+                {"query", "SELECT count(*) FROM goal_of(1) WHERE fact = 'in'"}})["rows"] ==
+        json::parse("[[1]]"));
   auto none = ask(bare, {{"op", "plan_step"}, {"episode", 1}});
   CHECK(none["error"]["code"] == "invalid argument");
   CHECK(none["error"]["message"].get<std::string>().find("without the planner") !=

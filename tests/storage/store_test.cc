@@ -312,7 +312,8 @@ TEST_CASE("the embedding table keys blobs by encoder id and text hash, across re
   CHECK(t.count("enc-a") == 1);
 }
 
-TEST_CASE("an episode's goal is stored, checked against its reference stage, replaced and cleared") {
+TEST_CASE(
+    "an episode's goal is stored, checked against its reference stage, replaced and cleared") {
   Fixture f;
   CHECK_FALSE(f.db->goal(f.ep).has_value());
   // The apple (5, on the white table 2) into the cabinet (3), the cabinet closed.
