@@ -152,7 +152,10 @@ TEST_CASE("the apartment (legacy layout): counts, labels, positions, boxes, cont
       {56, {"chair", "large_object"}}, {61, {"chair", "large_object"}},
       {84, {"lamp", "small_object"}}};
   auto nodes = dsgNodes(text);
-  for (const auto& [index, lt] : want) {
+  for (const auto& entry : want) {
+    // (no structured binding: clang 14 cannot capture one in CAPTURE's lambda)
+    const std::uint64_t index = entry.first;
+    const auto& lt = entry.second;
     CAPTURE(index);
     const engine::NodeId id = 79'000'000'000'000 + static_cast<engine::NodeId>(index);
     CHECK(r.ids.at(sym('O', index)) == id);
@@ -217,7 +220,9 @@ TEST_CASE("round trips: DSG -> sgdb -> DSG keeps ids, positions, boxes, labels")
   auto src = dsgNodes(text);
   auto dst = dsgNodes(out);
   CHECK(dst.size() == 9);  // floor (as B(0)), R(0), 7 objects
-  for (const auto& [dsg_id, sgdb_id] : r.ids) {
+  for (const auto& id_pair : r.ids) {
+    const std::uint64_t dsg_id = id_pair.first;
+    const engine::NodeId sgdb_id = id_pair.second;
     CAPTURE(dsg::symbolText(dsg_id));
     REQUIRE(dst.count(dsg_id) == 1);
     const json& a = src.at(dsg_id)["attributes"];
