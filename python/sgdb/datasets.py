@@ -26,7 +26,7 @@ from typing import Iterator, Optional
 
 from ._core import RobotGraph, SceneGraph, Store, Subtask, World, parse_tasks
 
-__all__ = ["Sample", "GridDataset", "StoreDataset", "featurized"]
+__all__ = ["Sample", "GridDataset", "StoreDataset", "featurized", "Suite", "SuiteTask"]
 
 
 @dataclasses.dataclass
@@ -132,3 +132,115 @@ def featurized(samples, planner, *, skip_unknown=True):
             elif skip_unknown:
                 continue
         yield x, action, row
+
+
+# ---- hand-written suites (tests/data/ood, planner/suite.h) ------------------------
+
+
+@dataclasses.dataclass
+class SuiteTask:
+    """One hand-written task: where the robot starts, what it is told, what must hold after."""
+
+    suite: str
+    id: str
+    instruction: str
+    near: int
+    holding: Optional[int]
+    tags: list
+    goal: dict          # engine/goal.h JSON over the start world's node ids
+    solution: list      # a reference subtask list ("ACTION LABEL ID")
+
+
+class Suite:
+    """A suite file of tests/data/ood (format: tests/data/ood/README.md): a scene
+    (a GRID file, the shared grid-mini scene, or a Spark-DSG file) and its tasks.
+    Never train on it: it is the out-of-distribution yardstick.
+
+        suite = datasets.Suite("tests/data/ood/house_a.tasks.json")
+        report = suite.evaluate(my_policy)   # my_policy(world, instruction) -> "pick mug 3"
+    """
+
+    def __init__(self, path, grid_mini=None):
+        import json
+
+        from ._core import SceneGraph, dsg_load
+
+        self.path = os.fspath(path)
+        with open(self.path, encoding="utf-8") as f:
+            d = json.load(f)
+        here = os.path.dirname(self.path)
+        self.name = d["name"]
+        self.source = d.get("source", "")
+        sc = d["scene"]
+        self.available = True
+        if "grid" in sc:
+            self.scene = SceneGraph.read(os.path.join(here, sc["grid"]))
+        elif "grid_mini" in sc:
+            root = grid_mini or os.environ.get("SGDB_GRID_MINI", "")
+            p = os.path.join(root, sc["grid_mini"]) if root else ""
+            self.available = bool(p) and os.path.isfile(p)
+            self.scene = SceneGraph.read(p) if self.available else None
+        elif "dsg" in sc:
+            labels = os.path.join(here, sc["labels"]) if "labels" in sc else None
+            self.scene, _, _ = dsg_load(os.path.join(here, sc["dsg"]), labels=labels)
+        else:
+            from ._core import BadInputError
+            raise BadInputError(f"{self.path}: 'scene' needs one of grid, grid_mini, dsg")
+        self.tasks = [SuiteTask(self.name, t["id"], t["instruction"], t["near"], t.get("holding"),
+                                list(t.get("tags", [])), t["goal"], list(t.get("solution", [])))
+                      for t in d["tasks"]]
+
+    def __len__(self):
+        return len(self.tasks)
+
+    def __iter__(self):
+        return iter(self.tasks)
+
+    def evaluate(self, policy, *, max_steps=40):
+        """Runs `policy(world, instruction) -> subtask` (a Subtask or its text) on
+        every task in an in-memory store, step by step, until it answers finish
+        (or a subtask is refused, or max_steps); a task succeeds when it finished
+        and its goal holds (sgdb.GoalTest, others unchanged), as `sgdb eval
+        --suite` scores the shipped planner.  Returns a dict: tasks, success,
+        success_rate, by_tag, results (per task: id, success, finished, planned,
+        unmet, stop)."""
+        import json
+
+        from ._core import Error, Goal, GoalTest
+        from ._core import _open
+
+        if not self.available:
+            raise FileNotFoundError(f"{self.path}: the shared grid-mini scene is not here "
+                                    "(set SGDB_GRID_MINI)")
+        store = _open(":memory:")
+        store.add_scene(self.name, self.scene)
+        results, by_tag = [], {}
+        for t in self.tasks:
+            ep = store.new_episode(self.name, t.instruction, near=t.near, holding=t.holding)
+            w0 = ep.stage(0)
+            test = GoalTest(Goal.from_json(json.dumps(t.goal), w0), w0)
+            planned, finished, stop = [], False, "step limit"
+            for _ in range(max_steps):
+                s = policy(ep.current(), t.instruction)
+                try:
+                    r = ep.apply(s)
+                except Error as e:
+                    stop = f"refused: {e}"
+                    break
+                planned.append(str(s))
+                if r.finished:
+                    finished, stop = True, "finished"
+                    break
+            unmet = test.unmet(ep.current())
+            ok = finished and not unmet
+            results.append({"id": t.id, "success": ok, "finished": finished, "stop": stop,
+                            "planned": planned, "unmet": unmet})
+            for tag in t.tags:
+                n, k = by_tag.get(tag, (0, 0))
+                by_tag[tag] = (n + 1, k + ok)
+        store.close()
+        n = len(results)
+        k = sum(r["success"] for r in results)
+        return {"suite": self.name, "tasks": n, "success": k, "success_rate": k / n if n else 0.0,
+                "by_tag": {tag: {"tasks": a, "success": b} for tag, (a, b) in sorted(by_tag.items())},
+                "results": results}

@@ -10,7 +10,7 @@ from numpy.typing import NDArray
 
 from . import Planner, RobotGraph, SceneGraph, Store, Subtask, Task, World
 
-__all__ = ["Sample", "GridDataset", "StoreDataset", "featurized"]
+__all__ = ["Sample", "GridDataset", "StoreDataset", "featurized", "Suite", "SuiteTask"]
 
 @dataclass
 class Sample:
@@ -64,3 +64,32 @@ def featurized(
     the target action's index in sgdb.ACTIONS and the target object's row in
     features["scene"] (-1 for finish, or for an unknown object when not
     skip_unknown)."""
+
+
+@dataclass
+class SuiteTask:
+    """One hand-written task: where the robot starts, what it is told, what must hold after."""
+
+    suite: str
+    id: str
+    instruction: str
+    near: int
+    holding: int | None
+    tags: list[str]
+    goal: dict[str, Any]
+    solution: list[str]
+
+class Suite:
+    """A suite file of tests/data/ood: a scene and its hand-written tasks (never train on it)."""
+
+    path: str
+    name: str
+    source: str
+    available: bool
+    scene: SceneGraph | None
+    tasks: list[SuiteTask]
+    def __init__(self, path: str | os.PathLike[str], grid_mini: str | None = None) -> None: ...
+    def __len__(self) -> int: ...
+    def __iter__(self) -> Iterator[SuiteTask]: ...
+    def evaluate(self, policy: Any, *, max_steps: int = 40) -> dict[str, Any]:
+        """Runs policy(world, instruction) -> subtask on every task; scored by the goals."""

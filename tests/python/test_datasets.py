@@ -6,6 +6,7 @@ import pytest
 
 import sgdb
 from sgdb import datasets
+from conftest import SOURCE
 
 
 def test_grid_dataset(grid_mini):
@@ -48,3 +49,39 @@ def test_featurized(planner, grid_mini):
         assert x["scene"].shape[0] == x["node_ids"].shape[0] == x["scene_adj"].shape[0]
         assert 0 <= action < len(sgdb.ACTIONS)
         assert row == -1 or 0 <= row < x["scene"].shape[0]
+
+
+OOD = SOURCE / "tests" / "data" / "ood"
+
+
+def test_suite_reference_solutions_reach_their_goals():
+    """Suite.evaluate with a policy that replays each task's reference solution:
+    every task succeeds (the same check as `sgdb eval --suite --replay`)."""
+    suite = datasets.Suite(OOD / "house_a.tasks.json")
+    assert suite.name == "house_a" and len(suite) >= 25
+    steps = {}
+
+    def replay(world, instruction):
+        task = next(t for t in suite if t.instruction == instruction)
+        i = steps.get(task.id, 0)
+        steps[task.id] = i + 1
+        return task.solution[i]
+
+    rep = suite.evaluate(replay)
+    assert rep["tasks"] == len(suite) and rep["success"] == rep["tasks"], [
+        r for r in rep["results"] if not r["success"]][:2]
+    assert rep["by_tag"]["label-only"]["success"] == rep["by_tag"]["label-only"]["tasks"]
+
+
+def test_suite_scores_a_policy_that_does_nothing():
+    suite = datasets.Suite(OOD / "apartment.tasks.json")
+    rep = suite.evaluate(lambda world, instruction: "finish floor 0")
+    assert rep["tasks"] == len(suite)
+    assert rep["success"] == 0 and all(r["finished"] and r["unmet"] for r in rep["results"])
+
+
+def test_suite_without_the_shared_scene(tmp_path):
+    s = datasets.Suite(OOD / "grid_mini.tasks.json", grid_mini=str(tmp_path))
+    assert not s.available
+    with pytest.raises(FileNotFoundError):
+        s.evaluate(lambda w, i: "finish floor 0")
