@@ -207,6 +207,26 @@ std::vector<std::string> namedObjects(std::string_view text, const engine::Scene
   return out;
 }
 
+UntouchedObjects::UntouchedObjects(std::string_view instruction, const engine::SceneGraph& scene)
+    : named_(namedObjects(instruction, scene)) {}
+
+void UntouchedObjects::executed(const World& before, const engine::Subtask& s) {
+  if (s.action == engine::Action::kFinish) return;
+  touched_.insert(s.label);
+  for (auto c = before.scene.containerOf(s.object); c; c = before.scene.containerOf(*c)) {
+    const engine::Node* n = before.scene.findNode(*c);
+    if (!n || n->type == "room" || n->type == "floor") break;
+    touched_.insert(n->label);
+  }
+}
+
+std::vector<std::string> UntouchedObjects::remaining() const {
+  std::vector<std::string> out;
+  for (const auto& label : named_)
+    if (!touched_.count(label)) out.push_back(label);
+  return out;
+}
+
 std::vector<std::string> splitInstruction(std::string_view text, int max_tokens) {
   if (static_cast<int>(tokenCount(text)) <= max_tokens) return {std::string(text)};
   std::vector<std::string> parts;
@@ -281,6 +301,11 @@ std::string LoopResult::json() const {
   for (const auto& s : steps) conf.push_back(std::round(s.confidence * 1000) / 1000);
   j["untouched"] = untouched;
   j["doubtful"] = doubtful;
+  if (searches) {
+    j["searches"] = searches;
+    j["expansions"] = expansions;
+  }
+  if (goal_met) j["goal"] = {{"met", *goal_met}, {"unmet", goal_unmet}};
   return j.dump();
 }
 
@@ -470,16 +495,7 @@ LoopResult runLoop(storage::Store& store, storage::EpisodeId ep, const Planner& 
   int part_steps = 0;  // subtasks executed for the current part
   // What the instruction names, and what the executed steps touched: the
   // subtask's object and the objects it is in or on (a "from X" source).
-  const std::vector<std::string> named = namedObjects(instruction, w.scene);
-  std::set<std::string> touched;
-  auto touch = [&touched](const World& at, const engine::Subtask& s) {
-    touched.insert(s.label);
-    for (auto c = at.scene.containerOf(s.object); c; c = at.scene.containerOf(*c)) {
-      const engine::Node* n = at.scene.findNode(*c);
-      if (!n || n->type == "room" || n->type == "floor") break;
-      touched.insert(n->label);
-    }
-  };
+  UntouchedObjects untouched(instruction, w.scene);
   for (int step = 0;; ++step) {
     if (step >= opt.max_steps) {
       r.reason = StopReason::kStepLimit;
@@ -509,7 +525,7 @@ LoopResult runLoop(storage::Store& store, storage::EpisodeId ep, const Planner& 
     }
     ls.subtask = *c.subtask;
     ls.confidence = probabilityOf(p, ls.subtask);
-    if (ls.subtask.action != engine::Action::kFinish) touch(w, ls.subtask);
+    untouched.executed(w, ls.subtask);
     ls.undo_avoided = c.undo_avoided;
     ls.moved_first = c.moved_first;
     ls.noop_avoided = c.noop_avoided;
@@ -555,8 +571,7 @@ LoopResult runLoop(storage::Store& store, storage::EpisodeId ep, const Planner& 
       break;
     }
   }
-  for (const auto& label : named)
-    if (!touched.count(label)) r.untouched.push_back(label);
+  r.untouched = untouched.remaining();
   r.total_ms = ms(t_start, Clock::now());
   return r;
 }

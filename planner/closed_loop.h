@@ -113,6 +113,12 @@ struct LoopResult {
   // Indices into `steps` whose top_confidence was below
   // LoopOptions::doubtful_below.
   std::vector<int> doubtful;
+  // With a search (planner/search.h): searches run (1 + re-plans), states
+  // expanded; whether the episode's goal holds at the end (unset: no goal).
+  int searches = 0;
+  int expansions = 0;
+  std::optional<bool> goal_met;
+  std::vector<std::string> goal_unmet;
   StopReason reason = StopReason::kFinished;
   std::string detail;  // human-readable reason
   engine::StageIndex final_stage = 0;
@@ -227,6 +233,21 @@ std::vector<std::string> splitInstruction(std::string_view text, int max_tokens)
 // label's words not counted again ("table" in "the kitchen table" is the
 // kitchen table).  Each label once, in order of first mention.
 std::vector<std::string> namedObjects(std::string_view text, const engine::SceneGraph& scene);
+
+// LoopResult::untouched for any planner: the objects the instruction names
+// (namedObjects) that no executed subtask touched (named the object, or an
+// object it was in or on: a "from X" source).
+class UntouchedObjects {
+ public:
+  UntouchedObjects(std::string_view instruction, const engine::SceneGraph& scene);
+  // `s` was executed at world `before`.
+  void executed(const engine::World& before, const engine::Subtask& s);
+  std::vector<std::string> remaining() const;
+
+ private:
+  std::vector<std::string> named_;
+  std::set<std::string> touched_;
+};
 
 // The parts the loop plans, from splitInstruction's, given the scene: leading
 // parts that name no object of the scene are a preamble ("I have some tasks

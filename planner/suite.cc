@@ -145,8 +145,9 @@ std::vector<Suite> readSuites(const std::vector<fs::path>& files, const fs::path
 }
 
 SuiteReport runSuites(const Planner* planner, const std::vector<Suite>& suites,
-                      const LoopOptions& loop, bool replay,
+                      const LoopOptions& loop, const SuiteMode& mode,
                       const std::function<void(std::size_t, std::size_t)>& progress) {
+  const bool replay = mode.replay;
   if (!planner && !replay) throw Error(Code::kInvalidArgument, "runSuites: no planner");
   SuiteReport rep;
   if (planner) rep.model = planner->info().path;
@@ -173,7 +174,9 @@ SuiteReport runSuites(const Planner* planner, const std::vector<Suite>& suites,
       const engine::World w0 = store->snapshot(ep, 0);
       std::unique_ptr<engine::GoalTest> test;
       try {
-        test = std::make_unique<engine::GoalTest>(engine::Goal::fromJson(t.goal_json, &w0), w0);
+        const engine::Goal g = engine::Goal::fromJson(t.goal_json, &w0);
+        test = std::make_unique<engine::GoalTest>(g, w0);
+        if (mode.give_goal) store->setGoal(ep, g, 0, "suite");
       } catch (const Error& e) {
         bad(where, fmt::format("goal: {}", e.what()));
       }
@@ -195,7 +198,10 @@ SuiteReport runSuites(const Planner* planner, const std::vector<Suite>& suites,
         }
         if (r.stop.empty()) r.stop = r.finished ? "finished" : "no finish";
       } else {
-        LoopResult lr = runLoop(*store, ep, *planner, t.instruction, loop);
+        LoopResult lr = mode.search
+                            ? runSearchLoop(*store, ep, *planner, t.instruction, *mode.search)
+                            : runLoop(*store, ep, *planner, t.instruction, loop);
+        rep.expansions += lr.expansions;
         for (const auto& st : lr.steps) r.planned.push_back(st.subtask.str());
         r.finished = lr.finished;
         r.stop = std::string(stopReasonName(lr.reason));
@@ -235,6 +241,7 @@ std::string SuiteReport::json() const {
   j["false_finish"] = false_finish;
   j["false_finish_flagged"] = false_finish_flagged;
   j["success_flagged"] = success_flagged;
+  if (expansions) j["expansions"] = expansions;
   auto& bs = j["by_suite"] = ojson::object();
   for (const auto& [k, v] : by_suite) bs[k] = countJson(v);
   auto& bt = j["by_tag"] = ojson::object();

@@ -25,6 +25,7 @@
 
 #include "engine/types.h"
 #include "planner/closed_loop.h"
+#include "planner/search.h"
 
 namespace sgdb::planner {
 
@@ -85,15 +86,26 @@ struct SuiteReport {
   // Of those, the ones the plan flagged itself; and successes it flagged
   // (false alarms).
   std::int64_t false_finish_flagged = 0, success_flagged = 0;
-  std::string json() const;  // {"model", "tasks", "success", "success_rate", "false_finish",
-                             //  "by_suite": {...}, "by_tag": {...}, "results": [...]}
-  std::string text() const;  // the same for people
+  std::int64_t expansions = 0;  // with a search: states expanded in all
+  std::string json() const;     // {"model", "tasks", "success", "success_rate", "false_finish",
+                                //  "by_suite": {...}, "by_tag": {...}, "results": [...]}
+  std::string text() const;     // the same for people
+};
+
+// How runSuites plans: the greedy loop (default), or the search
+// (planner/search.h); `give_goal` stores each task's goal with its episode
+// first, so that the search plans toward it: an oracle goal, an upper bound
+// for a planner that must infer the goal from the words.
+struct SuiteMode {
+  bool replay = false;                  // the reference solutions, no planner
+  std::optional<SearchOptions> search;  // search instead of the greedy loop
+  bool give_goal = false;
 };
 
 // Runs every task of `suites` in an in-memory store.  `planner` may be null
 // only with `replay`.  `progress(done, total)` is called after each task.
 SuiteReport runSuites(const Planner* planner, const std::vector<Suite>& suites,
-                      const LoopOptions& loop, bool replay = false,
+                      const LoopOptions& loop, const SuiteMode& mode = {},
                       const std::function<void(std::size_t, std::size_t)>& progress = {});
 
 }  // namespace sgdb::planner

@@ -38,7 +38,10 @@ struct Options {
 #endif
   std::string failures;             // closed loop: JSON lines of the tasks that fail
   std::vector<std::string> suites;  // --suite FILE...
-  bool replay = false;
+  bool replay = false, search = false, give_goal = false;
+#ifdef SGDB_HAVE_PLANNER
+  planner::SearchOptions search_opt;  // --search: --beam, --expand, --max-expansions
+#endif
 };
 
 #ifdef SGDB_HAVE_PLANNER
@@ -131,7 +134,11 @@ void runSuite(const Options& o) {
       if (done % 10 == 0 || done == total) fmt::print(stderr, "\rsuite: {}/{} tasks", done, total);
       if (done == total) fmt::print(stderr, "\n");
     };
-  auto rep = planner::runSuites(p.get(), suites, o.loop, o.replay, progress);
+  planner::SuiteMode mode;
+  mode.replay = o.replay;
+  mode.give_goal = o.give_goal;
+  if (o.search) mode.search = o.search_opt;
+  auto rep = planner::runSuites(p.get(), suites, o.loop, mode, progress);
   if (!o.failures.empty()) {
     std::ofstream out(o.failures, std::ios::binary | std::ios::trunc);
     auto j = nlohmann::json::parse(rep.json());
@@ -196,6 +203,24 @@ void setup(CLI::App& app) {
                   "hand-written suite files (tests/data/ood/*.tasks.json): closed-loop success "
                   "against each task's goal, by suite and by tag")
       ->expected(1, -1);
+  sub->add_flag("--search", o->search,
+                "with --suite: plan by search over snapshots (planner/search.h) instead of the "
+                "greedy loop");
+  sub->add_flag("--give-goal", o->give_goal,
+                "with --suite: store each task's goal with its episode first, so the search plans "
+                "toward it (an oracle goal: an upper bound for a planner that reads the goal from "
+                "the words)");
+#ifdef SGDB_HAVE_PLANNER
+  sub->add_option("--beam", o->search_opt.beam, "search: states kept per level")
+      ->capture_default_str()
+      ->check(CLI::Range(1, 256));
+  sub->add_option("--expand", o->search_opt.expand, "search: subtasks tried per state")
+      ->capture_default_str()
+      ->check(CLI::Range(1, 256));
+  sub->add_option("--max-expansions", o->search_opt.max_expansions, "search: the budget in states")
+      ->capture_default_str()
+      ->check(CLI::Range(1, 1000000));
+#endif
   sub->add_flag("--replay", o->replay,
                 "with --suite: execute each task's reference solution instead of planning (a "
                 "check of the suite; fails unless every solution reaches its goal)");

@@ -21,6 +21,7 @@
 #include "engine/grid_json.h"
 #include "planner/closed_loop.h"
 #include "planner/planner.h"
+#include "planner/search.h"
 #include "planner/sqlite_embedding_store.h"
 #include "query/cli.h"
 #include "query/loop_flags.h"
@@ -37,8 +38,9 @@ void setupPlan(CLI::App& app) {
   struct O {
     std::string db, scene, scene_graph, robot, instruction, model, profile = "grid", goal;
     std::optional<std::int64_t> episode, near, holding;
-    bool json = false, quiet = false;
-    planner::LoopOptions loop;  // --max-steps, --no-mask, --allow-undo, ... (addLoopFlags)
+    bool json = false, quiet = false, search = false;
+    planner::LoopOptions loop;          // --max-steps, --no-mask, --allow-undo, ... (addLoopFlags)
+    planner::SearchOptions search_opt;  // --search: --beam, --expand, --max-expansions
   };
   auto o = std::make_shared<O>();
   auto* sub =
@@ -58,6 +60,19 @@ void setupPlan(CLI::App& app) {
                   "the goal as JSON, or @FILE (engine/goal.h facts over the node ids of the stage "
                   "planning starts from): stored with the episode (SQL: goal_of(episode)); the "
                   "result says whether it was met");
+  sub->add_flag("--search", o->search,
+                "plan by search over snapshots (planner/search.h: beam search on the network's "
+                "probabilities, repeated states pruned, toward the episode's goal when it has one; "
+                "the greedy loop's rules are not used)");
+  sub->add_option("--beam", o->search_opt.beam, "search: states kept per level")
+      ->capture_default_str()
+      ->check(CLI::Range(1, 256));
+  sub->add_option("--expand", o->search_opt.expand, "search: subtasks tried per state")
+      ->capture_default_str()
+      ->check(CLI::Range(1, 256));
+  sub->add_option("--max-expansions", o->search_opt.max_expansions, "search: the budget in states")
+      ->capture_default_str()
+      ->check(CLI::Range(1, 1000000));
   addLoopFlags(*sub, o->loop);
   sub->add_flag("--json", o->json, "print one JSON object");
   sub->add_flag("--quiet", o->quiet, "do not print each step");
@@ -152,7 +167,9 @@ void setupPlan(CLI::App& app) {
         }
       }
     }
-    auto r = planner::runLoop(*store, ep, *planner, o->instruction, lo);
+    auto r = o->search ? planner::runSearchLoop(*store, ep, *planner, o->instruction, o->search_opt,
+                                                3, lo.on_step)
+                       : planner::runLoop(*store, ep, *planner, o->instruction, lo);
     std::optional<std::vector<std::string>> unmet;  // with a goal: what is not met
     if (goal) {
       engine::GoalTest test(goal->goal, store->snapshot(ep, goal->stage));
@@ -176,8 +193,12 @@ void setupPlan(CLI::App& app) {
           masking += fmt::format(", {} going to another room before placing", r.moved_first);
       }
       fmt::print("{} after {} subtask(s), {} stage(s), {:.1f} ms{}{}\n",
-                 r.finished ? "finished (the network said finish)" : "stopped", r.steps.size(),
-                 r.final_stage + 1, r.total_ms, masking, r.detail.empty() ? "" : "; " + r.detail);
+                 !r.finished   ? "stopped"
+                 : !r.searches ? "finished (the network said finish)"
+                 : r.goal_met  ? "finished (the search reached the goal)"
+                               : "finished (the search's best plan ends in the network's finish)",
+                 r.steps.size(), r.final_stage + 1, r.total_ms, masking,
+                 r.detail.empty() ? "" : "; " + r.detail);
       if (!r.untouched.empty())
         fmt::print(
             "warning: the instruction names {}, which no step touched: the plan may have "

@@ -46,7 +46,7 @@ TEST_CASE("a suite's reference solution reaches its goal; a wrong one does not")
   REQUIRE(good.size() == 1);
   REQUIRE(good[0].tasks.size() == 1);
   CHECK(good[0].tasks[0].solution.size() == 5);
-  auto r = runSuites(nullptr, good, {}, /*replay=*/true);
+  auto r = runSuites(nullptr, good, {}, {.replay = true});
   CHECK(r.overall.tasks == 1);
   CHECK(r.overall.success == 1);
   CHECK(r.by_tag["label-only"].success == 1);
@@ -57,7 +57,7 @@ TEST_CASE("a suite's reference solution reaches its goal; a wrong one does not")
       {write(d, "short.json",
              homeSuite(kGoal, R"(["move teacup 3", "pick teacup 3", "place_to dining table 2",
                            "finish floor 0"])"))});
-  auto r2 = runSuites(nullptr, short_sol, {}, true);
+  auto r2 = runSuites(nullptr, short_sol, {}, {.replay = true});
   CHECK(r2.overall.success == 0);
   CHECK(r2.false_finish == 1);
   REQUIRE(r2.tasks[0].unmet.size() >= 1);
@@ -70,7 +70,7 @@ TEST_CASE("a suite's reference solution reaches its goal; a wrong one does not")
                            "place_to kitchen table 10", "move fork 4", "pick fork 4",
                            "move kitchen table 10", "place_to kitchen table 10",
                            "finish floor 0"])"))});
-  CHECK(runSuites(nullptr, extra, {}, true).overall.success == 0);
+  CHECK(runSuites(nullptr, extra, {}, {.replay = true}).overall.success == 0);
 }
 
 TEST_CASE("bad suite files are refused naming the file and the task") {
@@ -79,7 +79,7 @@ TEST_CASE("bad suite files are refused naming the file and the task") {
     auto p = write(d, "bad.json", text);
     try {
       auto s = readSuites({p});
-      runSuites(nullptr, s, {}, true);
+      runSuites(nullptr, s, {}, {.replay = true});
       FAIL("accepted: " << text);
     } catch (const engine::Error& e) {
       CHECK(e.code() == engine::Code::kBadInput);

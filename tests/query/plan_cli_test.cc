@@ -4,6 +4,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include <set>
 #include <string>
 
 #include "tests/query/query_fixture.h"
@@ -114,6 +115,40 @@ TEST_CASE(
       planHomeCommand(R"(--goal '{"facts": [{"fact": "holds", "object": 3, "label": "apple"}]}')"));
   CHECK(r.status == 2);
   CHECK(r.output.find("not 'apple'") != std::string::npos);
+}
+
+}  // namespace
+}  // namespace sgdb::testing
+
+namespace sgdb::testing {
+namespace {
+
+TEST_CASE("sgdb plan --search: toward the goal it reaches it; out of budget it stops and says so") {
+  if (!havePlanner()) {
+    MESSAGE("skipped: this sgdb was built without the planner");
+    return;
+  }
+  const std::string goal =
+      R"('{"facts": [{"fact": "in", "object": 3, "label": "teacup", "target": 10}]}')";
+  int status = -1;
+  auto j = planHome("--search --goal " + goal, &status);
+  CHECK(j["goal"]["met"] == true);
+  CHECK(j["finished"] == true);
+  CHECK(j["searches"].get<int>() >= 1);
+  CHECK(j["expansions"].get<int>() >= 1);
+  CHECK(j["subtasks"].back() == "finish floor 0");
+  CHECK(status == 0);
+  // Every step of the plan is executable (the store applied it) and the
+  // search never walks back into a state it has seen: no subtask repeats.
+  std::set<std::string> seen;
+  for (const auto& s : j["subtasks"]) CHECK(seen.insert(s.get<std::string>()).second);
+  // A budget of one state: no plan; the answer names what is still unmet.
+  j = planHome("--search --max-expansions 1 --goal " + goal, &status);
+  CHECK(j["finished"] == false);
+  CHECK(j["subtasks"].empty());
+  CHECK(j["detail"].get<std::string>().find("search budget") != std::string::npos);
+  CHECK(j["goal"]["met"] == false);
+  CHECK(status == 1);
 }
 
 }  // namespace

@@ -1,0 +1,260 @@
+#include "planner/search.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <limits>
+#include <unordered_map>
+#include <unordered_set>
+
+#include <fmt/format.h>
+#include <fmt/ranges.h>
+
+#include "engine/error.h"
+
+namespace sgdb::planner {
+namespace {
+
+struct Node {
+  engine::World world;
+  std::vector<engine::Subtask> plan;
+  std::vector<double> step_cost;
+  double cost = 0;
+  double rank = 0;  // cost, plus the unmet goal parts' cost with a goal
+};
+
+const std::vector<engine::ObjectUid> kNone;
+
+struct Candidate {
+  engine::Subtask s;
+  double cost = 0;  // -log p
+};
+
+// The executable subtasks of prediction `p` in `w`, most probable first, at
+// most `n` (finish excluded; the caller scores it).
+std::vector<Candidate> candidates(const Prediction& p, const engine::World& w,
+                                  const engine::EffectProfile& profile, int n, int top_objects,
+                                  double far_place_cost,
+                                  const std::vector<engine::ObjectUid>& goal_uids) {
+  std::vector<std::pair<engine::NodeId, float>> objs = p.object_scores;
+  std::sort(objs.begin(), objs.end(),
+            [](const auto& a, const auto& b) { return a.second > b.second; });
+  if (static_cast<int>(objs.size()) > top_objects)
+    objs.resize(static_cast<std::size_t>(top_objects));
+  std::vector<Candidate> all;
+  for (int a = 0; a < engine::kActionCount; ++a) {
+    if (static_cast<engine::Action>(a) == engine::Action::kFinish) continue;
+    for (const auto& [id, lp] : objs) {
+      if (!w.scene.hasNode(id)) continue;
+      Candidate c{engine::makeSubtask(w, static_cast<engine::Action>(a), id),
+                  -(p.action_scores[static_cast<std::size_t>(a)] + lp)};
+      if (placesInOtherRoom(w, c.s)) c.cost += far_place_cost;
+      all.push_back(std::move(c));
+    }
+  }
+  std::sort(all.begin(), all.end(),
+            [](const Candidate& x, const Candidate& y) { return x.cost < y.cost; });
+  std::vector<Candidate> out;
+  for (auto& c : all) {
+    if (static_cast<int>(out.size()) >= n) break;
+    if (profile.violations(w, c.s).empty()) out.push_back(std::move(c));
+  }
+  if (goal_uids.empty()) return out;
+  // Every executable subtask on a node the goal names, at the network's cost.
+  std::unordered_map<engine::NodeId, float> obj_lp(p.object_scores.begin(), p.object_scores.end());
+  for (const auto& node : w.scene.nodes()) {
+    if (node.blank() || !node.uid ||
+        std::find(goal_uids.begin(), goal_uids.end(), node.uid) == goal_uids.end())
+      continue;
+    const auto lp = obj_lp.find(node.id);
+    const double olp = lp == obj_lp.end() ? -30.0 : lp->second;
+    for (int a = 0; a < engine::kActionCount; ++a) {
+      if (static_cast<engine::Action>(a) == engine::Action::kFinish) continue;
+      Candidate c{engine::makeSubtask(w, static_cast<engine::Action>(a), node.id),
+                  -(p.action_scores[static_cast<std::size_t>(a)] + olp)};
+      if (std::any_of(out.begin(), out.end(), [&](const Candidate& o) { return o.s == c.s; }))
+        continue;
+      if (!profile.violations(w, c.s).empty()) continue;
+      if (placesInOtherRoom(w, c.s)) c.cost += far_place_cost;
+      out.push_back(std::move(c));
+    }
+  }
+  return out;
+}
+
+}  // namespace
+
+SearchResult search(const Planner& planner, const engine::World& start,
+                    std::string_view instruction, const engine::EffectProfile& profile,
+                    const engine::GoalTest* goal, const SearchOptions& opt,
+                    const std::vector<engine::ObjectUid>& goal_uids) {
+  const auto t0 = std::chrono::steady_clock::now();
+  SearchResult res;
+  const bool use_goal = goal && opt.goal_test;
+  const engine::Subtask finish{engine::Action::kFinish, "floor", engine::kFloorId};
+  auto done = [&](SearchResult& r) {
+    r.ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+    return r;
+  };
+  if (use_goal && goal->satisfied(start)) {
+    res.found = true;
+    res.plan = {finish};
+    res.step_cost = {0};
+    return done(res);
+  }
+  std::unordered_set<std::string> seen{stateKey(start)};
+  std::vector<Node> beam{{start, {}, {}, 0, 0}};
+  std::optional<Node> best_finished;  // without a goal: the best plan ended by finish
+  const std::string text(instruction);
+  for (int depth = 0; depth < opt.max_depth && !beam.empty(); ++depth) {
+    res.depth = depth + 1;
+    std::vector<std::pair<const engine::World*, std::string>> q;
+    for (const auto& n : beam) q.emplace_back(&n.world, text);
+    const auto preds = planner.predictBatch(q);
+    std::vector<Node> next;
+    for (std::size_t i = 0; i < beam.size(); ++i) {
+      if (res.expansions >= opt.max_expansions) break;
+      ++res.expansions;
+      const Node& n = beam[i];
+      const Prediction& p = preds[i];
+      if (!use_goal) {
+        const double step = -p.action_scores[static_cast<int>(engine::Action::kFinish)];
+        if (!best_finished || n.cost + step < best_finished->cost) {
+          best_finished = Node{n.world, n.plan, n.step_cost, n.cost + step, n.cost + step};
+          best_finished->plan.push_back(finish);
+          best_finished->step_cost.push_back(step);
+        }
+      }
+      for (auto& c : candidates(p, n.world, profile, opt.expand, opt.top_objects,
+                                opt.far_place_cost, use_goal ? goal_uids : kNone)) {
+        Node s{n.world, n.plan, n.step_cost, n.cost + c.cost, 0};
+        profile.applyUnchecked(s.world, c.s);
+        s.plan.push_back(c.s);
+        s.step_cost.push_back(c.cost);
+        if (opt.dedup && !seen.insert(stateKey(s.world)).second) continue;
+        if (use_goal && goal->satisfied(s.world)) {
+          // The cheapest plan to the goal wins: deeper ones are searched while
+          // an open state is cheaper than it (costs only grow).
+          if (!best_finished || s.cost < best_finished->cost) {
+            best_finished = s;
+            best_finished->plan.push_back(finish);
+            best_finished->step_cost.push_back(0);  // the goal holds: finish is certain
+          }
+          continue;
+        }
+        if (use_goal)
+          s.rank = s.cost + opt.unmet_cost * goal->unmetCount(s.world);
+        else
+          s.rank = s.cost;
+        next.push_back(std::move(s));
+      }
+    }
+    std::sort(next.begin(), next.end(),
+              [](const Node& a, const Node& b) { return a.rank < b.rank; });
+    if (static_cast<int>(next.size()) > opt.beam) next.resize(static_cast<std::size_t>(opt.beam));
+    // Stop when no open plan can beat the best finished one.
+    double open_min = std::numeric_limits<double>::infinity();
+    for (const auto& n : next) open_min = std::min(open_min, n.cost);
+    if (best_finished && open_min >= best_finished->cost) break;
+    beam = std::move(next);
+    if (res.expansions >= opt.max_expansions) break;
+  }
+  if (best_finished) {
+    res.found = true;
+    res.plan = best_finished->plan;
+    res.step_cost = best_finished->step_cost;
+    res.cost = best_finished->cost;
+  } else if (use_goal && !beam.empty()) {
+    for (const auto& u : goal->unmet(beam.front().world)) res.unmet.push_back(u.text);
+  }
+  return done(res);
+}
+
+LoopResult runSearchLoop(storage::Store& store, storage::EpisodeId ep, const Planner& planner,
+                         std::string_view instruction, const SearchOptions& opt, int max_replans,
+                         const std::function<void(const LoopStep&)>& on_step) {
+  using engine::Code;
+  using engine::Error;
+  const auto t0 = std::chrono::steady_clock::now();
+  LoopResult r;
+  const storage::EpisodeInfo info = store.episode(ep);
+  if (info.finished)
+    throw Error(Code::kInvalidArgument,
+                fmt::format("episode {} is already finished; start a new episode", ep));
+  const engine::EffectProfile& profile = engine::profile(info.profile);
+  std::optional<engine::GoalTest> test;
+  std::vector<engine::ObjectUid> goal_uids;
+  if (auto g = store.goal(ep)) {
+    const engine::World ref = store.snapshot(ep, g->stage);
+    test.emplace(g->goal, ref);
+    auto uid = [&](engine::NodeId id) {
+      if (id == engine::kHeldNode) return ref.robot.slot(engine::Slot::kHeld).uid;
+      const engine::Node* n = ref.scene.findNode(id);
+      return n ? n->uid : engine::ObjectUid{0};
+    };
+    for (const auto& f : g->goal.facts) {
+      if (f.kind == engine::FactKind::kHandEmpty) continue;
+      if (auto u = uid(f.object)) goal_uids.push_back(u);
+      if (f.kind == engine::FactKind::kIn)
+        if (auto u = uid(f.target)) goal_uids.push_back(u);
+    }
+  }
+  engine::World w = store.current(ep);
+  UntouchedObjects untouched(instruction, w.scene);
+  r.final_stage = info.latest;
+  r.parts = {std::string(instruction)};
+  r.reason = StopReason::kNoFeasible;
+  for (int attempt = 0; attempt <= max_replans && !r.finished; ++attempt) {
+    SearchResult s =
+        search(planner, w, instruction, profile, test ? &*test : nullptr, opt, goal_uids);
+    ++r.searches;
+    r.expansions += s.expansions;
+    if (!s.found) {
+      r.reason = StopReason::kNoFeasible;
+      r.detail = s.unmet.empty()
+                     ? fmt::format("no plan within the search budget ({} states)", s.expansions)
+                     : fmt::format("no plan within the search budget ({} states); still unmet: {}",
+                                   s.expansions, fmt::join(s.unmet, "; "));
+      break;
+    }
+    bool refused = false;
+    for (std::size_t i = 0; i < s.plan.size(); ++i) {
+      const engine::Subtask& st = s.plan[i];
+      LoopStep ls;
+      ls.stage = r.final_stage;
+      ls.subtask = st;
+      ls.network_choice = st;
+      ls.confidence = ls.top_confidence = std::exp(-s.step_cost[i]);
+      try {
+        auto ar = store.applySubtask(ep, st);
+        untouched.executed(w, st);
+        r.steps.push_back(ls);
+        if (on_step) on_step(r.steps.back());
+        if (ar.finished) {
+          r.finished = true;
+          r.reason = StopReason::kFinished;
+          break;
+        }
+        r.final_stage = ar.stage;
+        w = store.current(ep);
+      } catch (const Error& e) {
+        if (e.code() != Code::kPrecondition) throw;
+        r.reason = StopReason::kRefused;
+        r.detail = e.what();
+        refused = true;
+        break;
+      }
+    }
+    if (!refused) break;
+  }
+  r.untouched = untouched.remaining();
+  if (test) {
+    for (const auto& u : test->unmet(store.current(ep))) r.goal_unmet.push_back(u.text);
+    r.goal_met = r.goal_unmet.empty();
+  }
+  r.total_ms =
+      std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+  return r;
+}
+
+}  // namespace sgdb::planner

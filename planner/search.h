@@ -1,0 +1,83 @@
+// Planning as a search over snapshots (issue 18): beam search from a world,
+// candidate subtasks from the network's distribution, successor worlds from
+// the updater on copies, repeated states pruned, and the goal test run on
+// every candidate world.
+//
+//   engine::GoalTest test(goal, world);          // the goal, when there is one
+//   SearchResult r = planner::search(planner, world, text, profile, &test, {});
+//   if (r.found) for (auto& s : r.plan) ...      // ends with finish
+//
+// Cost: the negative log-probability of the subtasks (action x object, the
+// network's own scores).  Each level predicts for the whole beam in one
+// batch.  With a goal, a plan is found when its world passes the goal test
+// (finish is then appended: "finished" means the goal holds in the predicted
+// world); the network's finish is not a way out.  Without one, a plan ends
+// where the network's finish is the best continuation, as the greedy loop
+// ends, but the best of `beam` plans is kept.  Only executable subtasks are
+// expanded (the safe-decoding mask): the undo, no-op and move-back rules of
+// the greedy loop are what de-duplication does here by itself.
+#pragma once
+
+#include <functional>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "engine/effects.h"
+#include "engine/goal.h"
+#include "engine/types.h"
+#include "planner/closed_loop.h"
+#include "planner/planner.h"
+#include "storage/store.h"
+
+namespace sgdb::planner {
+
+struct SearchOptions {
+  int beam = 4;               // states kept per level
+  int expand = 6;             // executable subtasks tried per state (most probable first)
+  int top_objects = 16;       // objects considered per action
+  int max_depth = 40;         // subtasks at most (finish not counted)
+  int max_expansions = 4000;  // states expanded at most (the budget)
+  bool dedup = true;          // prune a world state seen before (ablation: false)
+  bool goal_test = true;      // with a goal, stop on it (ablation: false = the network's finish)
+  // The greedy loop's room rule as a cost: a place_to onto an object outside
+  // the robot's room (GRID's rules allow it; a robot puts things down where it
+  // is) costs this many nats more.
+  double far_place_cost = 10.0;
+  // With a goal: a state's rank adds this many nats per unmet goal part
+  // (engine::GoalTest::unmetCount), and every executable subtask on a node the
+  // goal names is a candidate besides the network's `expand` most probable.
+  double unmet_cost = 3.0;
+};
+
+struct SearchResult {
+  bool found = false;                 // a plan that ends in finish (with a goal: the goal holds)
+  std::vector<engine::Subtask> plan;  // ending with "finish floor 0" when found
+  std::vector<double> step_cost;      // per subtask of `plan`: -log p (+ the room cost)
+  double cost = 0;                    // its negative log-probability
+  int expansions = 0;                 // states whose successors were generated
+  int depth = 0;                      // levels searched
+  std::vector<std::string> unmet;     // with a goal and nothing found: what the best plan misses
+  double ms = 0;
+};
+
+// `goal_uids`: the objects the goal's facts name (their uids), whose subtasks
+// are always candidates (may be empty).
+SearchResult search(const Planner& planner, const engine::World& start,
+                    std::string_view instruction, const engine::EffectProfile& profile,
+                    const engine::GoalTest* goal, const SearchOptions& opt = {},
+                    const std::vector<engine::ObjectUid>& goal_uids = {});
+
+// The closed loop with search: from the episode's latest stage, search a plan
+// (toward the episode's stored goal, Store::setGoal, when it has one), execute
+// it step by step with Store::applySubtask, and search again from the new
+// stage if a step is refused (at most `max_replans` times).  `finished` means
+// the plan reached finish; with a goal, goal_met says whether the goal holds
+// in the store's final stage (the search only finishes where it holds in the
+// predicted world).  REQUIRES: the episode is not finished.
+LoopResult runSearchLoop(storage::Store& store, storage::EpisodeId ep, const Planner& planner,
+                         std::string_view instruction, const SearchOptions& opt = {},
+                         int max_replans = 3,
+                         const std::function<void(const LoopStep&)>& on_step = {});
+
+}  // namespace sgdb::planner
