@@ -222,7 +222,6 @@ TEST_CASE("round trips: DSG -> sgdb -> DSG keeps ids, positions, boxes, labels")
   CHECK(dst.size() == 9);  // floor (as B(0)), R(0), 7 objects
   for (const auto& id_pair : r.ids) {
     const std::uint64_t dsg_id = id_pair.first;
-    const engine::NodeId sgdb_id = id_pair.second;
     CAPTURE(dsg::symbolText(dsg_id));
     REQUIRE(dst.count(dsg_id) == 1);
     const json& a = src.at(dsg_id)["attributes"];
