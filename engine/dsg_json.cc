@@ -14,6 +14,7 @@
 
 #include "engine/error.h"
 #include "engine/grid_json.h"
+#include "engine/json_internal.h"
 
 namespace sgdb::engine::dsg {
 
@@ -22,19 +23,8 @@ using ojson = nlohmann::ordered_json;
 
 namespace {
 
-[[noreturn]] void bad(std::string_view where, const std::string& what) {
-  throw Error(Code::kBadInput, fmt::format("{}: {}", where, what));
-}
-
-json parseJson(std::string_view text, std::string_view where) {
-  try {
-    return json::parse(text.begin(), text.end());
-  } catch (const json::parse_error& e) {
-    bad(where, fmt::format("malformed JSON at byte {}: {}", e.byte, e.what()));
-  } catch (const json::exception& e) {
-    bad(where, fmt::format("malformed JSON: {}", e.what()));
-  }
-}
+using json_input::bad;
+using json_input::parseJson;
 
 constexpr std::uint64_t kIndexMask = (std::uint64_t{1} << 56) - 1;
 constexpr std::uint64_t symbol(char c, std::uint64_t index) {

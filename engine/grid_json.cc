@@ -18,6 +18,7 @@
 #include <nlohmann/json.hpp>
 
 #include "engine/error.h"
+#include "engine/json_internal.h"
 
 namespace sgdb::engine::grid {
 
@@ -26,19 +27,8 @@ using ojson = nlohmann::ordered_json;
 
 namespace {
 
-[[noreturn]] void bad(std::string_view where, const std::string& what) {
-  throw Error(Code::kBadInput, fmt::format("{}: {}", where, what));
-}
-
-json parseJson(std::string_view text, std::string_view where) {
-  try {
-    return json::parse(text.begin(), text.end());
-  } catch (const json::parse_error& e) {
-    bad(where, fmt::format("malformed JSON at byte {}: {}", e.byte, e.what()));
-  } catch (const json::exception& e) {  // e.g. out_of_range 406: a number too large
-    bad(where, fmt::format("malformed JSON: {}", e.what()));
-  }
-}
+using json_input::bad;
+using json_input::parseJson;
 
 const json& field(const json& obj, const char* key, std::string_view where, std::string_view ctx) {
   auto it = obj.find(key);
