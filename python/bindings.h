@@ -7,7 +7,9 @@
 
 #include <memory>
 #include <mutex>
+#include <optional>
 #include <string>
+#include <utility>
 
 #include "engine/error.h"
 #include "storage/store.h"
@@ -53,6 +55,12 @@ struct PyEpisode {
 inline std::string fsPath(const py::handle& h) {
   return py::module_::import("os").attr("fspath")(h).cast<std::string>();
 }
+
+// JSON given as a file path (str or os.PathLike) or as the text itself (a
+// str starting with '{'): (text, where) for the readers' error messages;
+// nullopt for any other argument.  A file is read with engine::grid::readFile
+// (its checks and size limit).
+std::optional<std::pair<std::string, std::string>> jsonSource(const py::handle& h);
 
 // The Python exception class of an error code (sgdb.PreconditionError, ...).
 py::handle errorClass(engine::Code code);

@@ -46,16 +46,7 @@ dsg::LabelSpace labelSpace(const py::handle& h, const char* what) {
 
 // DSG JSON given as a file path or as the text itself (a str starting with '{').
 std::pair<std::string, std::string> dsgText(const py::handle& h) {
-  if (py::isinstance<py::str>(h)) {
-    auto s = h.cast<std::string>();
-    auto first = s.find_first_not_of(" \t\r\n");
-    if (first != std::string::npos && s[first] == '{') return {s, "<json>"};
-    return {engine::grid::readFile(s), s};
-  }
-  if (isPath(h)) {
-    auto p = fsPath(h);
-    return {engine::grid::readFile(p), p};
-  }
+  if (auto src = jsonSource(h)) return *src;
   throw Error(Code::kInvalidArgument, "a DSG file path or its JSON text is expected");
 }
 

@@ -309,19 +309,28 @@ SceneId resolve(storage::Store& s, const SceneRef& r) {
 // the file's JSON text (a str starting with '{').
 engine::SceneGraph toBlueprint(const py::handle& h) {
   if (py::isinstance<engine::SceneGraph>(h)) return h.cast<engine::SceneGraph>();
-  py::object os = py::module_::import("os");
-  if (py::isinstance<py::str>(h)) {
-    auto s = h.cast<std::string>();
-    auto first = s.find_first_not_of(" \t\r\n");
-    if (first != std::string::npos && s[first] == '{')
-      return engine::grid::parseSceneGraph(s, "<json>");
-    return engine::grid::readSceneGraph(s);
-  }
-  if (py::isinstance(h, os.attr("PathLike")))
-    return engine::grid::readSceneGraph(os.attr("fspath")(h).cast<std::string>());
+  if (auto src = jsonSource(h)) return engine::grid::parseSceneGraph(src->first, src->second);
   throw Error(Code::kInvalidArgument,
               "blueprint must be a SceneGraph, a file path or GRID JSON text");
 }
+
+}  // namespace
+
+std::optional<std::pair<std::string, std::string>> jsonSource(const py::handle& h) {
+  const bool is_str = py::isinstance<py::str>(h);
+  if (is_str) {
+    auto s = h.cast<std::string>();
+    auto first = s.find_first_not_of(" \t\r\n");
+    if (first != std::string::npos && s[first] == '{')
+      return std::make_pair(s, std::string("<json>"));
+  }
+  if (!is_str && !py::isinstance(h, py::module_::import("os").attr("PathLike")))
+    return std::nullopt;
+  const std::string p = fsPath(h);
+  return std::make_pair(engine::grid::readFile(p), p);
+}
+
+namespace {
 
 PyEpisode episodeOf(const std::shared_ptr<PyStore>& s, EpisodeId id) {
   withStore(*s, [&](storage::Store& st) {
