@@ -13,6 +13,7 @@
 #include <nlohmann/json.hpp>
 
 #include "engine/error.h"
+#include "engine/goal.h"
 #include "engine/grid_json.h"
 #include "engine/replay.h"
 #include "planner/text_encoder.h"
@@ -205,6 +206,15 @@ std::vector<std::string> namedObjects(std::string_view text, const engine::Scene
   std::vector<std::string> out;
   for (auto& f : found) out.push_back(std::move(f.second));
   return out;
+}
+
+void reportGoal(const storage::Store& store, storage::EpisodeId ep, LoopResult& r) {
+  auto g = store.goal(ep);
+  if (!g) return;
+  const engine::GoalTest test(g->goal, store.snapshot(ep, g->stage));
+  r.goal_unmet.clear();
+  for (const auto& u : test.unmet(store.current(ep))) r.goal_unmet.push_back(u.text);
+  r.goal_met = r.goal_unmet.empty();
 }
 
 UntouchedObjects::UntouchedObjects(std::string_view instruction, const engine::SceneGraph& scene)
@@ -572,6 +582,7 @@ LoopResult runLoop(storage::Store& store, storage::EpisodeId ep, const Planner& 
     }
   }
   r.untouched = untouched.remaining();
+  reportGoal(store, ep, r);
   r.total_ms = ms(t_start, Clock::now());
   return r;
 }

@@ -205,6 +205,11 @@ class StepDecoder {
                                         Choice& c, std::optional<engine::Subtask>& source) const;
 };
 
+// Sets r.goal_met and r.goal_unmet from the episode's stored goal
+// (Store::goal) at its latest stage; leaves them unset when it has none.
+// Both loops (runLoop, runSearchLoop) end with it.
+void reportGoal(const storage::Store& store, storage::EpisodeId ep, LoopResult& r);
+
 // Runs the loop on episode `ep` from its latest stage.  Each executed subtask
 // is written by Store::applySubtask (one transaction per step).
 // REQUIRES: the episode is not finished.

@@ -248,10 +248,7 @@ LoopResult runSearchLoop(storage::Store& store, storage::EpisodeId ep, const Pla
     if (!refused) break;
   }
   r.untouched = untouched.remaining();
-  if (test) {
-    for (const auto& u : test->unmet(store.current(ep))) r.goal_unmet.push_back(u.text);
-    r.goal_met = r.goal_unmet.empty();
-  }
+  reportGoal(store, ep, r);
   r.total_ms =
       std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
   return r;

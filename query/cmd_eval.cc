@@ -211,15 +211,7 @@ void setup(CLI::App& app) {
                 "toward it (an oracle goal: an upper bound for a planner that reads the goal from "
                 "the words)");
 #ifdef SGDB_HAVE_PLANNER
-  sub->add_option("--beam", o->search_opt.beam, "search: states kept per level")
-      ->capture_default_str()
-      ->check(CLI::Range(1, 256));
-  sub->add_option("--expand", o->search_opt.expand, "search: subtasks tried per state")
-      ->capture_default_str()
-      ->check(CLI::Range(1, 256));
-  sub->add_option("--max-expansions", o->search_opt.max_expansions, "search: the budget in states")
-      ->capture_default_str()
-      ->check(CLI::Range(1, 1000000));
+  addSearchFlags(*sub, o->search_opt);
 #endif
   sub->add_flag("--replay", o->replay,
                 "with --suite: execute each task's reference solution instead of planning (a "

@@ -13,7 +13,6 @@
 #include <fmt/format.h>
 #include <fmt/ranges.h>
 #include <CLI/CLI.hpp>
-#include <nlohmann/json.hpp>
 
 #include "engine/effects.h"
 #include "engine/error.h"
@@ -64,15 +63,7 @@ void setupPlan(CLI::App& app) {
                 "plan by search over snapshots (planner/search.h: beam search on the network's "
                 "probabilities, repeated states pruned, toward the episode's goal when it has one; "
                 "the greedy loop's rules are not used)");
-  sub->add_option("--beam", o->search_opt.beam, "search: states kept per level")
-      ->capture_default_str()
-      ->check(CLI::Range(1, 256));
-  sub->add_option("--expand", o->search_opt.expand, "search: subtasks tried per state")
-      ->capture_default_str()
-      ->check(CLI::Range(1, 256));
-  sub->add_option("--max-expansions", o->search_opt.max_expansions, "search: the budget in states")
-      ->capture_default_str()
-      ->check(CLI::Range(1, 1000000));
+  addSearchFlags(*sub, o->search_opt);
   addLoopFlags(*sub, o->loop);
   sub->add_flag("--json", o->json, "print one JSON object");
   sub->add_flag("--quiet", o->quiet, "do not print each step");
@@ -170,16 +161,8 @@ void setupPlan(CLI::App& app) {
     auto r = o->search ? planner::runSearchLoop(*store, ep, *planner, o->instruction, o->search_opt,
                                                 3, lo.on_step)
                        : planner::runLoop(*store, ep, *planner, o->instruction, lo);
-    std::optional<std::vector<std::string>> unmet;  // with a goal: what is not met
-    if (goal) {
-      engine::GoalTest test(goal->goal, store->snapshot(ep, goal->stage));
-      unmet.emplace();
-      for (const auto& u : test.unmet(store->current(ep))) unmet->push_back(u.text);
-    }
     if (o->json) {
-      auto j = nlohmann::ordered_json::parse(r.json());
-      if (unmet) j["goal"] = {{"met", unmet->empty()}, {"unmet", *unmet}};
-      std::cout << j.dump() << "\n";
+      std::cout << r.json() << "\n";  // with a goal: "goal": {"met", "unmet"}
     } else {
       std::string masking;
       if (r.masked) {
@@ -212,13 +195,13 @@ void setupPlan(CLI::App& app) {
             fmt::join(at, ", "), 100 * lo.doubtful_below);
       }
     }
-    if (unmet && !o->json) {
-      if (unmet->empty())
+    if (r.goal_met && !o->json) {
+      if (*r.goal_met)
         fmt::print("goal met\n");
       else
-        fmt::print("goal not met: {}\n", fmt::join(*unmet, "; "));
+        fmt::print("goal not met: {}\n", fmt::join(r.goal_unmet, "; "));
     }
-    if (!r.finished || (unmet && !unmet->empty())) cli::setExitCode(1);
+    if (!r.finished || (r.goal_met && !*r.goal_met)) cli::setExitCode(1);
   });
 }
 

@@ -5,8 +5,21 @@
 #include <CLI/CLI.hpp>
 
 #include "planner/closed_loop.h"
+#include "planner/search.h"
 
 namespace sgdb::query {
+
+void addSearchFlags(CLI::App& sub, planner::SearchOptions& so) {
+  sub.add_option("--beam", so.beam, "search: states kept per level")
+      ->capture_default_str()
+      ->check(CLI::Range(1, 256));
+  sub.add_option("--expand", so.expand, "search: subtasks tried per state")
+      ->capture_default_str()
+      ->check(CLI::Range(1, 256));
+  sub.add_option("--max-expansions", so.max_expansions, "search: the budget in states")
+      ->capture_default_str()
+      ->check(CLI::Range(1, 1000000));
+}
 
 void addLoopFlags(CLI::App& sub, planner::LoopOptions& lo, std::string_view help_prefix) {
   const std::string p(help_prefix);

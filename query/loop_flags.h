@@ -15,7 +15,8 @@ class App;
 }
 namespace sgdb::planner {
 struct LoopOptions;
-}
+struct SearchOptions;
+}  // namespace sgdb::planner
 
 namespace sgdb::query {
 
@@ -23,5 +24,9 @@ namespace sgdb::query {
 // --allow-noop, --place-anywhere, --no-split.  `help_prefix` starts each help
 // text (e.g. "closed loop: " where the command also has other modes).
 void addLoopFlags(CLI::App& sub, planner::LoopOptions& lo, std::string_view help_prefix = "");
+
+// Adds to `sub` the search's budget (planner/search.h): --beam N, --expand N,
+// --max-expansions N, writing into `so`.  REQUIRES: `so` outlives the parse.
+void addSearchFlags(CLI::App& sub, planner::SearchOptions& so);
 
 }  // namespace sgdb::query
