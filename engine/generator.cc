@@ -119,6 +119,12 @@ void validateSceneOptions(const SceneOptions& o) {
   if (!(o.workplace >= 0 && o.workplace <= 1))
     throw Error(Code::kInvalidArgument,
                 fmt::format("--workplace must be in [0, 1], not {}", o.workplace));
+  if (!(o.no_colors >= 0 && o.no_colors <= 1))
+    throw Error(Code::kInvalidArgument,
+                fmt::format("--no-colors must be in [0, 1], not {}", o.no_colors));
+  if (!(o.repeat_rooms >= 0 && o.repeat_rooms <= 1))
+    throw Error(Code::kInvalidArgument,
+                fmt::format("--repeat-rooms must be in [0, 1], not {}", o.repeat_rooms));
 }
 
 SceneGraph generateScene(const SceneOptions& o, Rng& rng) {
@@ -128,6 +134,8 @@ SceneGraph generateScene(const SceneOptions& o, Rng& rng) {
                                    : vocab::Domain::kHome;
   const VocabView v = vocabFor(o, domain);
   checkVocab(v);
+  // Drawn only when the option is on, so that the default output is unchanged.
+  const bool colorless = o.no_colors > 0 && rng.chance(o.no_colors);
   const int R = roomCount(o);
   const int N = o.objects;
   // GRID's scene: 31 large and 42 small objects of 73.
@@ -144,6 +152,7 @@ SceneGraph generateScene(const SceneOptions& o, Rng& rng) {
       for (auto* k : pool) w.push_back(k->in_grid ? 3.0 : 1.0);
       std::size_t j = rng.weighted(w);
       rooms.push_back(pool[j]);
+      if (o.repeat_rooms > 0 && rng.chance(o.repeat_rooms)) continue;  // may recur
       pool.erase(pool.begin() + static_cast<std::ptrdiff_t>(j));
     }
   }
@@ -196,6 +205,7 @@ SceneGraph generateScene(const SceneOptions& o, Rng& rng) {
     return best;
   };
   auto pickColor = [&](const std::vector<std::string_view>& natural) {
+    if (colorless) return std::string();
     const auto& pool = natural.empty() ? vocab::colors() : natural;
     return std::string(pool[rng.below(pool.size())]);
   };
@@ -254,7 +264,7 @@ SceneGraph generateScene(const SceneOptions& o, Rng& rng) {
         std::string(rooms[x.room]->label) + "|" + x.color + " " + std::string(x.lk->label);
     std::string key =
         std::string(rooms[x.room]->label) + "|" + x.color + " " + std::string(k->label);
-    if (room_keys.count(key)) {
+    if (room_keys.count(key) && !colorless) {
       for (auto c : vocab::colors()) {
         key =
             std::string(rooms[x.room]->label) + "|" + std::string(c) + " " + std::string(k->label);
@@ -453,6 +463,19 @@ const std::vector<TaskTypeInfo>& gridTaskTypes() {
 }
 
 void validateTaskOptions(const TaskOptions& o) {
+  if (!(o.go_to >= 0 && o.go_to <= 1))
+    throw Error(Code::kInvalidArgument, fmt::format("--go-to must be in [0, 1], not {}", o.go_to));
+  if (!(o.realiser.typo >= 0 && o.realiser.typo <= 1))
+    throw Error(Code::kInvalidArgument,
+                fmt::format("--typos must be in [0, 1], not {}", o.realiser.typo));
+  if (!(o.realiser.relative >= 0 && o.realiser.relative <= 1))
+    throw Error(Code::kInvalidArgument,
+                fmt::format("--relative-clauses must be in [0, 1], not {}", o.realiser.relative));
+  for (auto [name, v] :
+       {std::pair{"--terse", o.realiser.terse}, std::pair{"--extra-room", o.realiser.extra_room},
+        std::pair{"--extra-container", o.realiser.extra_container}})
+    if (!(v >= 0 && v <= 1))
+      throw Error(Code::kInvalidArgument, fmt::format("{} must be in [0, 1], not {}", name, v));
   for (const auto& t : o.task_types) {
     bool ok = false;
     for (const auto& k : gridTaskTypes()) ok = ok || k.name == t;
@@ -1197,11 +1220,41 @@ struct TaskGenerator::Impl {
     return p;
   }
 
+  // A go-to task (type move_finish): move to a large object, from nowhere or
+  // from near another large object, a quarter of them holding something; in
+  // 30 % of them the instruction names only the object's room.
+  std::optional<Plan> buildGoTo(Rng& r) const {
+    if (larges.empty()) return std::nullopt;
+    Plan p;
+    p.type = "move_finish";
+    const NodeId D = r.pick(larges);
+    if (r.chance(0.25) && !smalls.empty()) {
+      p.start = Start::kHoldNowhere;
+      p.held = r.pick(smalls);
+    }
+    if (r.chance(0.5)) {
+      NodeId L = choose(
+          larges, [&](NodeId y) { return y != D; }, r);
+      if (L >= 0) p.near = L;
+    }
+    p.steps.push_back({Action::kMove, D});
+    p.goals = {{Goal::kNear, D, -1}};
+    if (r.chance(0.3)) {
+      // "Go to the kitchen": any large object of the room will do; D is one.
+      p.clauses.push_back({"move_room_finish", {{'R', room.at(D)}}});
+    } else {
+      p.clauses.push_back({p.type, {{'D', D}}});
+    }
+    return p;
+  }
+
   GeneratedTask next(std::int64_t id) {
     for (int attempt = 0; attempt < 400; ++attempt) {
       std::optional<Plan> plan;
       if (opt.long_horizon) {
         plan = buildLong(rng);
+      } else if (opt.go_to > 0 && rng.chance(opt.go_to)) {
+        plan = buildGoTo(rng);
       } else {
         const int t = types[rng.weighted(weights)];
         const std::size_t tries = std::max<std::size_t>(1, smalls.size());

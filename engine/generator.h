@@ -64,6 +64,15 @@ struct SceneOptions {
   // home.  0 (default) draws nothing extra: the output is as before this
   // option; 1 gives workplace scenes only.
   double workplace = 0;
+  // Probability that a scene carries no colours at all (every node's colour
+  // is empty, as in perception output and hand-made house annotations); its
+  // objects are then told apart by label, room and container only.  0
+  // (default) draws nothing extra: the output is as before this option.
+  double no_colors = 0;
+  // Probability that a drawn room type stays available for the next room, so
+  // that a house may hold two bathrooms or three bedrooms (told apart only by
+  // what they hold).  0 (default) draws nothing extra.
+  double repeat_rooms = 0;
 };
 
 // The room count generateScene uses for `o` (o.rooms, or the default).
@@ -127,6 +136,10 @@ struct TaskOptions {
   // it stands near a large object with an empty hand.  0 (default) draws
   // nothing extra.
   double start_away = 0;
+  // Share of the tasks that are go-to tasks (type move_finish: "go to the
+  // couch"; GRID has none): one move to a large object, then finish.  0
+  // (default) draws nothing extra.  Not with long_horizon.
+  double go_to = 0;
   RealiserOptions realiser;
 };
 

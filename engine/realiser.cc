@@ -186,8 +186,8 @@ struct RawKind {
 };
 
 // Roles: O picked object, P second object, H held object, T place target,
-// U second place target, C container opened, D final destination, S where O lies
-// (only in kFromTemplates, bound by the realiser itself).
+// U second place target, C container opened, D final destination, R a room to
+// go to, S where O lies (only in kFromTemplates, bound by the realiser itself).
 const std::vector<RawKind>& rawKinds() {
   static const std::vector<RawKind> k = {
       {"move_place_to_finish",
@@ -370,6 +370,22 @@ const std::vector<RawKind>& rawKinds() {
        {"#goto @D", "{wait|stop} {at|by|next to} @D", "finish {up |}{at|by|next to} @D"},
        {},
        {}},
+      // Go-to tasks (not a GRID type; TaskOptions::go_to).
+      {"move_finish",
+       0.3,
+       {"#goto @D", "#goto @D and {wait|stay|stop} there", "{go|come} {stand|wait} {by|next to} @D",
+        "{be|wait} {at|by|next to} @D", "{drive|roll|go} over to @D",
+        "{meet me|wait for me} {at|by} @D"},
+       {"#goto_ing @D"},
+       {"@!D.", "@!D, please.", "{Over to|To|Next to} @D{|, please}.",
+        "I need you {at|by|next to} @D.", "{Your|The} destination is @D.",
+        "{Find|Locate} @D and {go|move} there."}},
+      {"move_room_finish",
+       0.3,
+       {"#goto @R", "{go|head|walk|come} into @R", "{go|head} {over |}to @R and {wait|stay} there",
+        "{go|head} {over |}to @R"},
+       {"#goto_ing @R"},
+       {"@!R.", "@!R, please.", "I need you in @R.", "{Your|The} destination is @R."}},
   };
   return k;
 }
@@ -492,12 +508,33 @@ const char* const kLongPreambles[] = {
     "Here is {your plan|the plan|what to do}. ",
     "{There is some tidying up to do|Let's tidy up the house}. "};
 
+// Terse instructions, as people type them to a robot ("Mug to the sofa.",
+// "Washstand."): whole instructions, used with RealiserOptions::terse.
+const RawFrom kTerseTemplates[] = {
+    {"move_place_to_finish", {"@H {to|onto|on} @T.", "{Onto|On|To} @T{| with it}."}},
+    {"pick_place_to_finish", {"@O {to|onto|on} @T.", "@O over to @T{|, please}."}},
+    {"move_pick_place_to_finish", {"@O {to|onto|on} @T.", "@O over to @T{|, please}."}},
+    {"pick_move_place_to_finish", {"@O {to|onto|on} @T.", "@O over to @T{|, please}."}},
+    {"move_pick_finish", {"@O{|, please}.", "{Get|Grab|Fetch} @O."}},
+    {"move_finish", {"@D.", "@D{|, please}.", "{To|Over to} @D."}},
+    {"move_room_finish", {"@R.", "@R{|, please}.", "{To|Into} @R."}},
+    {"move_RevOpen_place_to_RevClose_finish", {"@H {in|into} @C, then {close|shut} it."}},
+    {"move_LongOpen_place_to_LongClose_finish", {"@H {in|into} @C, then {close|shut} it."}},
+    {"move_RevOpen_pick_RevClose_finish", {"@O out of @C, then {close|shut} it."}},
+    {"move_LongOpen_pick_LongClose_finish", {"@O out of @C, then {close|shut} it."}},
+    {"move_RevOpen_pick_RevClose_move_place_to_finish",
+     {"@O out of @C {to|onto} @T; {close|shut} @C."}},
+    {"move_LongOpen_pick_LongClose_move_place_to_finish",
+     {"@O out of @C {to|onto} @T; {close|shut} @C."}},
+};
+
 struct Grammar {
   std::unordered_map<std::string, GNode> macros;
   struct Kind {
     double p_full = 0;
     std::vector<GNode> vp, ger, full;
-    std::vector<GNode> from;  // verb phrases naming role S (kFromTemplates)
+    std::vector<GNode> from;   // verb phrases naming role S (kFromTemplates)
+    std::vector<GNode> terse;  // whole terse instructions (kTerseTemplates)
   };
   std::unordered_map<std::string, Kind> kinds;
   std::vector<GNode> imperative, imperative_help, question, declarative, gerund, preamble;
@@ -534,6 +571,13 @@ const Grammar& grammar() {
         throw Error(Code::kInternal,
                     fmt::format("realiser: from-templates for unknown kind {}", f.kind));
       for (auto* s : f.vp) it->second.from.push_back(Parser(s).parse());
+    }
+    for (const auto& f : kTerseTemplates) {
+      auto it = g.kinds.find(f.kind);
+      if (it == g.kinds.end())
+        throw Error(Code::kInternal,
+                    fmt::format("realiser: terse templates for unknown kind {}", f.kind));
+      for (auto* s : f.vp) it->second.terse.push_back(Parser(s).parse());
     }
     for (auto* s : kImperativeFrames) g.imperative.push_back(Parser(s).parse());
     g.imperative_help = g.imperative;
@@ -668,10 +712,30 @@ std::string roomLabel(const SceneGraph& g, NodeId id) {
   return n ? n->label : std::string();
 }
 
+// Whether room `room` holds a large object labelled `landmark` directly.
+bool roomHas(const SceneGraph& g, NodeId room, const std::string& landmark) {
+  for (NodeId c : g.contentsOf(room)) {
+    const Node* cn = g.findNode(c);
+    if (cn && isObject(*cn) && cn->label == landmark) return true;
+  }
+  return false;
+}
+
+bool roomMatches(const SceneGraph& g, NodeId room, const std::string& label,
+                 const std::string& landmark) {
+  const Node* n = g.findNode(room);
+  return n && n->type == node_type::kRoom && n->label == label &&
+         (landmark.empty() || roomHas(g, room, landmark));
+}
+
 bool matches(const World& w, const Node& n, const Reference& r) {
+  if (r.is_room) return roomMatches(w.scene, n.id, r.label, r.room_landmark);
   if (!isObject(n) || n.label != r.label) return false;
   if (!r.color.empty() && n.color != r.color) return false;
-  if (!r.room.empty() && roomLabel(w.scene, n.id) != r.room) return false;
+  if (!r.room.empty()) {
+    auto room = w.scene.roomOf(n.id);
+    if (!room || !roomMatches(w.scene, *room, r.room, r.room_landmark)) return false;
+  }
   if (!r.container_label.empty()) {
     auto c = w.scene.containerOf(n.id);
     const Node* cn = c ? w.scene.findNode(*c) : nullptr;
@@ -685,14 +749,30 @@ bool matches(const World& w, const Node& n, const Reference& r) {
 std::string referenceText(const Reference& r, const World& w0) {
   std::string t = r.color.empty() ? r.label : r.color + " " + r.label;
   if (!r.room.empty()) t += (r.room == "balcony" ? " on the " : " in the ") + r.room;
+  if (!r.room_landmark.empty()) t += " with the " + r.room_landmark;
   if (!r.container_label.empty()) {
     auto c = w0.scene.containerOf(r.node);
     const Node* cn = c ? w0.scene.findNode(*c) : nullptr;
     t += (cn && holdsInside(*cn)) ? " in the " : " on the ";
-    t += r.container_color + " " + r.container_label;
+    t += (r.container_color.empty() ? "" : r.container_color + " ") + r.container_label;
     if (!r.container_room.empty()) t += " in the " + r.container_room;
   }
   return t;
+}
+
+// "cup on the desk" -> "cup that is on the desk" (or "that's", "which is",
+// "sitting", "lying"): the first qualifier after position `from` as a
+// relative clause.
+std::string relativeClause(const std::string& text, std::size_t from, Rng& rng) {
+  for (const char* prep : {" on the ", " in the "}) {
+    const std::size_t at = text.find(prep, from);
+    if (at == std::string::npos) continue;
+    static const char* const kWho[] = {" that is", " that's", " which is", " that is",
+                                       " sitting", " lying",  " that's"};
+    const std::string word = std::string(kWho[rng.below(std::size(kWho))]);
+    return text.substr(0, at) + word + text.substr(at);
+  }
+  return text;
 }
 
 class Describer {
@@ -730,6 +810,10 @@ class Describer {
       Reference r = base;
       r.room = room;
       levels.push_back(r);
+      if (auto lm = landmark(w0.scene, *w0.scene.roomOf(id))) {
+        r.room_landmark = *lm;
+        levels.push_back(r);
+      }
     }
     auto c = w0.scene.containerOf(id);
     const Node* cn = c ? w0.scene.findNode(*c) : nullptr;
@@ -766,10 +850,69 @@ class Describer {
       }
     }
     chosen->text = referenceText(*chosen, w0);
+    if (!chosen->room_landmark.empty() && rng_.chance(0.4)) {
+      const std::size_t at = chosen->text.find(" with the ");
+      chosen->text.replace(at, 10, rng_.chance(0.5) ? " that has the " : " with a ");
+    }
+    if (opt_.relative > 0 && (!chosen->room.empty() || !chosen->container_label.empty()) &&
+        rng_.chance(opt_.relative))
+      chosen->text =
+          relativeClause(chosen->text, chosen->label.size() + chosen->color.size(), rng_);
     return chosen;
   }
 
+  // A room: "kitchen", or "bathroom with the bathtub" where the label is not
+  // unique; nullopt when neither picks it out.
+  std::optional<Reference> describeRoom(char role, NodeId id) {
+    const World& w0 = stages_.front();
+    const Node* x = w0.scene.findNode(id);
+    if (!x || x->type != node_type::kRoom || x->label.empty()) return std::nullopt;
+    Reference r;
+    r.role = role;
+    r.node = id;
+    r.label = x->label;
+    r.is_room = true;
+    if (!uniqueRoom(w0.scene, r)) {
+      auto lm = landmark(w0.scene, id);
+      if (!lm) return std::nullopt;
+      r.room_landmark = *lm;
+      if (!uniqueRoom(w0.scene, r)) return std::nullopt;
+    }
+    r.text = r.label;
+    if (!r.room_landmark.empty())
+      r.text += std::string(rng_.chance(0.5) ? " with the " : " that has the ") + r.room_landmark;
+    return r;
+  }
+
  private:
+  static bool uniqueRoom(const SceneGraph& g, const Reference& r) {
+    int n = 0;
+    for (const auto& node : g.nodes())
+      if (roomMatches(g, node.id, r.label, r.room_landmark)) ++n;
+    return n == 1;
+  }
+
+  // A large object's label that room `room` holds and no other room of the
+  // same label does; nullopt when the room label is unique in the scene (no
+  // landmark needed) or no such label exists.  The first such label in node
+  // order, so that the choice does not draw from the PRNG.
+  static std::optional<std::string> landmark(const SceneGraph& g, NodeId room) {
+    const Node* rn = g.findNode(room);
+    if (!rn) return std::nullopt;
+    std::vector<NodeId> twins;
+    for (const auto& n : g.nodes())
+      if (n.id != room && n.type == node_type::kRoom && n.label == rn->label) twins.push_back(n.id);
+    if (twins.empty()) return std::nullopt;
+    for (NodeId c : g.contentsOf(room)) {
+      const Node* cn = g.findNode(c);
+      if (!cn || !isObject(*cn) || cn->type != node_type::kLarge) continue;
+      bool shared = false;
+      for (NodeId t : twins) shared = shared || roomHas(g, t, cn->label);
+      if (!shared) return cn->label;
+    }
+    return std::nullopt;
+  }
+
   const std::vector<World>& stages_;
   const RealiserOptions& opt_;
   Rng& rng_;
@@ -791,6 +934,40 @@ std::string heldPhrase(Rng& rng) {
                                   "the thing you are holding",
                                   "the object you are holding"};
   return k[rng.below(std::size(k))];
+}
+
+}  // namespace
+
+namespace {
+
+// One typing slip in one word of 3+ letters, never its first letter: a letter
+// dropped, doubled or swapped with the next ("bathrom", "teh", "hedphone").
+void addTypo(std::string& text, Rng& rng) {
+  std::vector<std::pair<std::size_t, std::size_t>> words;  // [begin, end) of long words
+  for (std::size_t i = 0; i < text.size();) {
+    if (!std::isalpha(static_cast<unsigned char>(text[i]))) {
+      ++i;
+      continue;
+    }
+    std::size_t j = i;
+    while (j < text.size() && std::isalpha(static_cast<unsigned char>(text[j]))) ++j;
+    if (j - i >= 3) words.emplace_back(i, j);
+    i = j;
+  }
+  if (words.empty()) return;
+  auto [b, e] = words[rng.below(words.size())];
+  const std::size_t at = b + 1 + rng.below(e - b - 2);  // never the first letter
+  switch (rng.below(3)) {
+    case 0:
+      text.erase(at, 1);
+      break;
+    case 1:
+      text.insert(at, 1, text[at]);
+      break;
+    default:
+      std::swap(text[at], text[at + 1]);
+      break;
+  }
 }
 
 }  // namespace
@@ -865,8 +1042,9 @@ std::optional<Realisation> Realiser::realise(const std::vector<Clause>& clauses,
     for (const auto& rb : c.roles) {
       b.node[rb.role] = rb.node;
       if (rb.role == 'H') continue;
-      auto ref = describer.describe(rb.role, rb.node, rb.use_stage,
-                                    (names_container || source) && rb.role == 'O');
+      auto ref = rb.role == 'R' ? describer.describeRoom(rb.role, rb.node)
+                                : describer.describe(rb.role, rb.node, rb.use_stage,
+                                                     (names_container || source) && rb.role == 'O');
       if (!ref) return std::nullopt;
       // O must read well after "from @S": no qualifier of its own.
       if (source && rb.role == 'O' && (!ref->room.empty() || !ref->container_label.empty()))
@@ -884,7 +1062,7 @@ std::optional<Realisation> Realiser::realise(const std::vector<Clause>& clauses,
       }
     }
     std::unordered_set<char> need;
-    for (const auto* v : {&b.kind->vp, &b.kind->ger, &b.kind->full})
+    for (const auto* v : {&b.kind->vp, &b.kind->ger, &b.kind->full, &b.kind->terse})
       for (const auto& n : *v) collectRoles(n, need, g);
     if (b.from)
       for (const auto& n : b.kind->from) collectRoles(n, need, g);
@@ -923,6 +1101,11 @@ std::optional<Realisation> Realiser::realise(const std::vector<Clause>& clauses,
     const Bound& b = bound.front();
     const auto& k = *b.kind;
     Expander e = expanderFor(b);
+    if (opt_.terse > 0 && !b.from && !k.terse.empty() && rng.chance(opt_.terse)) {
+      out.text = tidy(e(k.terse[rng.below(k.terse.size())]));
+      if (opt_.typo > 0 && rng.chance(opt_.typo)) addTypo(out.text, rng);
+      return out;
+    }
     double u = rng.unit();
     const bool has_ger = !k.ger.empty();
     if (b.from) {
@@ -948,6 +1131,7 @@ std::optional<Realisation> Realiser::realise(const std::vector<Clause>& clauses,
       out.text = e(frames[rng.below(frames.size())]);
     }
     out.text = tidy(out.text);
+    if (opt_.typo > 0 && rng.chance(opt_.typo)) addTypo(out.text, rng);
     return out;
   }
 
@@ -990,6 +1174,7 @@ std::optional<Realisation> Realiser::realise(const std::vector<Clause>& clauses,
     text += question ? "?" : ".";
   }
   out.text = tidy(text);
+  if (opt_.typo > 0 && rng.chance(opt_.typo)) addTypo(out.text, rng);
   return out;
 }
 

@@ -17,9 +17,9 @@
 //   Clause c{"move_pick_finish", {{'O', 42, 0}}};
 //   auto text = r.realise({c}, stages, rng);   // nullopt: no unique reference
 //
-// Clause kinds are the 17 GRID task types (one clause = a whole instruction)
-// and the long-horizon goal kinds of longHorizonKinds() (several clauses
-// joined with "First, ... After that, ... In the end, ...").
+// Clause kinds are the 17 GRID task types and the go-to kind move_finish (one
+// clause = a whole instruction) and the long-horizon goal kinds of longHorizonKinds() (several
+// clauses joined with "First, ... After that, ... In the end, ...").
 #pragma once
 
 #include <optional>
@@ -43,6 +43,10 @@ struct Reference {
   std::string color;    // "" when the expression gives no colour
   std::string label;
   std::string room;             // "in the kitchen"
+  // "in the bathroom with the bathtub": a large object in that room that
+  // rooms of the same label lack (scenes with repeated room types).
+  std::string room_landmark;
+  bool is_room = false;         // the reference names a room ("go to the kitchen")
   std::string container_color;  // "on the black desk"
   std::string container_label;
   std::string container_room;  // "on the black desk in the kitchen"
@@ -77,6 +81,18 @@ struct RealiserOptions {
   // help me ..." frames.  0 (default) keeps the generated data as it was
   // before these wordings existed (the shipped model's training data).
   double from_source = 0;
+  // P(one word of 3+ letters of the instruction has a typing slip: a letter
+  // other than the first dropped, doubled or swapped with the next).  0 (default) draws nothing
+  // extra.
+  double typo = 0;
+  // P(a room or container qualifier reads as a relative clause: "the cup that
+  // is on the desk", "the towel sitting on the bench").  0 (default) draws
+  // nothing extra.
+  double relative = 0;
+  // P(a one-clause instruction is terse, as people type to a robot: "Mug to
+  // the sofa.", "Washstand.", "Butter into the fridge, then close it.").  0
+  // (default) draws nothing extra.
+  double terse = 0;
 };
 
 class Realiser {

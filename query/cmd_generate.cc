@@ -171,6 +171,43 @@ void setupGenerate(CLI::App& app) {
                   "home one")
       ->check(CLI::Range(0.0, 1.0))
       ->capture_default_str();
+  sub->add_option("--no-colors", a->o.scene.no_colors,
+                  "share of the scenes with no colours at all (as perception output and house "
+                  "annotations often are): objects told apart by label, room and container")
+      ->check(CLI::Range(0.0, 1.0))
+      ->capture_default_str();
+  sub->add_option("--repeat-rooms", a->o.scene.repeat_rooms,
+                  "chance that a room type may occur again in the same scene (two bathrooms, "
+                  "three bedrooms)")
+      ->check(CLI::Range(0.0, 1.0))
+      ->capture_default_str();
+  sub->add_option("--go-to", a->o.tasks.go_to,
+                  "share of the tasks that are go-to tasks (\"go to the couch\": one move, then "
+                  "finish; GRID has none)")
+      ->check(CLI::Range(0.0, 1.0))
+      ->capture_default_str();
+  sub->add_option("--typos", a->o.tasks.realiser.typo,
+                  "share of the instructions with a one-letter typing slip in one word")
+      ->check(CLI::Range(0.0, 1.0))
+      ->capture_default_str();
+  sub->add_option("--relative-clauses", a->o.tasks.realiser.relative,
+                  "share of the room or container qualifiers written as a relative clause "
+                  "(\"the cup that is on the desk\")")
+      ->check(CLI::Range(0.0, 1.0))
+      ->capture_default_str();
+  sub->add_option("--terse", a->o.tasks.realiser.terse,
+                  "share of the one-goal instructions written tersely (\"Mug to the sofa.\", "
+                  "\"Washstand.\")")
+      ->check(CLI::Range(0.0, 1.0))
+      ->capture_default_str();
+  sub->add_option("--extra-room", a->o.tasks.realiser.extra_room,
+                  "chance of naming an object's room although its label (and colour) is unique")
+      ->check(CLI::Range(0.0, 1.0))
+      ->capture_default_str();
+  sub->add_option("--extra-container", a->o.tasks.realiser.extra_container,
+                  "chance of naming what a small object lies on or in although it is unique")
+      ->check(CLI::Range(0.0, 1.0))
+      ->capture_default_str();
   sub->add_flag("--long-horizon", a->o.tasks.long_horizon,
                 "long-horizon tasks: 2-4 goals across >= 3 rooms, >= 12 subtasks");
   sub->add_option("--min-goals", a->o.tasks.min_goals, "long-horizon: fewest goals")

@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <fstream>
+#include <limits>
 #include <map>
 #include <set>
 #include <sstream>
@@ -426,6 +427,240 @@ TEST_CASE("--workplace: scenes from the workplace vocabulary, valid tasks on the
   engine::Rng r(1);
   CHECK(errorText([&] { engine::generateScene(bad, r); }).find("--workplace") !=
         std::string::npos);
+}
+
+TEST_CASE("--no-colors: P = 1 gives scenes without a single colour") {
+  for (std::uint64_t seed = 1; seed <= 4; ++seed) {
+    engine::SceneOptions so;
+    so.objects = 50;
+    engine::Rng r0(seed);
+    const auto plain = engine::generateScene(so, r0);
+    int colored = 0;
+    for (const auto& n : plain.nodes()) colored += !n.color.empty();
+    CHECK(colored > 20);  // the same seed without the option: colours everywhere
+    so.no_colors = 1;
+    engine::Rng r1(seed);
+    const auto g = engine::generateScene(so, r1);
+    grid::validateSceneGraph(g, "no-colors");
+    int objects = 0;
+    for (const auto& n : g.nodes()) {
+      CHECK_MESSAGE(n.color.empty(), n.type << " " << n.label << " is " << n.color);
+      objects += n.type == "large_object" || n.type == "small_object";
+    }
+    CHECK(objects == 50);
+  }
+  // A share of 0.5: both kinds of scene.
+  int colorless = 0;
+  for (std::uint64_t seed = 1; seed <= 12; ++seed) {
+    engine::SceneOptions so;
+    so.objects = 40;
+    so.no_colors = 0.5;
+    engine::Rng r(seed);
+    const auto g = engine::generateScene(so, r);
+    colorless += std::none_of(g.nodes().begin(), g.nodes().end(),
+                              [](const engine::Node& n) { return !n.color.empty(); });
+  }
+  INFO(colorless, " colourless scenes of 12");
+  CHECK(colorless >= 3);
+  CHECK(colorless <= 9);
+  // Every task on colourless scenes applies and reaches its goal.
+  testing::TempDir d;
+  auto o = smallOptions(d.path());
+  o.scene.no_colors = 1;
+  o.tasks_per_scene = 30;
+  auto rep = engine::generateDataset(o);
+  CHECK(rep.tasks == 60);
+  for (int n : grid::listScenes(d.path())) {
+    const auto g = grid::readSceneGraph(grid::blueprintPath(d.path(), n));
+    for (const auto& nd : g.nodes()) CHECK(nd.color.empty());
+  }
+  auto chk = engine::checkEffects(d.path(), engine::profile("grid"));
+  CHECK(chk.tasks == rep.tasks);
+  CHECK(chk.matched == chk.transitions);
+  CHECK(chk.violations == 0);
+}
+
+TEST_CASE("--repeat-rooms: a room type may occur twice in a scene") {
+  auto roomLabels = [](const engine::SceneGraph& g) {
+    std::vector<std::string> out;
+    for (const auto& n : g.nodes())
+      if (n.type == "room") out.push_back(n.label);
+    return out;
+  };
+  int with_repeats = 0;
+  for (std::uint64_t seed = 1; seed <= 4; ++seed) {
+    engine::SceneOptions so;
+    so.objects = 90;
+    so.rooms = 10;
+    engine::Rng r0(seed);
+    const auto plain = roomLabels(engine::generateScene(so, r0));
+    CHECK(plain.size() == 10);
+    CHECK(std::set<std::string>(plain.begin(), plain.end()).size() == 10);  // all distinct
+    so.repeat_rooms = 1;
+    engine::Rng r1(seed);
+    const auto g = engine::generateScene(so, r1);
+    grid::validateSceneGraph(g, "repeat-rooms");
+    const auto rooms = roomLabels(g);
+    CHECK(rooms.size() == 10);
+    with_repeats += std::set<std::string>(rooms.begin(), rooms.end()).size() < rooms.size();
+  }
+  INFO(with_repeats, " of 4 scenes with a repeated room type");
+  CHECK(with_repeats >= 3);
+  // Tasks on such scenes (no colours either) apply and reach their goals.
+  testing::TempDir d;
+  auto o = smallOptions(d.path());
+  o.scene.objects = 90;
+  o.scene.rooms = 10;
+  o.scene.repeat_rooms = 1;
+  o.scene.no_colors = 1;
+  o.tasks_per_scene = 30;
+  auto rep = engine::generateDataset(o);
+  CHECK(rep.tasks == 60);
+  auto chk = engine::checkEffects(d.path(), engine::profile("grid"));
+  CHECK(chk.tasks == rep.tasks);
+  CHECK(chk.matched == chk.transitions);
+  CHECK(chk.violations == 0);
+}
+
+TEST_CASE("--go-to: move_finish tasks, one move to a large object, then finish") {
+  auto scene = testing::generatedScene(40, 4);
+  engine::TaskOptions to;
+  to.go_to = 1;
+  engine::TaskGenerator gen(scene, to, 31);
+  int held = 0, near_start = 0, room_refs = 0;
+  for (int i = 0; i < 150; ++i) {
+    auto t = gen.next(i);
+    INFO(t.task.instruction);
+    CHECK(t.task.type == "move_finish");
+    CHECK_FALSE(t.task.instruction.empty());
+    REQUIRE(t.task.subtasks.size() == 2);
+    REQUIRE(t.stages.size() == 2);
+    const auto& mv = t.task.subtasks[0];
+    CHECK(mv.action == engine::Action::kMove);
+    CHECK(t.task.subtasks[1].str() == "finish floor 0");
+    const engine::Node& dest = t.stages[0].scene.getNode(mv.object);
+    CHECK(dest.type == "large_object");
+    CHECK(mv.label == dest.label);
+    // The last stage (the input of finish): the robot near the destination, in its room.
+    const auto& r1 = t.stages.back().robot;
+    CHECK(r1.slot(engine::Slot::kNear).uid == dest.uid);
+    CHECK(r1.slot(engine::Slot::kNear).label == dest.label);
+    auto room = t.stages.back().scene.roomOf(mv.object);
+    REQUIRE(room);
+    CHECK(r1.slot(engine::Slot::kRoom).label == scene.getNode(*room).label);
+    // It does not start there.
+    const auto& r0 = t.stages[0].robot;
+    CHECK(r0.slot(engine::Slot::kNear).uid != dest.uid);
+    held += r0.holding();
+    near_start += !r0.slot(engine::Slot::kNear).blank();
+    // The move replays under the grid profile to the last stage.
+    engine::World w = t.stages[0];
+    engine::apply(w, mv, engine::profile("grid"));
+    CHECK(w.robot.sameAs(t.stages[1].robot));
+    CHECK(w.scene.sameAs(t.stages[1].scene));
+    // The one reference names the destination, or its room ("go to the kitchen").
+    REQUIRE(t.references.size() == 1);
+    const auto& ref = t.references[0];
+    if (ref.is_room) {
+      CHECK(ref.node == *t.stages[0].scene.roomOf(mv.object));
+      ++room_refs;
+    } else {
+      CHECK(ref.node == mv.object);
+    }
+  }
+  // Some start holding something, some near another large object.
+  CHECK(held > 10);
+  CHECK(held < 80);
+  CHECK(near_start > 30);
+  CHECK(near_start < 120);
+  // About 30 % name the room only.
+  CHECK(room_refs > 20);
+  CHECK(room_refs < 75);
+
+  // A share of 0.25 mixes them with GRID's types; 0 gives none.
+  for (double share : {0.25, 0.0}) {
+    engine::TaskOptions mix;
+    mix.go_to = share;
+    engine::TaskGenerator g(scene, mix, 32);
+    int go_to = 0;
+    std::set<std::string> types;
+    for (int i = 0; i < 400; ++i) {
+      const auto t = g.next(i);
+      go_to += t.task.type == "move_finish";
+      types.insert(t.task.type);
+    }
+    INFO("share ", share, ": ", go_to, " go-to tasks of 400");
+    if (share > 0) {
+      CHECK(go_to > 60);
+      CHECK(go_to < 140);
+      CHECK(types.size() >= 12);
+    } else {
+      CHECK(go_to == 0);
+    }
+  }
+
+  // A dataset with go-to tasks replays through check-effects.
+  testing::TempDir d;
+  auto o = smallOptions(d.path());
+  o.tasks.go_to = 0.5;
+  o.tasks_per_scene = 30;
+  auto rep = engine::generateDataset(o);
+  CHECK(rep.per_type["move_finish"] > 10);
+  auto chk = engine::checkEffects(d.path(), engine::profile("grid"));
+  CHECK(chk.tasks == rep.tasks);
+  CHECK(chk.matched == chk.transitions);
+  CHECK(chk.violations == 0);
+}
+
+TEST_CASE("--no-colors, --repeat-rooms, --go-to and --typos must lie in [0, 1]") {
+  auto check = [](const char* flag, const std::function<void()>& f) {
+    engine::Code code = engine::Code::kInternal;
+    const std::string msg = errorText(f, &code);
+    INFO(flag, ": '", msg, "'");
+    CHECK_FALSE(msg.empty());  // it threw an engine::Error
+    CHECK(code == engine::Code::kInvalidArgument);
+    CHECK(msg.find(flag) != std::string::npos);
+  };
+  const auto scene = testing::generatedScene(30, 2);
+  for (double bad : {1.5, -0.1, std::numeric_limits<double>::quiet_NaN()}) {
+    CAPTURE(bad);
+    engine::SceneOptions nc;
+    nc.no_colors = bad;
+    check("--no-colors", [&] { engine::validateSceneOptions(nc); });
+    check("--no-colors", [&] {
+      engine::Rng r(1);
+      engine::generateScene(nc, r);
+    });
+    engine::SceneOptions rr;
+    rr.repeat_rooms = bad;
+    check("--repeat-rooms", [&] { engine::validateSceneOptions(rr); });
+    engine::TaskOptions gt;
+    gt.go_to = bad;
+    check("--go-to", [&] { engine::validateTaskOptions(gt); });
+    check("--go-to", [&] { engine::TaskGenerator(scene, gt, 1); });
+    engine::TaskOptions ty;
+    ty.realiser.typo = bad;
+    check("--typos", [&] { engine::validateTaskOptions(ty); });
+    // Through the dataset options as well.
+    testing::TempDir d;
+    auto o = smallOptions(d.path());
+    o.scene.repeat_rooms = bad;
+    check("--repeat-rooms", [&] { engine::validateOptions(o); });
+    o.scene.repeat_rooms = 0;
+    o.tasks.realiser.typo = bad;
+    check("--typos", [&] { engine::validateOptions(o); });
+  }
+  // The bounds themselves are fine.
+  for (double ok : {0.0, 1.0}) {
+    engine::SceneOptions so;
+    so.no_colors = ok;
+    so.repeat_rooms = ok;
+    CHECK_NOTHROW(engine::validateSceneOptions(so));
+    engine::TaskOptions to;
+    to.go_to = ok;
+    to.realiser.typo = ok;
+    CHECK_NOTHROW(engine::validateTaskOptions(to));
+  }
 }
 
 TEST_CASE("task types can be restricted") {

@@ -32,13 +32,39 @@ std::string roomOf(const SceneGraph& g, NodeId id) {
   return "";
 }
 
+std::optional<NodeId> roomIdOf(const SceneGraph& g, NodeId id) {
+  std::optional<NodeId> cur = id;
+  for (int guard = 0; cur && guard < 10; ++guard) {
+    if (g.getNode(*cur).type == "room") return cur;
+    cur = g.containerOf(*cur);
+  }
+  return std::nullopt;
+}
+
+// "the bathroom with the bathtub": the room holds an object of that label.
+bool holdsLandmark(const SceneGraph& g, NodeId room, const std::string& landmark) {
+  if (landmark.empty()) return true;
+  for (const auto& e : g.edges())
+    if (e.source == room && g.getNode(e.target).label == landmark) return true;
+  return false;
+}
+
 std::vector<NodeId> fits(const World& w, const engine::Reference& r) {
   std::vector<NodeId> out;
   for (const auto& n : w.scene.nodes()) {
+    if (r.is_room) {
+      if (n.type == "room" && n.label == r.label && holdsLandmark(w.scene, n.id, r.room_landmark))
+        out.push_back(n.id);
+      continue;
+    }
     if (n.type != "large_object" && n.type != "small_object") continue;
     if (n.label != r.label) continue;
     if (!r.color.empty() && n.color != r.color) continue;
     if (!r.room.empty() && roomOf(w.scene, n.id) != r.room) continue;
+    if (!r.room_landmark.empty()) {
+      auto room = roomIdOf(w.scene, n.id);
+      if (!room || !holdsLandmark(w.scene, *room, r.room_landmark)) continue;
+    }
     if (!r.container_label.empty()) {
       auto c = w.scene.containerOf(n.id);
       if (!c) continue;
@@ -140,6 +166,36 @@ SceneGraph twoTables(bool twin_apples) {
   }
   engine::assignBlueprintUids(g);
   return g;
+}
+
+// Whether `typed` is `clean` with one typing slip (RealiserOptions::typo): in
+// one word of at least kTypoMinLetters letters, a letter other than the
+// word's first dropped, doubled, or swapped with the next one.
+constexpr std::size_t kTypoMinLetters = 3;
+
+bool oneSlip(const std::string& clean, const std::string& typed) {
+  const std::string& a = clean;
+  const std::string& b = typed;
+  std::size_t p = 0;  // the first position where they differ
+  while (p < a.size() && p < b.size() && a[p] == b[p]) ++p;
+  std::size_t lo = 0, hi = 0;  // the letters of `clean` the slip touches
+  if (b.size() + 1 == a.size() && a.substr(0, p) + a.substr(p + 1) == b) {
+    lo = hi = p;  // a[p] dropped
+  } else if (b.size() == a.size() + 1 && p > 0 && a.substr(0, p) + a[p - 1] + a.substr(p) == b) {
+    lo = hi = p - 1;  // a[p - 1] doubled
+  } else if (b.size() == a.size() && p + 1 < a.size() && b[p] == a[p + 1] && b[p + 1] == a[p] &&
+             a.substr(p + 2) == b.substr(p + 2)) {
+    lo = p;  // a[p] and a[p + 1] swapped
+    hi = p + 1;
+  } else {
+    return false;
+  }
+  auto alpha = [&](std::size_t i) { return std::isalpha(static_cast<unsigned char>(a[i])) != 0; };
+  if (!alpha(lo) || !alpha(hi)) return false;
+  std::size_t begin = lo, end = hi + 1;  // the word
+  while (begin > 0 && alpha(begin - 1)) --begin;
+  while (end < a.size() && alpha(end)) ++end;
+  return end - begin >= kTypoMinLetters && lo > begin;
 }
 
 World worldOf(const SceneGraph& g) {
@@ -313,6 +369,110 @@ TEST_CASE("generated references are unambiguous in every stage up to their use")
     engine::TaskGenerator lgen(scene, lh, 18);
     checkTasks(lgen, 10);
   }
+}
+
+TEST_CASE("references stay unambiguous without colours and with repeated room types") {
+  engine::SceneOptions so;
+  so.objects = 90;
+  so.rooms = 10;
+  so.no_colors = 1;
+  so.repeat_rooms = 1;
+  for (std::uint64_t seed = 3; seed <= 4; ++seed) {
+    engine::Rng rng(seed);
+    const auto scene = engine::generateScene(so, rng);
+    std::vector<std::string> rooms;
+    for (const auto& n : scene.nodes())
+      if (n.type == "room") rooms.push_back(n.label);
+    // Two rooms of one type: "in the bathroom" alone may not single anything out.
+    REQUIRE(std::set<std::string>(rooms.begin(), rooms.end()).size() < rooms.size());
+    engine::TaskOptions to;
+    to.go_to = 0.2;
+    engine::TaskGenerator gen(scene, to, 7);
+    int qualified = 0;
+    checkTasks(gen, 120, &qualified);
+    CHECK(qualified > 0);
+    engine::TaskGenerator cgen(scene, to, 8);
+    for (int i = 0; i < 40; ++i)
+      for (const auto& r : cgen.next(i).references) CHECK_MESSAGE(r.color.empty(), r.text);
+    engine::TaskOptions lh;
+    lh.long_horizon = true;
+    engine::TaskGenerator lgen(scene, lh, 9);
+    checkTasks(lgen, 5);
+  }
+}
+
+TEST_CASE("the slip checker of the typo tests") {
+  CHECK(oneSlip("Go to the bathroom.", "Go to the bathrom."));         // dropped
+  CHECK(oneSlip("Go to the bathroom.", "Go to the batthroom."));       // doubled
+  CHECK(oneSlip("Go to the bathroom.", "Go to the btahroom."));        // swapped
+  CHECK(oneSlip("Go to the bathroom.", "Go to the bthroom."));         // the second letter
+  CHECK(oneSlip("Go to the bathroom.", "Go to teh bathroom."));        // a 3-letter word
+  CHECK_FALSE(oneSlip("Go to the bathroom.", "Go to the bathroom."));  // no slip
+  CHECK_FALSE(oneSlip("Go to the bathroom.", "Go to the athroom."));   // the first letter
+  CHECK_FALSE(oneSlip("Go to the bathroom.", "Go t the bathroom."));   // a 2-letter word
+  CHECK_FALSE(oneSlip("Go to the bathroom.", "Go to the bahtroom!"));  // two edits
+  CHECK_FALSE(oneSlip("Go to the bathroom.", "Go to thebathroom."));   // not a letter
+  CHECK_FALSE(oneSlip("Go to the bathroom.", "Go to the bathrooom"));  // two edits
+  CHECK_FALSE(oneSlip("Pick it up.", "Pick it upp."));                 // a 2-letter word
+}
+
+TEST_CASE("typos: one slip in one word, the task and the rest of the wording unchanged") {
+  // The realiser draws the typo last, after the typo-free wording is
+  // complete, from the task generator's own stream.  So the first task of two
+  // generators with the same seed, one with typo = 1 and one without, is the
+  // same task with the same wording, but for the slip.  After it the streams
+  // are shifted by the typo's draws and later tasks may be other tasks
+  // altogether, so only the first task of each generator is compared (one
+  // pair of generators per seed).
+  auto scene = testing::generatedScene(50, 9);
+  engine::TaskOptions clean_o, typo_o;
+  typo_o.realiser.typo = 1;
+  engine::TaskOptions lh_clean, lh_typo;
+  lh_clean.long_horizon = lh_typo.long_horizon = true;
+  lh_typo.realiser.typo = 1;
+  int differ = 0, compared = 0;
+  for (std::uint64_t seed = 0; seed < 90; ++seed) {
+    const bool lh = seed >= 80;  // the long-horizon realisation too
+    engine::TaskGenerator clean(scene, lh ? lh_clean : clean_o, seed);
+    engine::TaskGenerator typed(scene, lh ? lh_typo : typo_o, seed);
+    const auto a = clean.next(0);
+    const auto b = typed.next(0);
+    ++compared;
+    INFO(a.task.instruction, " / ", b.task.instruction);
+    REQUIRE(a.task.type == b.task.type);
+    REQUIRE(a.task.subtasks == b.task.subtasks);
+    REQUIRE_FALSE(b.task.instruction.empty());
+    CHECK(std::isupper(static_cast<unsigned char>(b.task.instruction[0])));
+    CHECK(b.task.instruction.back() == a.task.instruction.back());
+    // A swap of two equal letters ("apple") leaves the text as it was.
+    if (a.task.instruction == b.task.instruction) continue;
+    ++differ;
+    CHECK(oneSlip(a.task.instruction, b.task.instruction));
+  }
+  INFO(differ, " of ", compared, " instructions with a visible slip");
+  CHECK(differ >= compared * 8 / 10);
+
+  // A share of 0.3, the same clause realised by two realisers from equal
+  // streams: about 30 % get a slip; those that differ differ by one.
+  World w = worldOf(twoTables(false));
+  engine::RealiserOptions some;
+  some.typo = 0.3;
+  engine::Realiser plain_r, typo_r(some);
+  int slipped = 0;
+  for (std::uint64_t seed = 0; seed < 200; ++seed) {
+    engine::Rng r0(seed), r1(seed);
+    const std::vector<engine::Clause> task{
+        {"pick_move_place_to_finish", {{'O', 8, 0}, {'T', 3, 0}}}};
+    auto a = plain_r.realise(task, {w}, r0);
+    auto b = typo_r.realise(task, {w}, r1);
+    REQUIRE(a);
+    REQUIRE(b);
+    if (a->text == b->text) continue;
+    ++slipped;
+    CHECK_MESSAGE(oneSlip(a->text, b->text), a->text << " / " << b->text);
+  }
+  CHECK(slipped > 30);
+  CHECK(slipped < 90);
 }
 
 TEST_CASE("many phrasings per task type") {
