@@ -5,6 +5,7 @@
 #include <cstdio>
 #include <exception>
 #include <limits>
+#include <string_view>
 
 #include <fmt/format.h>
 #include <CLI/CLI.hpp>
@@ -39,16 +40,98 @@ storage::Options storeOptions() {
   return o;
 }
 
+namespace {
+
+// The help's groups, in order; a command not listed goes to "other".
+struct Group {
+  const char* title;
+  std::vector<std::string_view> commands;
+};
+const std::vector<Group>& groups() {
+  static const std::vector<Group> g = {
+      {"Store",
+       {"add-scene", "new-episode", "apply", "observe", "show", "info", "import", "export",
+        "import-dsg", "export-dsg", "render"}},
+      {"Query", {"sql", "shell"}},
+      {"Planner", {"plan", "train", "eval", "baseline", "bench"}},
+      {"Robot", {"serve"}},
+      {"Datasets",
+       {"generate", "dataset-stats", "dataset-split", "check-effects", "glove-convert",
+        "glove-info"}},
+  };
+  return g;
+}
+
+std::size_t editDistance(std::string_view a, std::string_view b) {
+  std::vector<std::size_t> row(b.size() + 1);
+  for (std::size_t j = 0; j <= b.size(); ++j) row[j] = j;
+  for (std::size_t i = 1; i <= a.size(); ++i) {
+    std::size_t diag = row[0];
+    row[0] = i;
+    for (std::size_t j = 1; j <= b.size(); ++j) {
+      const std::size_t up = row[j];
+      row[j] = std::min({row[j] + 1, row[j - 1] + 1, diag + (a[i - 1] == b[j - 1] ? 0 : 1)});
+      diag = up;
+    }
+  }
+  return row[b.size()];
+}
+
+// "unknown command 'imprt', did you mean 'import'?": the closest command
+// within a third of the word's length (at least 2 edits).
+std::string unknownCommand(std::string_view word, const std::vector<std::string>& names) {
+  std::string best;
+  std::size_t best_d = std::max<std::size_t>(2, word.size() / 3) + 1;
+  for (const auto& name : names) {
+    const std::size_t d = editDistance(word, name);
+    if (d < best_d || (name.rfind(word, 0) == 0 && word.size() >= 3 && best.empty())) {
+      best_d = d;
+      best = name;
+    }
+  }
+  std::string msg = fmt::format("unknown command '{}'", word);
+  if (!best.empty()) msg += fmt::format(", did you mean '{}'?", best);
+  return msg + " (sgdb help lists them)";
+}
+
+}  // namespace
+
 }  // namespace sgdb::query::cli
 
+// Exit status (docs/cli.md): 0 ok; 1 a result that is not an error (a plan that
+// did not reach its goal, a check that found mismatches); 2 bad input or a
+// refused request, argument errors included; 3 an internal error.
 int main(int argc, char** argv) {
   using namespace sgdb;
   CLI::App app{"sgdb: an embedded scene-graph database with a planning query engine"};
   app.require_subcommand(1);
   app.set_help_all_flag("--help-all", "show help for every command");
+  app.set_version_flag("--version", std::string("sgdb ") + SGDB_VERSION);
   auto& reg = query::cli::registry();
   std::sort(reg.begin(), reg.end(), [](auto& a, auto& b) { return a.first < b.first; });
   for (auto& [name, setup] : reg) setup(app);
+  std::vector<std::string> names;
+  for (CLI::App* sub : app.get_subcommands([](CLI::App*) { return true; })) {
+    names.push_back(sub->get_name());
+    std::string group = "Other";
+    for (const auto& g : query::cli::groups())
+      if (std::find(g.commands.begin(), g.commands.end(), sub->get_name()) != g.commands.end())
+        group = g.title;
+    sub->group(group);
+  }
+  // sgdb help [command]
+  std::string help_topic;
+  CLI::App* help = app.add_subcommand("help", "show this help, or a command's: sgdb help COMMAND");
+  help->group("Help");
+  help->add_option("COMMAND", help_topic, "the command");
+  // A first word that is neither an option nor a command.
+  if (argc > 1 && argv[1][0] != '-') {
+    const std::string_view word = argv[1];
+    if (word != "help" && std::find(names.begin(), names.end(), word) == names.end()) {
+      fmt::print(stderr, "sgdb: {}\n", query::cli::unknownCommand(word, names));
+      return 2;
+    }
+  }
   // Integer options say when a value is past int64, instead of taking the
   // nearest int64 in its place (9223372036854775808 read as ...807).
   const CLI::Validator in_int64(
@@ -77,8 +160,23 @@ int main(int argc, char** argv) {
         ->check(CLI::Range(0, 24 * 3600 * 1000));
   try {
     app.parse(argc, argv);
+    if (help->parsed()) {
+      if (help_topic.empty()) {
+        fmt::print("{}", app.get_formatter()->make_help(&app, "sgdb", CLI::AppFormatMode::Normal));
+        return 0;
+      }
+      for (CLI::App* sub : app.get_subcommands([](CLI::App*) { return true; }))
+        if (sub->get_name() == help_topic) {
+          fmt::print("{}", sub->help());
+          return 0;
+        }
+      fmt::print(stderr, "sgdb: {}\n", query::cli::unknownCommand(help_topic, names));
+      return 2;
+    }
   } catch (const CLI::ParseError& e) {
-    return app.exit(e);
+    // --help and --version exit 0; every argument error exits 2.
+    const int rc = app.exit(e);
+    return rc == 0 ? 0 : 2;
   } catch (const engine::Error& e) {
     fmt::print(stderr, "sgdb: error ({}): {}\n", engine::codeName(e.code()), e.what());
     return 2;

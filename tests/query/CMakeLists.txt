@@ -6,6 +6,7 @@ sgdb_add_test(test_query
   sql_policy_test.cc
   plan_cli_test.cc
   dsg_cli_test.cc
+  cli_conventions_test.cc
   LIBS sgdb::query sgdb::storage)
 # The runner reads tests/query/*.test; the extension and CLI tests run the built
 # libsgdb_sqlite.so (in /usr/bin/sqlite3) and the sgdb binary as child processes.
