@@ -10,6 +10,7 @@
 #include <fstream>
 #include <iostream>
 #include <map>
+#include <set>
 #include <sstream>
 
 #include <fmt/format.h>
@@ -390,6 +391,42 @@ bool Shell::feed(const std::string& line) {
     runStatement(sql);
   }
   return true;
+}
+
+std::vector<std::string> Shell::completions(std::string_view prefix) const {
+  std::set<std::string> out;
+  auto add = [&](std::string w) {
+    if (w.size() >= prefix.size() && w.compare(0, prefix.size(), prefix) == 0)
+      out.insert(std::move(w));
+  };
+  if (!prefix.empty() && prefix[0] == '.') {
+    const std::string h = help();
+    for (std::size_t b = 0; b < h.size();) {
+      std::size_t e = h.find('\n', b);
+      if (e == std::string::npos) e = h.size();
+      if (h[b] == '.') {  // ".exit / .quit          leave the shell": the words before the gap
+        const std::string head = h.substr(b, std::min(h.find("  ", b), e) - b);
+        std::istringstream words(head);
+        for (std::string w; words >> w;)
+          if (w.size() > 1 && w[0] == '.') add(w);
+      }
+      b = e + 1;
+    }
+    return {out.begin(), out.end()};
+  }
+  for (const char* sql :
+       {"SELECT name FROM sqlite_schema WHERE type IN ('table', 'view')",
+        "SELECT name FROM pragma_module_list", "SELECT DISTINCT name FROM pragma_function_list"}) {
+    sqlite3_stmt* st = nullptr;
+    if (sqlite3_prepare_v2(db_, sql, -1, &st, nullptr) != SQLITE_OK) {
+      sqlite3_finalize(st);
+      continue;
+    }
+    while (sqlite3_step(st) == SQLITE_ROW)
+      if (auto* t = sqlite3_column_text(st, 0)) add(reinterpret_cast<const char*>(t));
+    sqlite3_finalize(st);
+  }
+  return {out.begin(), out.end()};
 }
 
 void Shell::finish() {

@@ -77,6 +77,12 @@ class Shell {
   int errors() const { return errors_; }
   OutputOptions& options() { return opts_; }
   static std::string help();
+  // Drops a statement still being typed (Ctrl-C at the prompt).
+  void cancel() { buffer_.clear(); }
+  // Tab completion: the words that complete `prefix`, sorted: meta-commands
+  // for a word starting with '.', else the database's tables and views, the
+  // table-valued functions and the SQL functions (sgdb's included).
+  std::vector<std::string> completions(std::string_view prefix) const;
 
  private:
   bool meta(const std::string& line);

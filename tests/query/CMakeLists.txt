@@ -16,6 +16,19 @@ target_compile_definitions(test_query PRIVATE
   SGDB_CLI="$<TARGET_FILE:sgdb>"
   SGDB_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 add_dependencies(test_query sgdb_sqlite sgdb)
+# sgdb shell on a pty: Ctrl-C, Tab completion, the history file.
+find_package(Python3 COMPONENTS Interpreter)
+if(Python3_Interpreter_FOUND)
+  add_test(NAME shell_pty
+           COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/shell_pty_test.py
+                   $<TARGET_FILE:sgdb> ${PROJECT_SOURCE_DIR}/examples/data/home/scene.1.scene_graph.json)
+  set_tests_properties(shell_pty PROPERTIES TIMEOUT 120)
+  if(SGDB_SANITIZE)
+    # libedit keeps its line buffers until exit; the shell's own code is checked
+    # for leaks by test_query's Shell cases.
+    set_tests_properties(shell_pty PROPERTIES ENVIRONMENT "ASAN_OPTIONS=detect_leaks=0:abort_on_error=1")
+  endif()
+endif()
 # A sanitized libsgdb_sqlite.so loads into the (unsanitized) sqlite3 shell only
 # with the sanitizer runtimes preloaded (gcc: libasan + libubsan; clang: its
 # ASan runtime, which carries UBSan's handlers too).

@@ -470,6 +470,31 @@ TEST_CASE("output modes: table fits the width, CSV quotes, JSON lines") {
   CHECK_THROWS_AS(query::parseOutputMode("xml"), engine::Error);
 }
 
+TEST_CASE("shell: cancel drops a half-typed statement; completions of meta-commands and names") {
+  testing::SqlDb db(testing::tinyDbPath());
+  std::ostringstream out, err;
+  query::Shell sh(db.get(), out, err);
+  CHECK(sh.feed("SELECT 1"));
+  CHECK(sh.prompt() == "  ...> ");
+  sh.cancel();
+  CHECK(sh.prompt() == "sgdb> ");
+  CHECK(sh.feed("SELECT 2;"));
+  CHECK(sh.errors() == 0);
+  CHECK(out.str().find('2') != std::string::npos);
+
+  CHECK(sh.completions(".ta") == std::vector<std::string>{".tables"});
+  CHECK(sh.completions(".t") == std::vector<std::string>{".tables", ".timer"});
+  CHECK(sh.completions(".q") == std::vector<std::string>{".quit"});
+  auto scene = sh.completions("scene_");
+  CHECK(std::find(scene.begin(), scene.end(), "scene_at") != scene.end());  // a vtab
+  auto v = sh.completions("v_");
+  CHECK(std::find(v.begin(), v.end(), "v_episodes") != v.end());  // a view
+  auto r = sh.completions("room_");
+  CHECK(std::find(r.begin(), r.end(), "room_of") != r.end());  // an sgdb function
+  for (const auto& w : sh.completions("ep")) CHECK(w.rfind("ep", 0) == 0);
+  CHECK(sh.completions("zzzz").empty());
+}
+
 TEST_CASE("shell: SQL over several lines, meta-commands, errors reported and survived") {
   testing::SqlDb db(testing::tinyDbPath());
   std::ostringstream out, err;
