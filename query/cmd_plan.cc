@@ -68,8 +68,12 @@ void setupPlan(CLI::App& app) {
   sub->add_flag("--json", o->json, "print one JSON object");
   sub->add_flag("--quiet", o->quiet, "do not print each step");
   sub->callback([o] {
+    // A plan needs a stored scene: a missing --db file is an error, not a new
+    // empty database left behind.
+    storage::Options so = cli::storeOptions();
+    so.create_if_missing = o->db.empty();
     std::unique_ptr<storage::Store> store =
-        storage::Store::open(o->db.empty() ? ":memory:" : o->db, cli::storeOptions());
+        storage::Store::open(o->db.empty() ? ":memory:" : o->db, so);
     planner::PlannerOptions po;
     po.model = o->model;
     po.threads = 1;

@@ -22,9 +22,12 @@ TEST_CASE("sgdb --version and sgdb help") {
   INFO(h.output);
   CHECK(h.status == 0);
   // Grouped, every group present, and the main commands listed.
-  for (const char* s : {"Store:", "Query:", "Planner:", "Robot:", "Datasets:", "import ", "sql ",
-                        "plan ", "serve ", "generate "})
+  for (const char* s :
+       {"Store:", "Query:", "Robot:", "Datasets:", "import ", "sql ", "serve ", "generate "})
     CHECK_MESSAGE(h.output.find(s) != std::string::npos, s);
+  // Builds without the planner (SGDB_WITH_PLANNER=OFF) have no plan command.
+  if (h.output.find("  plan ") != std::string::npos)
+    CHECK(h.output.find("Planner:") != std::string::npos);
 
   auto hs = runCommand(cli("help sql"));
   CHECK(hs.status == 0);

@@ -4,6 +4,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include <filesystem>
 #include <set>
 #include <string>
 
@@ -41,6 +42,18 @@ json planHome(const std::string& flags, int* status = nullptr) {
   REQUIRE((r.status == 0 || r.status == 1));
   if (status) *status = r.status;
   return json::parse(r.output);
+}
+
+TEST_CASE("sgdb plan on a database file that does not exist: exit 2, no file left behind") {
+  if (!havePlanner()) return;
+  TempDir tmp;
+  const auto db = tmp / "missing.db";
+  auto r = runCommand(std::string(SGDB_CLI) + " plan --db " + shellQuote(db.string()) +
+                      " --scene home 'Take the teacup to the kitchen table' 2>&1");
+  INFO(r.output);
+  CHECK(r.status == 2);
+  CHECK(r.output.find("missing.db") != std::string::npos);
+  CHECK_FALSE(std::filesystem::exists(db));
 }
 
 TEST_CASE("sgdb plan / eval: the same loop flags, and each one reaches the loop") {
