@@ -680,7 +680,8 @@ std::string runClosedLoopEvaluation(const Planner& planner, const ClosedLoopRequ
     ne.instruction = it.task.instruction;
     ne.origin = "plan";
     auto ep = store->createEpisode(ne, w0);
-    LoopResult r = runLoop(*store, ep, planner, it.task.instruction, req.loop);
+    LoopResult r = req.runner ? req.runner(*store, ep, it.task.instruction)
+                              : runLoop(*store, ep, planner, it.task.instruction, req.loop);
     std::string why;
     bool ok = r.finished && sameGoalState(store->current(ep), goal, &why);
     if (!ok && req.on_failure) {

@@ -296,6 +296,9 @@ struct ClosedLoopRequest {
   //  "planned": [...], "finished", "stop", "why"} ("why": the first object
   // whose final state differs from the goal's, when the loop finished).
   std::function<void(const std::string&)> on_failure;
+  // Plans each task instead of runLoop(store, ep, planner, instruction, loop)
+  // when set (sgdb eval --closed-loop --search: planner::runSearchLoop).
+  std::function<LoopResult(storage::Store&, storage::EpisodeId, std::string_view)> runner;
 };
 
 // Closed-loop evaluation: each task of the datasets runs from its stage 0 in

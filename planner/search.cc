@@ -1,5 +1,7 @@
 #include "planner/search.h"
 
+#include <optional>
+
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -20,7 +22,11 @@ struct Node {
   std::vector<engine::Subtask> plan;
   std::vector<double> step_cost;
   double cost = 0;
-  double rank = 0;  // cost, plus the unmet goal parts' cost with a goal
+  double rank = 0;  // cost, plus the unmet goal parts' (or untouched objects') cost
+  std::optional<UntouchedObjects> untouched;  // without a goal, with coverage_cost > 0
+  int untouchedCount() const {
+    return untouched ? static_cast<int>(untouched->remaining().size()) : 0;
+  }
 };
 
 const std::vector<engine::ObjectUid> kNone;
@@ -103,7 +109,22 @@ SearchResult search(const Planner& planner, const engine::World& start,
     return done(res);
   }
   std::unordered_set<std::string> seen{stateKey(start)};
-  std::vector<Node> beam{{start, {}, {}, 0, 0}};
+  std::vector<Node> beam{{start, {}, {}, 0, 0, std::nullopt}};
+  // Without a goal: the objects the instruction names (planner::namedObjects)
+  // are what the plan must act on.  A plan that leaves one untouched costs
+  // coverage_cost more, and their subtasks are candidates like a goal's.
+  const bool coverage = !use_goal && opt.coverage_cost > 0;
+  std::vector<engine::ObjectUid> named_uids;
+  if (coverage) {
+    beam.front().untouched.emplace(instruction, start.scene);
+    const auto named = namedObjects(instruction, start.scene);
+    for (const auto& n : start.scene.nodes())
+      if (!n.blank() && n.uid != 0 && std::find(named.begin(), named.end(), n.label) != named.end())
+        named_uids.push_back(n.uid);
+  }
+  const std::vector<engine::ObjectUid>& extra_uids = use_goal   ? goal_uids
+                                                     : coverage ? named_uids
+                                                                : kNone;
   std::optional<Node> best_finished;  // without a goal: the best plan ended by finish
   const std::string text(instruction);
   for (int depth = 0; depth < opt.max_depth && !beam.empty(); ++depth) {
@@ -118,16 +139,18 @@ SearchResult search(const Planner& planner, const engine::World& start,
       const Node& n = beam[i];
       const Prediction& p = preds[i];
       if (!use_goal) {
-        const double step = -p.action_scores[static_cast<int>(engine::Action::kFinish)];
+        const double step = -p.action_scores[static_cast<int>(engine::Action::kFinish)] +
+                            opt.coverage_cost * n.untouchedCount();
         if (!best_finished || n.cost + step < best_finished->cost) {
-          best_finished = Node{n.world, n.plan, n.step_cost, n.cost + step, n.cost + step};
+          best_finished = Node{n.world, n.plan, n.step_cost, n.cost + step, n.cost + step, {}};
           best_finished->plan.push_back(finish);
           best_finished->step_cost.push_back(step);
         }
       }
       for (auto& c : candidates(p, n.world, profile, opt.expand, opt.top_objects,
-                                opt.far_place_cost, use_goal ? goal_uids : kNone)) {
-        Node s{n.world, n.plan, n.step_cost, n.cost + c.cost, 0};
+                                opt.far_place_cost, extra_uids)) {
+        Node s{n.world, n.plan, n.step_cost, n.cost + c.cost, 0, n.untouched};
+        if (s.untouched) s.untouched->executed(n.world, c.s);
         profile.applyUnchecked(s.world, c.s);
         s.plan.push_back(c.s);
         s.step_cost.push_back(c.cost);
@@ -145,7 +168,7 @@ SearchResult search(const Planner& planner, const engine::World& start,
         if (use_goal)
           s.rank = s.cost + opt.unmet_cost * goal->unmetCount(s.world);
         else
-          s.rank = s.cost;
+          s.rank = s.cost + opt.coverage_cost * s.untouchedCount();
         next.push_back(std::move(s));
       }
     }
@@ -202,11 +225,17 @@ LoopResult runSearchLoop(storage::Store& store, storage::EpisodeId ep, const Pla
   engine::World w = store.current(ep);
   UntouchedObjects untouched(instruction, w.scene);
   r.final_stage = info.latest;
-  r.parts = {std::string(instruction)};
+  // Without a goal, an instruction longer than the network reads is planned a
+  // part at a time, as the greedy loop does: each part's plan is executed up to
+  // its finish, and only the last part's finish ends the episode.  With a goal
+  // the goal test covers the whole instruction.
+  r.parts = test ? std::vector<std::string>{std::string(instruction)}
+                 : partsToPlan(splitInstruction(instruction, planner.info().max_words), w.scene);
+  std::size_t part = 0;
   r.reason = StopReason::kNoFeasible;
   for (int attempt = 0; attempt <= max_replans && !r.finished; ++attempt) {
     SearchResult s =
-        search(planner, w, instruction, profile, test ? &*test : nullptr, opt, goal_uids);
+        search(planner, w, r.parts[part], profile, test ? &*test : nullptr, opt, goal_uids);
     ++r.searches;
     r.expansions += s.expansions;
     if (!s.found) {
@@ -217,10 +246,16 @@ LoopResult runSearchLoop(storage::Store& store, storage::EpisodeId ep, const Pla
                                    s.expansions, fmt::join(s.unmet, "; "));
       break;
     }
-    bool refused = false;
+    bool refused = false, next_part = false;
     for (std::size_t i = 0; i < s.plan.size(); ++i) {
       const engine::Subtask& st = s.plan[i];
+      if (st.action == engine::Action::kFinish && part + 1 < r.parts.size()) {
+        ++part;  // this part is done: plan the next one from here (not a re-plan)
+        next_part = true;
+        break;
+      }
       LoopStep ls;
+      ls.part = static_cast<int>(part);
       ls.stage = r.final_stage;
       ls.subtask = st;
       ls.network_choice = st;
@@ -244,6 +279,10 @@ LoopResult runSearchLoop(storage::Store& store, storage::EpisodeId ep, const Pla
         refused = true;
         break;
       }
+    }
+    if (next_part) {
+      --attempt;
+      continue;
     }
     if (!refused) break;
   }

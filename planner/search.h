@@ -48,6 +48,14 @@ struct SearchOptions {
   // (engine::GoalTest::unmetCount), and every executable subtask on a node the
   // goal names is a candidate besides the network's `expand` most probable.
   double unmet_cost = 3.0;
+  // Without a goal: a plan costs this many nats more per object the
+  // instruction names (planner::namedObjects) that none of its subtasks
+  // touched, in its rank and at its finish, and every executable subtask on
+  // such an object is a candidate.  0: the network's finish alone ends a plan.
+  // 40 was chosen on generated sets (docs/closed-loop.md: with the shipped
+  // model gen-house 45 % -> 71 %, gen-unseen-70 69.5 % -> 95.0 %): the network
+  // can rank the right next step 20 nats down.
+  double coverage_cost = 40.0;
 };
 
 struct SearchResult {

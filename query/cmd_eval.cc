@@ -18,6 +18,7 @@
 #ifdef SGDB_HAVE_PLANNER
 #include "planner/closed_loop.h"
 #include "planner/planner.h"
+#include "planner/search.h"
 #include "planner/suite.h"
 #include "query/loop_flags.h"
 #endif
@@ -61,6 +62,10 @@ void runClosedLoop(const Options& o) {
   r.datasets = o.datasets;
   r.max_tasks = o.max_tasks;
   r.loop = o.loop;
+  if (o.search)
+    r.runner = [&](storage::Store& store, storage::EpisodeId ep, std::string_view text) {
+      return planner::runSearchLoop(store, ep, *p, text, o.search_opt);
+    };
   if (!o.quiet)
     r.progress = [](std::size_t done, std::size_t total) {
       if (done % 10 == 0 || done == total)
@@ -204,8 +209,8 @@ void setup(CLI::App& app) {
                   "against each task's goal, by suite and by tag")
       ->expected(1, -1);
   sub->add_flag("--search", o->search,
-                "with --suite: plan by search over snapshots (planner/search.h) instead of the "
-                "greedy loop");
+                "with --suite or --closed-loop: plan by search over snapshots (planner/search.h) "
+                "instead of the greedy loop");
   sub->add_flag("--give-goal", o->give_goal,
                 "with --suite: store each task's goal with its episode first, so the search plans "
                 "toward it (an oracle goal: an upper bound for a planner that reads the goal from "

@@ -19,6 +19,18 @@ void addSearchFlags(CLI::App& sub, planner::SearchOptions& so) {
   sub.add_option("--max-expansions", so.max_expansions, "search: the budget in states")
       ->capture_default_str()
       ->check(CLI::Range(1, 1000000));
+  sub.add_option("--coverage-cost", so.coverage_cost,
+                 "search without a goal: nats per object the instruction names that the plan "
+                 "never touches (0: the network's finish alone ends a plan)")
+      ->capture_default_str()
+      ->check(CLI::Range(0.0, 100.0));
+  // Ablations (docs/closed-loop.md).
+  sub.add_flag_callback(
+      "--no-dedup", [&so] { so.dedup = false; },
+      "search ablation: keep states seen before instead of pruning them");
+  sub.add_flag_callback(
+      "--no-goal-test", [&so] { so.goal_test = false; },
+      "search ablation: ignore the goal; the network's finish ends a plan");
 }
 
 void addLoopFlags(CLI::App& sub, planner::LoopOptions& lo, std::string_view help_prefix) {

@@ -97,6 +97,55 @@ TEST_CASE("sgdb plan / eval: the same loop flags, and each one reaches the loop"
   }
 }
 
+TEST_CASE("sgdb plan --search without a goal acts on every object the instruction names") {
+  if (!havePlanner()) return;
+  const std::string scene =
+      std::string(SGDB_SOURCE_DIR) + "/examples/data/home/scene.1.scene_graph.json";
+  auto plan = [&](const std::string& flags) {
+    auto r = runCommand(std::string(SGDB_CLI) + " plan --scene-graph " + shellQuote(scene) +
+                        " --near 20 --json --search " + flags +
+                        " 'Take the teacup to the kitchen table' 2>&1");
+    INFO(r.output);
+    REQUIRE((r.status == 0 || r.status == 1));
+    return json::parse(r.output);
+  };
+  // The default coverage cost: no named object left untouched, the plan ends in finish.
+  auto j = plan("");
+  CHECK(j["finished"] == true);
+  CHECK(j["untouched"].empty());
+  bool teacup = false, table = false;
+  for (const auto& s : j["subtasks"]) {
+    teacup = teacup || s.get<std::string>().find("teacup") != std::string::npos;
+    table = table || s.get<std::string>().find("kitchen table") != std::string::npos;
+  }
+  CHECK(teacup);
+  CHECK(table);
+  // The flag reaches the search: a cost out of range is refused.
+  auto bad = runCommand(std::string(SGDB_CLI) + " plan --scene-graph " + shellQuote(scene) +
+                        " --search --coverage-cost -1 'Take the teacup' 2>&1");
+  CHECK(bad.status == 2);
+}
+
+TEST_CASE("sgdb eval --closed-loop --search: the search plans every task") {
+  if (!havePlanner()) return;
+  TempDir tmp;
+  const std::string dir = shellQuote((tmp / "gen").string());
+  auto g = runCommand(std::string(SGDB_CLI) + " generate --out " + dir +
+                      " --objects 30 --scenes 1 --tasks-per-scene 6 --seed 5 --quiet 2>&1");
+  REQUIRE(g.status == 0);
+  for (const char* flags : {"", "--search", "--search --beam 1 --no-dedup --coverage-cost 0"}) {
+    auto r = runCommand(std::string(SGDB_CLI) + " eval --closed-loop --quiet --json " + flags +
+                        " " + dir + " 2>&1");
+    INFO(flags << ": " << r.output);
+    REQUIRE(r.status == 0);
+    auto j = json::parse(r.output);
+    CHECK(j["tasks"] == 6);
+    CHECK(j["finished"].get<int>() >= 1);
+    // The search executes only what it planned: the safe-decoding mask never acts.
+    if (std::string(flags).find("--search") != std::string::npos) CHECK(j["masked_steps"] == 0);
+  }
+}
+
 }  // namespace
 }  // namespace sgdb::testing
 
