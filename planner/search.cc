@@ -24,6 +24,7 @@ struct Node {
   double cost = 0;
   double rank = 0;  // cost, plus the unmet goal parts' (or untouched objects') cost
   std::optional<UntouchedObjects> untouched;  // without a goal, with coverage_cost > 0
+  std::string key;                            // stateKey(world), with dedup
   int untouchedCount() const {
     return untouched ? static_cast<int>(untouched->remaining().size()) : 0;
   }
@@ -109,7 +110,7 @@ SearchResult search(const Planner& planner, const engine::World& start,
     return done(res);
   }
   std::unordered_set<std::string> seen{stateKey(start)};
-  std::vector<Node> beam{{start, {}, {}, 0, 0, std::nullopt}};
+  std::vector<Node> beam{{start, {}, {}, 0, 0, std::nullopt, {}}};
   // Without a goal: the objects the instruction names (planner::namedObjects)
   // are what the plan must act on.  A plan that leaves one untouched costs
   // coverage_cost more, and their subtasks are candidates like a goal's.
@@ -142,19 +143,25 @@ SearchResult search(const Planner& planner, const engine::World& start,
         const double step = -p.action_scores[static_cast<int>(engine::Action::kFinish)] +
                             opt.coverage_cost * n.untouchedCount();
         if (!best_finished || n.cost + step < best_finished->cost) {
-          best_finished = Node{n.world, n.plan, n.step_cost, n.cost + step, n.cost + step, {}};
+          best_finished = Node{n.world, n.plan, n.step_cost, n.cost + step, n.cost + step, {}, {}};
           best_finished->plan.push_back(finish);
           best_finished->step_cost.push_back(step);
         }
       }
       for (auto& c : candidates(p, n.world, profile, opt.expand, opt.top_objects,
                                 opt.far_place_cost, extra_uids)) {
-        Node s{n.world, n.plan, n.step_cost, n.cost + c.cost, 0, n.untouched};
+        Node s{n.world, n.plan, n.step_cost, n.cost + c.cost, 0, n.untouched, {}};
         if (s.untouched) s.untouched->executed(n.world, c.s);
         profile.applyUnchecked(s.world, c.s);
         s.plan.push_back(c.s);
         s.step_cost.push_back(c.cost);
-        if (opt.dedup && !seen.insert(stateKey(s.world)).second) continue;
+        // A state an earlier level kept is not searched again (the earlier path
+        // is cheaper, costs only grow); one reached twice in this level keeps
+        // its best-ranked path, below.
+        if (opt.dedup) {
+          s.key = stateKey(s.world);
+          if (seen.count(s.key)) continue;
+        }
         if (use_goal && goal->satisfied(s.world)) {
           // The cheapest plan to the goal wins: deeper ones are searched while
           // an open state is cheaper than it (costs only grow).
@@ -172,8 +179,20 @@ SearchResult search(const Planner& planner, const engine::World& start,
         next.push_back(std::move(s));
       }
     }
-    std::sort(next.begin(), next.end(),
-              [](const Node& a, const Node& b) { return a.rank < b.rank; });
+    std::stable_sort(next.begin(), next.end(),
+                     [](const Node& a, const Node& b) { return a.rank < b.rank; });
+    if (opt.dedup) {
+      // Only the states the beam keeps count as seen: a state cut here may be
+      // reached again by another path later.
+      std::vector<Node> kept;
+      std::unordered_set<std::string> level;
+      for (auto& n : next) {
+        if (static_cast<int>(kept.size()) >= opt.beam) break;
+        if (level.insert(n.key).second) kept.push_back(std::move(n));
+      }
+      for (const auto& k : level) seen.insert(k);
+      next = std::move(kept);
+    }
     if (static_cast<int>(next.size()) > opt.beam) next.resize(static_cast<std::size_t>(opt.beam));
     // Stop when no open plan can beat the best finished one.
     double open_min = std::numeric_limits<double>::infinity();
