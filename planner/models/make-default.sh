@@ -14,6 +14,10 @@
 #     objects (sgdb generate, seeds 30, 50, 70, with $TRAIN_FLAGS below: start
 #     states GRID never has, and large objects only their room tells apart),
 #     and 8 workplace scenes x 60 tasks at 70 objects (seed 270, $WORK_FLAGS);
+#     RECIPE=people adds people's wording ($TALK_FLAGS) to the first three, 8
+#     ten-room houses x 60 tasks at 90 objects (seed 410, $HOUSE_FLAGS:
+#     repeated room types, mostly no colours) and 4 scenes x 30 long-horizon
+#     tasks (seed 430);
 #   * the tasks of ../shared/datasets/grid-mini (the GRID authors' scene) minus a
 #     held-out 20% (sgdb dataset-split, seed 2024), when that directory exists.
 # Evaluation: the held-out grid-mini tasks, and generated scenes whose scene and
@@ -21,7 +25,9 @@
 # objects, with object labels never seen in training (--unseen-vocabulary), with
 # look-alike large objects in other rooms (--look-alikes 0.3), long-horizon
 # tasks of 12+ subtasks across 3+ rooms (--long-horizon), and workplace scenes
-# with look-alikes (--workplace 1 --look-alikes 0.3).
+# with look-alikes (--workplace 1 --look-alikes 0.3), and ten-room houses without
+# colours (gen-house).  The hand-written suite (tests/data/ood) is scored by
+# --eval as well and is never trained on.
 # Training: planner/models/grid-default.json (seed 0, 1 torch thread: the same
 # data and config give the same weights; two trainings side by side wrote
 # byte-identical model tensors, while the checkpoint's optimizer section, which
@@ -32,7 +38,14 @@ SGDB="${SGDB:-$ROOT/build/query/sgdb}"
 GRID_MINI="${GRID_MINI:-$ROOT/../shared/datasets/grid-mini}"
 WORK="${WORK:-$ROOT/build/model-data}"
 MODELS="$ROOT/planner/models"
-MODEL="${MODEL:-$MODELS/grid-default.pt}"  # where train writes and --eval reads
+# RECIPE=default: the shipped model.  RECIPE=people: the candidate trained on
+# people's wording and ten-room houses (docs/ood-suite.md; not shipped).
+RECIPE="${RECIPE:-default}"
+case "$RECIPE" in
+  default) MODEL="${MODEL:-$MODELS/grid-default.pt}" ;;  # where train writes and --eval reads
+  people) MODEL="${MODEL:-$WORK/grid-people.pt}" ;;
+  *) echo "make-default: RECIPE must be default or people, not '$RECIPE'" >&2; exit 2 ;;
+esac
 MODE="${1:-train}"
 [ -x "$SGDB" ] || { echo "make-default: $SGDB not built (./setup.sh build)" >&2; exit 2; }
 mkdir -p "$WORK"
@@ -47,7 +60,16 @@ gen() {  # gen NAME OBJECTS SCENES TASKS SEED [extra...]
 # Training-set options (see docs/datasets.md): starts near a large object with
 # an empty hand for the tasks GRID starts near nothing (--start-near) and for
 # deliveries (--start-away), and look-alike large objects in other rooms.
-TRAIN_FLAGS=(${TRAIN_FLAGS:---start-near 0.5 --start-away 0.5 --look-alikes 0.2})
+# People's wording (docs/datasets.md): objects named by their label alone
+# where that is unique, "from X" sources, go-to tasks, one-letter typos,
+# relative clauses, terse instructions and qualifiers that are not needed.
+TALK_FLAGS=(--label-only 0.5 --from-source 0.25 --go-to 0.06 --typos 0.06 --relative-clauses 0.2
+  --terse 0.08 --extra-room 0.1 --extra-container 0.1)
+if [ "$RECIPE" = people ]; then
+  TRAIN_FLAGS=(${TRAIN_FLAGS:---start-near 0.5 --start-away 0.5 --look-alikes 0.2 ${TALK_FLAGS[@]}})
+else
+  TRAIN_FLAGS=(${TRAIN_FLAGS:---start-near 0.5 --start-away 0.5 --look-alikes 0.2})
+fi
 TRAIN=()
 for n in 30 50 70; do
   gen "gen-train-$n" "$n" 8 60 "$n" "${TRAIN_FLAGS[@]}"
@@ -58,6 +80,20 @@ done
 WORK_FLAGS=(${WORK_FLAGS:---start-near 0.5 --start-away 0.5 --look-alikes 0.3 --workplace 1})
 gen gen-train-work-70 70 8 60 270 "${WORK_FLAGS[@]}"
 TRAIN+=("$WORK/gen-train-work-70")
+# Houses as people annotate them: 10 rooms with repeated types (two
+# bathrooms), most scenes without colours, label-only references.
+HOUSE_FLAGS=(--rooms 10 --no-colors 0.7 --repeat-rooms 0.4 --start-near 0.5 --start-away 0.5
+  --look-alikes 0.2 --label-only 0.8 --from-source 0.3 --go-to 0.08 --typos 0.06
+  --relative-clauses 0.25 --terse 0.1 --extra-room 0.15 --extra-container 0.15)
+# (gen-train-house-90 is also the --unseen-from reference of the gen-house test set.)
+gen gen-train-house-90 90 8 60 410 "${HOUSE_FLAGS[@]}"
+# Long tasks (2-4 goals across 3+ rooms), a third of the scenes without colours.
+if [ "$RECIPE" = people ]; then
+  TRAIN+=("$WORK/gen-train-house-90")
+  gen gen-train-long-70 70 4 30 430 --long-horizon --no-colors 0.3 --label-only 0.5 --typos 0.06 \
+    --relative-clauses 0.2
+  TRAIN+=("$WORK/gen-train-long-70")
+fi
 TEST=()
 if [ -d "$GRID_MINI" ]; then
   "$SGDB" dataset-split "$GRID_MINI" --out-a "$WORK/gm-train" --out-b "$WORK/gm-test" \
@@ -78,6 +114,9 @@ test_set gen-look-alikes 70 4 50 190 --look-alikes 0.3 --unseen-from "$WORK/gen-
 test_set gen-long 70 2 40 303 --long-horizon --unseen-from "$WORK/gen-train-70"
 test_set gen-workplace 50 4 50 210 --workplace 1 --look-alikes 0.3 \
   --unseen-from "$WORK/gen-train-work-70"
+test_set gen-house 90 2 50 510 --rooms 10 --no-colors 1 --repeat-rooms 0.4 --label-only 1 \
+  --from-source 0.3 --go-to 0.1 --relative-clauses 0.25 --terse 0.1 \
+  --unseen-from "$WORK/gen-train-house-90"
 DATA="$(IFS=,; echo "${TRAIN[*]}")"
 [ "$MODE" = "--data" ] && { echo "make-default: data sets in $WORK"; exit 0; }
 
@@ -132,5 +171,12 @@ fi
     "$SGDB" eval --closed-loop --quiet --model "$MODEL" "$t" \
       --markdown-row "$(basename "$t")"
   done
+  echo
+  echo "### the hand-written suite (tests/data/ood: never trained on; docs/ood-suite.md)"
+  echo
+  echo '```'
+  SGDB_GRID_MINI="$GRID_MINI" "$SGDB" eval --suite "$ROOT"/tests/data/ood/*.tasks.json \
+    --model "$MODEL" 2> /dev/null
+  echo '```'
 } > "${MODEL%.pt}.eval.md"
 cat "${MODEL%.pt}.eval.md"
