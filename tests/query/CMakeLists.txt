@@ -23,7 +23,7 @@ if(Python3_Interpreter_FOUND)
            COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/shell_pty_test.py
                    $<TARGET_FILE:sgdb> ${PROJECT_SOURCE_DIR}/examples/data/home/scene.1.scene_graph.json)
   set_tests_properties(shell_pty PROPERTIES TIMEOUT 120)
-  if(SGDB_SANITIZE)
+  if(SGDB_SANITIZE OR SGDB_FUZZ)
     # libedit keeps its line buffers until exit; the shell's own code is checked
     # for leaks by test_query's Shell cases.
     set_tests_properties(shell_pty PROPERTIES ENVIRONMENT "ASAN_OPTIONS=detect_leaks=0:abort_on_error=1")
