@@ -39,12 +39,14 @@ GRID_MINI="${GRID_MINI:-$ROOT/../shared/datasets/grid-mini}"
 WORK="${WORK:-$ROOT/build/model-data}"
 MODELS="$ROOT/planner/models"
 # RECIPE=default: the shipped model.  RECIPE=people: the candidate trained on
-# people's wording and ten-room houses (docs/ood-suite.md; not shipped).
+# people's wording and ten-room houses; RECIPE=houses: the shipped data plus
+# the houses and long tasks (docs/ood-suite.md; neither is shipped).
 RECIPE="${RECIPE:-default}"
 case "$RECIPE" in
   default) MODEL="${MODEL:-$MODELS/grid-default.pt}" ;;  # where train writes and --eval reads
   people) MODEL="${MODEL:-$WORK/grid-people.pt}" ;;
-  *) echo "make-default: RECIPE must be default or people, not '$RECIPE'" >&2; exit 2 ;;
+  houses) MODEL="${MODEL:-$WORK/grid-houses.pt}" ;;  # the shipped data + houses + long tasks
+  *) echo "make-default: RECIPE must be default, people or houses, not '$RECIPE'" >&2; exit 2 ;;
 esac
 MODE="${1:-train}"
 [ -x "$SGDB" ] || { echo "make-default: $SGDB not built (./setup.sh build)" >&2; exit 2; }
@@ -88,7 +90,7 @@ HOUSE_FLAGS=(--rooms 10 --no-colors 0.7 --repeat-rooms 0.4 --start-near 0.5 --st
 # (gen-train-house-90 is also the --unseen-from reference of the gen-house test set.)
 gen gen-train-house-90 90 8 60 410 "${HOUSE_FLAGS[@]}"
 # Long tasks (2-4 goals across 3+ rooms), a third of the scenes without colours.
-if [ "$RECIPE" = people ]; then
+if [ "$RECIPE" != default ]; then
   TRAIN+=("$WORK/gen-train-house-90")
   gen gen-train-long-70 70 4 30 430 --long-horizon --no-colors 0.3 --label-only 0.5 --typos 0.06 \
     --relative-clauses 0.2
