@@ -4,11 +4,7 @@ add_library(sgdb_engine
   dsg_json.cc
   effects.cc
   replay.cc
-  vocabulary.cc
   goal.cc
-  realiser.cc
-  generator.cc
-  dataset_stats.cc
 )
 add_library(sgdb::engine ALIAS sgdb_engine)
 target_include_directories(sgdb_engine PUBLIC

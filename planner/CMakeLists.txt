@@ -13,10 +13,15 @@ if(TARGET sgdb_storage)
   target_link_libraries(sgdb_planner PUBLIC sgdb::storage)
 endif()
 target_precompile_headers(sgdb_planner PRIVATE torch_pch.h)
-# Default location of the converted GloVe cache and the shipped model.
+# Where the shipped model and the GloVe cache are (planner/data_dir.h): in a
+# build tree, the source checkout; installed, <prefix>/share/sgdb relative to
+# the library.
+file(RELATIVE_PATH SGDB_DATA_FROM_LIBDIR ${CMAKE_INSTALL_FULL_LIBDIR}
+     ${CMAKE_INSTALL_FULL_DATADIR}/sgdb)
 target_compile_definitions(sgdb_planner PRIVATE
-  SGDB_DEFAULT_DATA_DIR="${PROJECT_SOURCE_DIR}/data"
-  SGDB_DEFAULT_MODEL="${PROJECT_SOURCE_DIR}/planner/models/grid-default.pt")
+  SGDB_BUILD_DATA_DIR="${PROJECT_SOURCE_DIR}/data"
+  SGDB_BUILD_MODELS_DIR="${PROJECT_SOURCE_DIR}/planner/models"
+  SGDB_DATA_FROM_LIBDIR="${SGDB_DATA_FROM_LIBDIR}")
 set_target_properties(sgdb_planner PROPERTIES EXPORT_NAME planner OUTPUT_NAME sgdb_planner)
 sgdb_target_defaults(sgdb_planner)
 target_link_libraries(sgdb_planner PRIVATE ${CMAKE_DL_LIBS})

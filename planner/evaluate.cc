@@ -1,4 +1,6 @@
 #include "planner/evaluate.h"
+
+#include "planner/data_dir.h"
 #include "planner/runtime.h"
 
 #include <fmt/format.h>
@@ -184,9 +186,9 @@ std::string EvalReport::toText() const {
 
 std::filesystem::path resolveModelPath(const std::string& model, const std::string& variant) {
   if (!model.empty()) return model;
-  std::filesystem::path def = SGDB_DEFAULT_MODEL;
-  if (variant.empty() || variant == "full") return def;
-  return def.parent_path() / fmt::format("grid-{}.pt", variant);
+  const std::filesystem::path dir = dataFiles().models;
+  if (variant.empty() || variant == "full") return dir / "grid-default.pt";
+  return dir / fmt::format("grid-{}.pt", variant);
 }
 
 EvalReport evaluate(const EvalOptions& opt) {

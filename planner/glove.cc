@@ -19,12 +19,10 @@
 #include <vector>
 
 #include "engine/error.h"
+#include "planner/data_dir.h"
 #include "planner/encoder_internal.h"
 #include "planner/hashing_encoder.h"
 
-#ifndef SGDB_DEFAULT_DATA_DIR
-#define SGDB_DEFAULT_DATA_DIR "data"
-#endif
 
 namespace sgdb::planner {
 namespace {
@@ -547,11 +545,7 @@ GloveConvertReport convertWinkJson(const std::string& json_path, const std::stri
 
 // ---------------------------------------------------------------- reading
 
-std::string defaultGlovePath() {
-  const char* env = std::getenv("SGDB_GLOVE");
-  if (env && *env) return env;
-  return std::string(SGDB_DEFAULT_DATA_DIR) + "/glove-100d.sgv";
-}
+std::string defaultGlovePath() { return dataFiles().glove.string(); }
 
 std::unique_ptr<GloveVectors> GloveVectors::open(const std::string& path, bool verify) {
   Mapping m;

@@ -64,8 +64,19 @@ if(NOT SGDB_PYTHON_INSTALL_DIR)
   set(SGDB_PYTHON_INSTALL_DIR ${SGDB_PYTHON_SITE} CACHE PATH
       "Where `cmake --install --component python` puts the sgdb package")
 endif()
+# The package carries the sgdb libraries its modules link (found through
+# $ORIGIN), so it works without the C++ install.
+set_target_properties(${SGDB_PY_TARGETS} PROPERTIES INSTALL_RPATH "$ORIGIN")
 install(TARGETS ${SGDB_PY_TARGETS} LIBRARY DESTINATION ${SGDB_PYTHON_INSTALL_DIR}/sgdb
         COMPONENT python EXCLUDE_FROM_ALL)
+if(BUILD_SHARED_LIBS)
+  set(SGDB_PY_LIBS sgdb_engine sgdb_storage sgdb_query)
+  if(TARGET sgdb_planner)
+    list(APPEND SGDB_PY_LIBS sgdb_planner)
+  endif()
+  install(TARGETS ${SGDB_PY_LIBS} LIBRARY DESTINATION ${SGDB_PYTHON_INSTALL_DIR}/sgdb
+          COMPONENT python EXCLUDE_FROM_ALL)
+endif()
 install(FILES ${SGDB_PY_SOURCES} DESTINATION ${SGDB_PYTHON_INSTALL_DIR}/sgdb
         COMPONENT python EXCLUDE_FROM_ALL)
 set(SGDB_PYTHON_PATH ${CMAKE_BINARY_DIR}/python PARENT_SCOPE)

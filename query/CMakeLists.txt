@@ -1,28 +1,4 @@
-# The sgdb CLI: cli_main.cc plus every cmd_*.cc (each registers its commands).
-file(GLOB SGDB_CLI_COMMANDS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cmd_*.cc)
-# Commands that need the LibTorch planner.
-set(SGDB_PLANNER_COMMANDS glove train eval plan bench_planner)
-if(NOT SGDB_WITH_PLANNER)
-  foreach(c ${SGDB_PLANNER_COMMANDS})
-    list(REMOVE_ITEM SGDB_CLI_COMMANDS ${CMAKE_CURRENT_SOURCE_DIR}/cmd_${c}.cc)
-  endforeach()
-endif()
-add_executable(sgdb cli_main.cc ${SGDB_CLI_COMMANDS})
-target_compile_definitions(sgdb PRIVATE SGDB_VERSION="${PROJECT_VERSION}")
-target_link_libraries(sgdb PRIVATE sgdb::engine CLI11::CLI11 nlohmann_json::nlohmann_json)
-if(TARGET sgdb_storage)
-  target_link_libraries(sgdb PRIVATE sgdb::storage)
-endif()
-if(TARGET sgdb_planner)
-  target_link_libraries(sgdb PRIVATE sgdb::planner)
-  target_sources(sgdb PRIVATE loop_flags.cc)
-  target_compile_definitions(sgdb PRIVATE SGDB_HAVE_PLANNER=1)
-endif()
-target_compile_definitions(sgdb PRIVATE SGDB_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
-sgdb_target_defaults(sgdb)
-install(TARGETS sgdb RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
-
-# ---- The query layer (issue 5): SQL functions and table-valued functions over
+# The query layer: SQL functions and table-valued functions over
 # the store, SQL output/shell, Graphviz rendering; and the loadable SQLite
 # extension libsgdb_sqlite.so (entry point sqlite3_sgdbsqlite_init).
 add_library(sgdb_query
@@ -61,5 +37,3 @@ target_link_options(sgdb_sqlite PRIVATE -Wl,--exclude-libs,ALL)
 sgdb_target_defaults(sgdb_sqlite)
 install(TARGETS sgdb_sqlite LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
 
-target_sources(sgdb PRIVATE bench_query.cc)
-target_link_libraries(sgdb PRIVATE sgdb_query edit)

@@ -1,5 +1,5 @@
 add_library(sgdb_test_main STATIC test_main.cc)
-target_link_libraries(sgdb_test_main PUBLIC doctest::doctest)
+target_link_libraries(sgdb_test_main PUBLIC doctest::doctest sgdb::datagen)
 target_compile_definitions(sgdb_test_main PUBLIC SGDB_GRID_MINI="${SGDB_GRID_MINI}"
   SGDB_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 

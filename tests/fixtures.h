@@ -5,7 +5,7 @@
 #include <string>
 
 #include "engine/effects.h"
-#include "engine/generator.h"
+#include "datagen/generator.h"
 #include "engine/grid_json.h"
 #include "engine/replay.h"
 #include "engine/rng.h"
@@ -16,10 +16,10 @@ namespace sgdb::testing {
 // A scene of `objects` objects from the project's generator, drawn with its
 // own PRNG seeded `seed` (the same arguments give the same scene).
 inline engine::SceneGraph generatedScene(int objects, std::uint64_t seed) {
-  engine::SceneOptions so;
+  datagen::SceneOptions so;
   so.objects = objects;
   engine::Rng rng(seed);
-  return engine::generateScene(so, rng);
+  return datagen::generateScene(so, rng);
 }
 
 inline engine::Node mkNode(engine::NodeId id, std::string type, std::string color,

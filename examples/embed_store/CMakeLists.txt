@@ -5,6 +5,7 @@
 cmake_minimum_required(VERSION 3.20)
 project(embed_store LANGUAGES CXX)
 set(CMAKE_CXX_STANDARD 20)
-find_package(sgdb REQUIRED)
+# The store alone: no LibTorch is looked for.
+find_package(sgdb REQUIRED COMPONENTS storage)
 add_executable(embed_store main.cc)
 target_link_libraries(embed_store PRIVATE sgdb::storage)

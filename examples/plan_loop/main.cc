@@ -2,7 +2,11 @@
 // run the planner in a loop with a robot-side executor, then read the recorded
 // history back with SQL.
 //
-//   build/examples/plan_loop/sgdb_example_plan_loop [DB] [INSTRUCTION]
+//   build/examples/plan_loop/plan_loop SCENE_JSON [DB] [INSTRUCTION]
+//   (SCENE_JSON: examples/data/campus/scene.1.scene_graph.json)
+//
+// It is a project of its own (CMakeLists.txt here), built in the source tree
+// and, by tests/install, against an installed sgdb.
 //
 // The executor here is a stand-in for the real robot: it "executes" each
 // subtask and reports success.  A real robot would run the motion, then write
@@ -22,9 +26,14 @@
 using namespace sgdb;
 
 int main(int argc, char** argv) {
-  const std::string db_path = argc > 1 ? argv[1] : "plan_loop.db";
+  if (argc < 2) {
+    std::fprintf(stderr, "usage: plan_loop SCENE_JSON [DB] [INSTRUCTION]\n");
+    return 2;
+  }
+  const std::string scene_path = argv[1];
+  const std::string db_path = argc > 2 ? argv[2] : "plan_loop.db";
   const std::string instruction =
-      argc > 2 ? argv[2]
+      argc > 3 ? argv[3]
                : "Please bring the yellow box on the table in the laboratory to the table in the "
                  "meeting room";
   try {
@@ -32,12 +41,12 @@ int main(int argc, char** argv) {
     // The bundled campus scene; the robot starts near the bench (node 26).
     auto sc = store->findScene("campus");
     if (!sc)
-      sc = store->createScene("campus", engine::grid::readSceneGraph(
-                                            SGDB_SOURCE_DIR "/examples/data/campus/scene.1.scene_graph.json"));
+      sc = store->createScene("campus", engine::grid::readSceneGraph(scene_path));
     auto ep = store->createEpisode({.scene = *sc, .instruction = instruction},
                                    engine::startWorld(store->blueprint(*sc), 26));
 
     auto planner = planner::Planner::load({.threads = 1});  // the shipped model
+    std::printf("model: %s\n", planner->info().path.c_str());
     const auto& profile = engine::profile("grid");
     // Robot-side loop: plan one step, execute it, record it, repeat.  Each step
     // takes the safe decoding of planner::runLoop (planner::StepDecoder): only

@@ -8,13 +8,13 @@
 #include <set>
 #include <sstream>
 
-#include "engine/dataset_stats.h"
+#include "datagen/dataset_stats.h"
 #include "engine/effects.h"
 #include "engine/error.h"
-#include "engine/generator.h"
+#include "datagen/generator.h"
 #include "engine/grid_json.h"
 #include "engine/replay.h"
-#include "engine/vocabulary.h"
+#include "datagen/vocabulary.h"
 #include "tests/fixtures.h"
 #include "tests/test_util.h"
 
@@ -24,8 +24,8 @@ namespace grid = engine::grid;
 
 namespace {
 
-engine::GeneratorOptions smallOptions(const fs::path& out, std::uint64_t seed = 11) {
-  engine::GeneratorOptions o;
+datagen::GeneratorOptions smallOptions(const fs::path& out, std::uint64_t seed = 11) {
+  datagen::GeneratorOptions o;
   o.out = out;
   o.scene.objects = 30;
   o.scenes = 2;
@@ -65,9 +65,9 @@ std::set<std::string> labelsOf(const fs::path& dir) {
 
 TEST_CASE("same seed gives byte-identical datasets; another seed another one") {
   testing::TempDir a, b, c;
-  engine::generateDataset(smallOptions(a.path(), 5));
-  engine::generateDataset(smallOptions(b.path(), 5));
-  engine::generateDataset(smallOptions(c.path(), 6));
+  datagen::generateDataset(smallOptions(a.path(), 5));
+  datagen::generateDataset(smallOptions(b.path(), 5));
+  datagen::generateDataset(smallOptions(c.path(), 6));
   auto ta = readTree(a.path());
   auto tb = readTree(b.path());
   REQUIRE(ta.size() == tb.size());
@@ -87,7 +87,7 @@ TEST_CASE("same seed gives byte-identical datasets; another seed another one") {
 
 TEST_CASE("the GRID layout: blueprint, instr file and one (rg, sg) pair per subtask") {
   testing::TempDir d;
-  auto rep = engine::generateDataset(smallOptions(d.path()));
+  auto rep = datagen::generateDataset(smallOptions(d.path()));
   CHECK(rep.scenes == 2);
   CHECK(rep.tasks == 80);
   CHECK(grid::listScenes(d.path()) == std::vector<int>{0, 1});
@@ -125,7 +125,7 @@ TEST_CASE("every generated task replays through check-effects: all matched, 0 vi
   testing::TempDir d;
   auto o = smallOptions(d.path());
   o.scene.objects = 45;
-  auto rep = engine::generateDataset(o);
+  auto rep = datagen::generateDataset(o);
   auto chk = engine::checkEffects(d.path(), engine::profile("grid"));
   CHECK(chk.tasks == rep.tasks);
   CHECK(chk.transitions == rep.subtasks - rep.tasks);
@@ -141,7 +141,7 @@ TEST_CASE("long-horizon tasks: >= 12 subtasks, >= 3 rooms, valid under check-eff
   o.scene.objects = 50;
   o.tasks.long_horizon = true;
   o.tasks_per_scene = 15;
-  engine::generateDataset(o);
+  datagen::generateDataset(o);
   auto chk = engine::checkEffects(d.path(), engine::profile("grid"));
   CHECK(chk.matched == chk.transitions);
   CHECK(chk.violations == 0);
@@ -173,7 +173,7 @@ TEST_CASE("--respect-closure tasks pass the strict profile") {
   testing::TempDir d;
   auto o = smallOptions(d.path());
   o.tasks.respect_closure = true;
-  engine::generateDataset(o);
+  datagen::generateDataset(o);
   auto chk = engine::checkEffects(d.path(), engine::profile("strict"));
   CHECK(chk.matched == chk.transitions);
   CHECK(chk.violations == 0);
@@ -181,7 +181,7 @@ TEST_CASE("--respect-closure tasks pass the strict profile") {
 
 TEST_CASE("all 17 GRID task types, in GRID's proportions, with GRID's start states") {
   auto scene = testing::generatedScene(70, 3);
-  engine::TaskGenerator gen(scene, {}, 99);
+  datagen::TaskGenerator gen(scene, {}, 99);
   std::map<std::string, int> count;
   const int n = 1590;  // 3 x GRID's 530
   for (int i = 0; i < n; ++i) {
@@ -226,7 +226,7 @@ TEST_CASE("all 17 GRID task types, in GRID's proportions, with GRID's start stat
     }
   }
   REQUIRE(count.size() == 17);
-  for (const auto& k : engine::gridTaskTypes()) {
+  for (const auto& k : datagen::gridTaskTypes()) {
     const double expect = 3.0 * k.grid_count;
     const int got = count[std::string(k.name)];
     CHECK_MESSAGE(got >= 1, k.name);
@@ -238,9 +238,9 @@ TEST_CASE("all 17 GRID task types, in GRID's proportions, with GRID's start stat
 
 TEST_CASE("--start-near: tasks GRID starts near nothing start near an unnamed large object") {
   auto scene = testing::generatedScene(40, 4);
-  engine::TaskOptions near_starts;
+  datagen::TaskOptions near_starts;
   near_starts.start_near = 1.0;
-  engine::TaskGenerator gen(scene, near_starts, 17);
+  datagen::TaskGenerator gen(scene, near_starts, 17);
   int move_first = 0;
   for (int i = 0; i < 300; ++i) {
     auto t = gen.next(i);
@@ -265,18 +265,18 @@ TEST_CASE("--start-near: tasks GRID starts near nothing start near an unnamed la
     for (const auto& s : t.task.subtasks) CHECK_NOTHROW(engine::apply(w, s, engine::profile("grid")));
   }
   CHECK(move_first > 100);
-  engine::TaskOptions bad;
+  datagen::TaskOptions bad;
   bad.start_near = 1.5;
-  CHECK_THROWS_AS(engine::TaskGenerator(scene, bad, 1), engine::Error);
+  CHECK_THROWS_AS(datagen::TaskGenerator(scene, bad, 1), engine::Error);
 }
 
 TEST_CASE("--start-away: deliveries GRID starts near the object start near a large object") {
   auto scene = testing::generatedScene(40, 4);
-  engine::TaskOptions away;
+  datagen::TaskOptions away;
   away.start_away = 1.0;
   away.task_types = {"pick_place_to_finish", "pick_move_place_to_finish",
                      "pick_move_place_to_move_finish", "pick_move_place_to_move_pick_finish"};
-  engine::TaskGenerator gen(scene, away, 23);
+  datagen::TaskGenerator gen(scene, away, 23);
   for (int i = 0; i < 120; ++i) {
     auto t = gen.next(i);
     INFO(t.task.type, " ", t.task.instruction);
@@ -299,14 +299,14 @@ TEST_CASE("--start-away: deliveries GRID starts near the object start near a lar
     for (const auto& s : t.task.subtasks) CHECK_NOTHROW(engine::apply(w, s, engine::profile("grid")));
   }
   // P = 0 draws nothing: the same tasks as without the option.
-  engine::TaskOptions none;
-  engine::TaskGenerator a(scene, none, 5);
+  datagen::TaskOptions none;
+  datagen::TaskGenerator a(scene, none, 5);
   none.start_away = 0;
-  engine::TaskGenerator b(scene, none, 5);
+  datagen::TaskGenerator b(scene, none, 5);
   for (int i = 0; i < 50; ++i) CHECK(a.next(i).task.instruction == b.next(i).task.instruction);
-  engine::TaskOptions bad;
+  datagen::TaskOptions bad;
   bad.start_away = -0.1;
-  CHECK_THROWS_AS(engine::TaskGenerator(scene, bad, 1), engine::Error);
+  CHECK_THROWS_AS(datagen::TaskGenerator(scene, bad, 1), engine::Error);
 }
 
 TEST_CASE("--look-alikes: large objects that only their room tells apart") {
@@ -329,26 +329,26 @@ TEST_CASE("--look-alikes: large objects that only their room tells apart") {
   };
   int plain = 0, alike = 0;
   for (std::uint64_t seed = 1; seed <= 6; ++seed) {
-    engine::SceneOptions so;
+    datagen::SceneOptions so;
     so.objects = 70;
     engine::Rng r1(seed);
-    plain += countLookAlikes(engine::generateScene(so, r1));
+    plain += countLookAlikes(datagen::generateScene(so, r1));
     so.look_alikes = 0.3;
     engine::Rng r2(seed);
-    auto g = engine::generateScene(so, r2);
+    auto g = datagen::generateScene(so, r2);
     grid::validateSceneGraph(g, "look-alikes");
     alike += countLookAlikes(g);
   }
   INFO("plain ", plain, ", with look-alikes ", alike);
   CHECK(alike > plain + 12);
-  engine::SceneOptions bad;
+  datagen::SceneOptions bad;
   bad.look_alikes = 2;
   engine::Rng r(1);
-  CHECK_THROWS_AS(engine::generateScene(bad, r), engine::Error);
+  CHECK_THROWS_AS(datagen::generateScene(bad, r), engine::Error);
 }
 
 TEST_CASE("--workplace: scenes from the workplace vocabulary, valid tasks on them") {
-  namespace vocab = engine::vocab;
+  namespace vocab = datagen::vocab;
   auto labelsOfDomain = [](vocab::Domain d, bool rooms) {
     std::set<std::string> out;
     if (rooms) {
@@ -380,13 +380,13 @@ TEST_CASE("--workplace: scenes from the workplace vocabulary, valid tasks on the
 
   int work_scenes = 0, home_scenes = 0;
   for (std::uint64_t seed = 1; seed <= 12; ++seed) {
-    engine::SceneOptions so;
+    datagen::SceneOptions so;
     so.objects = 50;
     engine::Rng r0(seed);
-    const auto plain = engine::generateScene(so, r0);
+    const auto plain = datagen::generateScene(so, r0);
     so.workplace = 0.5;
     engine::Rng r1(seed);
-    const auto g = engine::generateScene(so, r1);
+    const auto g = datagen::generateScene(so, r1);
     grid::validateSceneGraph(g, "workplace");
     std::set<std::string> rooms, objects;
     for (const auto& n : g.nodes()) {
@@ -414,7 +414,7 @@ TEST_CASE("--workplace: scenes from the workplace vocabulary, valid tasks on the
   auto o = smallOptions(d.path());
   o.scene.workplace = 1;
   o.tasks_per_scene = 30;
-  auto rep = engine::generateDataset(o);
+  auto rep = datagen::generateDataset(o);
   CHECK(rep.tasks == 60);
   for (const auto& l : labelsOf(d.path())) CHECK_MESSAGE(work_objects.count(l), l);
   auto chk = engine::checkEffects(d.path(), engine::profile("grid"));
@@ -422,25 +422,25 @@ TEST_CASE("--workplace: scenes from the workplace vocabulary, valid tasks on the
   CHECK(chk.matched == chk.transitions);
   CHECK(chk.violations == 0);
 
-  engine::SceneOptions bad;
+  datagen::SceneOptions bad;
   bad.workplace = -0.5;
   engine::Rng r(1);
-  CHECK(errorText([&] { engine::generateScene(bad, r); }).find("--workplace") !=
+  CHECK(errorText([&] { datagen::generateScene(bad, r); }).find("--workplace") !=
         std::string::npos);
 }
 
 TEST_CASE("--no-colors: P = 1 gives scenes without a single colour") {
   for (std::uint64_t seed = 1; seed <= 4; ++seed) {
-    engine::SceneOptions so;
+    datagen::SceneOptions so;
     so.objects = 50;
     engine::Rng r0(seed);
-    const auto plain = engine::generateScene(so, r0);
+    const auto plain = datagen::generateScene(so, r0);
     int colored = 0;
     for (const auto& n : plain.nodes()) colored += !n.color.empty();
     CHECK(colored > 20);  // the same seed without the option: colours everywhere
     so.no_colors = 1;
     engine::Rng r1(seed);
-    const auto g = engine::generateScene(so, r1);
+    const auto g = datagen::generateScene(so, r1);
     grid::validateSceneGraph(g, "no-colors");
     int objects = 0;
     for (const auto& n : g.nodes()) {
@@ -452,11 +452,11 @@ TEST_CASE("--no-colors: P = 1 gives scenes without a single colour") {
   // A share of 0.5: both kinds of scene.
   int colorless = 0;
   for (std::uint64_t seed = 1; seed <= 12; ++seed) {
-    engine::SceneOptions so;
+    datagen::SceneOptions so;
     so.objects = 40;
     so.no_colors = 0.5;
     engine::Rng r(seed);
-    const auto g = engine::generateScene(so, r);
+    const auto g = datagen::generateScene(so, r);
     colorless += std::none_of(g.nodes().begin(), g.nodes().end(),
                               [](const engine::Node& n) { return !n.color.empty(); });
   }
@@ -468,7 +468,7 @@ TEST_CASE("--no-colors: P = 1 gives scenes without a single colour") {
   auto o = smallOptions(d.path());
   o.scene.no_colors = 1;
   o.tasks_per_scene = 30;
-  auto rep = engine::generateDataset(o);
+  auto rep = datagen::generateDataset(o);
   CHECK(rep.tasks == 60);
   for (int n : grid::listScenes(d.path())) {
     const auto g = grid::readSceneGraph(grid::blueprintPath(d.path(), n));
@@ -489,16 +489,16 @@ TEST_CASE("--repeat-rooms: a room type may occur twice in a scene") {
   };
   int with_repeats = 0;
   for (std::uint64_t seed = 1; seed <= 4; ++seed) {
-    engine::SceneOptions so;
+    datagen::SceneOptions so;
     so.objects = 90;
     so.rooms = 10;
     engine::Rng r0(seed);
-    const auto plain = roomLabels(engine::generateScene(so, r0));
+    const auto plain = roomLabels(datagen::generateScene(so, r0));
     CHECK(plain.size() == 10);
     CHECK(std::set<std::string>(plain.begin(), plain.end()).size() == 10);  // all distinct
     so.repeat_rooms = 1;
     engine::Rng r1(seed);
-    const auto g = engine::generateScene(so, r1);
+    const auto g = datagen::generateScene(so, r1);
     grid::validateSceneGraph(g, "repeat-rooms");
     const auto rooms = roomLabels(g);
     CHECK(rooms.size() == 10);
@@ -514,7 +514,7 @@ TEST_CASE("--repeat-rooms: a room type may occur twice in a scene") {
   o.scene.repeat_rooms = 1;
   o.scene.no_colors = 1;
   o.tasks_per_scene = 30;
-  auto rep = engine::generateDataset(o);
+  auto rep = datagen::generateDataset(o);
   CHECK(rep.tasks == 60);
   auto chk = engine::checkEffects(d.path(), engine::profile("grid"));
   CHECK(chk.tasks == rep.tasks);
@@ -524,9 +524,9 @@ TEST_CASE("--repeat-rooms: a room type may occur twice in a scene") {
 
 TEST_CASE("--go-to: move_finish tasks, one move to a large object, then finish") {
   auto scene = testing::generatedScene(40, 4);
-  engine::TaskOptions to;
+  datagen::TaskOptions to;
   to.go_to = 1;
-  engine::TaskGenerator gen(scene, to, 31);
+  datagen::TaskGenerator gen(scene, to, 31);
   int held = 0, near_start = 0, room_refs = 0;
   for (int i = 0; i < 150; ++i) {
     auto t = gen.next(i);
@@ -579,9 +579,9 @@ TEST_CASE("--go-to: move_finish tasks, one move to a large object, then finish")
 
   // A share of 0.25 mixes them with GRID's types; 0 gives none.
   for (double share : {0.25, 0.0}) {
-    engine::TaskOptions mix;
+    datagen::TaskOptions mix;
     mix.go_to = share;
-    engine::TaskGenerator g(scene, mix, 32);
+    datagen::TaskGenerator g(scene, mix, 32);
     int go_to = 0;
     std::set<std::string> types;
     for (int i = 0; i < 400; ++i) {
@@ -604,7 +604,7 @@ TEST_CASE("--go-to: move_finish tasks, one move to a large object, then finish")
   auto o = smallOptions(d.path());
   o.tasks.go_to = 0.5;
   o.tasks_per_scene = 30;
-  auto rep = engine::generateDataset(o);
+  auto rep = datagen::generateDataset(o);
   CHECK(rep.per_type["move_finish"] > 10);
   auto chk = engine::checkEffects(d.path(), engine::profile("grid"));
   CHECK(chk.tasks == rep.tasks);
@@ -624,50 +624,50 @@ TEST_CASE("--no-colors, --repeat-rooms, --go-to and --typos must lie in [0, 1]")
   const auto scene = testing::generatedScene(30, 2);
   for (double bad : {1.5, -0.1, std::numeric_limits<double>::quiet_NaN()}) {
     CAPTURE(bad);
-    engine::SceneOptions nc;
+    datagen::SceneOptions nc;
     nc.no_colors = bad;
-    check("--no-colors", [&] { engine::validateSceneOptions(nc); });
+    check("--no-colors", [&] { datagen::validateSceneOptions(nc); });
     check("--no-colors", [&] {
       engine::Rng r(1);
-      engine::generateScene(nc, r);
+      datagen::generateScene(nc, r);
     });
-    engine::SceneOptions rr;
+    datagen::SceneOptions rr;
     rr.repeat_rooms = bad;
-    check("--repeat-rooms", [&] { engine::validateSceneOptions(rr); });
-    engine::TaskOptions gt;
+    check("--repeat-rooms", [&] { datagen::validateSceneOptions(rr); });
+    datagen::TaskOptions gt;
     gt.go_to = bad;
-    check("--go-to", [&] { engine::validateTaskOptions(gt); });
-    check("--go-to", [&] { engine::TaskGenerator(scene, gt, 1); });
-    engine::TaskOptions ty;
+    check("--go-to", [&] { datagen::validateTaskOptions(gt); });
+    check("--go-to", [&] { datagen::TaskGenerator(scene, gt, 1); });
+    datagen::TaskOptions ty;
     ty.realiser.typo = bad;
-    check("--typos", [&] { engine::validateTaskOptions(ty); });
+    check("--typos", [&] { datagen::validateTaskOptions(ty); });
     // Through the dataset options as well.
     testing::TempDir d;
     auto o = smallOptions(d.path());
     o.scene.repeat_rooms = bad;
-    check("--repeat-rooms", [&] { engine::validateOptions(o); });
+    check("--repeat-rooms", [&] { datagen::validateOptions(o); });
     o.scene.repeat_rooms = 0;
     o.tasks.realiser.typo = bad;
-    check("--typos", [&] { engine::validateOptions(o); });
+    check("--typos", [&] { datagen::validateOptions(o); });
   }
   // The bounds themselves are fine.
   for (double ok : {0.0, 1.0}) {
-    engine::SceneOptions so;
+    datagen::SceneOptions so;
     so.no_colors = ok;
     so.repeat_rooms = ok;
-    CHECK_NOTHROW(engine::validateSceneOptions(so));
-    engine::TaskOptions to;
+    CHECK_NOTHROW(datagen::validateSceneOptions(so));
+    datagen::TaskOptions to;
     to.go_to = ok;
     to.realiser.typo = ok;
-    CHECK_NOTHROW(engine::validateTaskOptions(to));
+    CHECK_NOTHROW(datagen::validateTaskOptions(to));
   }
 }
 
 TEST_CASE("task types can be restricted") {
   auto scene = testing::generatedScene(30, 4);
-  engine::TaskOptions to;
+  datagen::TaskOptions to;
   to.task_types = {"move_RevOpen_pick_RevClose_finish", "move_pick_finish"};
-  engine::TaskGenerator gen(scene, to, 1);
+  datagen::TaskGenerator gen(scene, to, 1);
   std::set<std::string> seen;
   for (int i = 0; i < 60; ++i) seen.insert(gen.next(i).task.type);
   CHECK(seen == std::set<std::string>(to.task_types.begin(), to.task_types.end()));
@@ -675,10 +675,10 @@ TEST_CASE("task types can be restricted") {
 
 TEST_CASE("scenes from 30 to 500 objects: a tree floor -> rooms -> large -> small") {
   for (int n : {30, 40, 50, 60, 70, 200, 500}) {
-    engine::SceneOptions so;
+    datagen::SceneOptions so;
     so.objects = n;
     engine::Rng rng(static_cast<std::uint64_t>(n));
-    auto g = engine::generateScene(so, rng);
+    auto g = datagen::generateScene(so, rng);
     grid::validateSceneGraph(g, "generated");
     int objects = 0, rooms = 0;
     std::set<std::string> roomLabels;
@@ -704,11 +704,11 @@ TEST_CASE("scenes from 30 to 500 objects: a tree floor -> rooms -> large -> smal
       }
     }
     CHECK(objects == n);
-    CHECK(rooms == engine::roomCount(so));
+    CHECK(rooms == datagen::roomCount(so));
     CHECK(roomLabels.size() == static_cast<std::size_t>(rooms));
     CHECK(g.edges().size() == g.nodes().size() - 1);
     // A few tasks work at every size.
-    engine::TaskGenerator gen(g, {}, 5);
+    datagen::TaskGenerator gen(g, {}, 5);
     for (int i = 0; i < 5; ++i) CHECK_FALSE(gen.next(i).task.instruction.empty());
   }
 }
@@ -718,29 +718,29 @@ TEST_CASE("unseen scenes share no scene or room layout with the training set") {
   auto o = smallOptions(train.path(), 21);
   o.tasks_per_scene = 3;
   o.scenes = 4;
-  engine::generateDataset(o);
+  datagen::generateDataset(o);
   // The same seed would reproduce the training scenes: every one must be redrawn.
   auto u = o;
   u.out = unseen.path();
   u.unseen_from = {train.path()};
-  auto rep = engine::generateDataset(u);
+  auto rep = datagen::generateDataset(u);
   CHECK(rep.layout_rejections >= 4);
   std::set<std::string> train_rooms, train_scenes;
   for (int n : grid::listScenes(train.path())) {
     auto g = grid::readSceneGraph(grid::blueprintPath(train.path(), n));
-    for (auto& r : engine::roomLayouts(g)) train_rooms.insert(r);
-    train_scenes.insert(engine::sceneLayout(g));
+    for (auto& r : datagen::roomLayouts(g)) train_rooms.insert(r);
+    train_scenes.insert(datagen::sceneLayout(g));
   }
   for (int n : grid::listScenes(unseen.path())) {
     auto g = grid::readSceneGraph(grid::blueprintPath(unseen.path(), n));
-    CHECK(train_scenes.count(engine::sceneLayout(g)) == 0);
-    for (auto& r : engine::roomLayouts(g)) CHECK_MESSAGE(train_rooms.count(r) == 0, r);
+    CHECK(train_scenes.count(datagen::sceneLayout(g)) == 0);
+    for (auto& r : datagen::roomLayouts(g)) CHECK_MESSAGE(train_rooms.count(r) == 0, r);
   }
   // With an unseen vocabulary no object label of the training set occurs.
   auto v = u;
   v.out = unseen_vocab.path();
   v.scene.unseen_vocabulary = true;
-  engine::generateDataset(v);
+  datagen::generateDataset(v);
   auto tl = labelsOf(train.path());
   auto vl = labelsOf(unseen_vocab.path());
   CHECK_FALSE(vl.empty());
@@ -758,18 +758,18 @@ TEST_CASE("unseen scenes can be drawn against the real GRID scene") {
   o.scenes = 1;
   o.tasks_per_scene = 5;
   o.unseen_from = {mini};
-  engine::generateDataset(o);
+  datagen::generateDataset(o);
   auto g = grid::readSceneGraph(grid::blueprintPath(mini, 2));
   auto mine = grid::readSceneGraph(grid::blueprintPath(d.path(), 0));
-  auto rl = engine::roomLayouts(g);
-  for (const auto& r : engine::roomLayouts(mine))
+  auto rl = datagen::roomLayouts(g);
+  for (const auto& r : datagen::roomLayouts(mine))
     CHECK(std::find(rl.begin(), rl.end(), r) == rl.end());
 }
 
 TEST_CASE("tasks can be drawn on the real GRID blueprint") {
   SGDB_REQUIRE_GRID_MINI(mini);
   auto bp = grid::readSceneGraph(grid::blueprintPath(mini, 2));
-  engine::TaskGenerator gen(bp, {}, 8);
+  datagen::TaskGenerator gen(bp, {}, 8);
   std::set<std::string> types;
   for (int i = 0; i < 300; ++i) {
     auto t = gen.next(i);
@@ -793,7 +793,7 @@ TEST_CASE("bad arguments give clear errors") {
   auto tooSmall = o;
   tooSmall.scene.objects = 10;
   tooSmall.scene.rooms = 5;
-  auto msg = errorText([&] { engine::generateDataset(tooSmall); }, &code);
+  auto msg = errorText([&] { datagen::generateDataset(tooSmall); }, &code);
   CHECK(code == engine::Code::kInvalidArgument);
   CHECK(msg.find("too small for 5 rooms") != std::string::npos);
   CHECK(msg.find("at least 20") != std::string::npos);
@@ -801,57 +801,57 @@ TEST_CASE("bad arguments give clear errors") {
   auto tiny = o;
   tiny.scene.objects = 5;
   tiny.scene.rooms = 0;
-  CHECK(errorText([&] { engine::generateDataset(tiny); }).find("--objects 5") != std::string::npos);
+  CHECK(errorText([&] { datagen::generateDataset(tiny); }).find("--objects 5") != std::string::npos);
 
   auto badType = o;
   badType.tasks.task_types = {"move_pick_finish", "fly_to_moon"};
-  msg = errorText([&] { engine::generateDataset(badType); }, &code);
+  msg = errorText([&] { datagen::generateDataset(badType); }, &code);
   CHECK(code == engine::Code::kInvalidArgument);
   CHECK(msg.find("unknown task type 'fly_to_moon'") != std::string::npos);
   CHECK(msg.find("move_pick_place_to_finish") != std::string::npos);
 
   auto noOut = o;
   noOut.out.clear();
-  msg = errorText([&] { engine::generateDataset(noOut); }, &code);
+  msg = errorText([&] { datagen::generateDataset(noOut); }, &code);
   CHECK(code == engine::Code::kInvalidArgument);
   CHECK(msg.find("--out is required") != std::string::npos);
 
   auto lh = o;
   lh.tasks.long_horizon = true;
   lh.scene.rooms = 2;
-  msg = errorText([&] { engine::generateDataset(lh); }, &code);
+  msg = errorText([&] { datagen::generateDataset(lh); }, &code);
   CHECK(code == engine::Code::kInvalidArgument);
   CHECK(msg.find("at least 3 rooms") != std::string::npos);
 
   auto unseen = o;
   unseen.unseen_from = {d.path() / "missing"};
-  msg = errorText([&] { engine::generateDataset(unseen); }, &code);
+  msg = errorText([&] { datagen::generateDataset(unseen); }, &code);
   CHECK(code == engine::Code::kInvalidArgument);
   CHECK(msg.find("no such directory") != std::string::npos);
 
   auto zero = o;
   zero.tasks_per_scene = 0;
-  CHECK(errorText([&] { engine::generateDataset(zero); }).find("--tasks-per-scene 0") !=
+  CHECK(errorText([&] { datagen::generateDataset(zero); }).find("--tasks-per-scene 0") !=
         std::string::npos);
 
   // An existing dataset is not overwritten without force.
   auto ok = o;
   ok.tasks_per_scene = 2;
-  engine::generateDataset(ok);
-  msg = errorText([&] { engine::generateDataset(ok); }, &code);
+  datagen::generateDataset(ok);
+  msg = errorText([&] { datagen::generateDataset(ok); }, &code);
   CHECK(code == engine::Code::kInvalidArgument);
   CHECK(msg.find("--force") != std::string::npos);
   ok.force = true;
   ok.scenes = 1;
-  engine::generateDataset(ok);
+  datagen::generateDataset(ok);
   CHECK(grid::listScenes(d.path()) == std::vector<int>{0});
 }
 
 TEST_CASE("dataset statistics count what the files hold") {
   testing::TempDir d;
   auto o = smallOptions(d.path());
-  auto rep = engine::generateDataset(o);
-  auto st = engine::datasetStats(d.path());
+  auto rep = datagen::generateDataset(o);
+  auto st = datagen::datasetStats(d.path());
   CHECK(st.scenes == 2);
   CHECK(st.tasks == rep.tasks);
   CHECK(st.subtasks == rep.subtasks);
@@ -867,7 +867,7 @@ TEST_CASE("dataset statistics count what the files hold") {
 
 TEST_CASE("dataset statistics of the shared GRID scene") {
   SGDB_REQUIRE_GRID_MINI(mini);
-  auto st = engine::datasetStats(mini);
+  auto st = datagen::datasetStats(mini);
   CHECK(st.tasks == 530);
   CHECK(st.subtasks == 2507);
   CHECK(st.per_type.size() == 17);

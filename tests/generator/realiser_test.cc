@@ -7,8 +7,8 @@
 #include <set>
 
 #include "engine/effects.h"
-#include "engine/generator.h"
-#include "engine/realiser.h"
+#include "datagen/generator.h"
+#include "datagen/realiser.h"
 #include "engine/replay.h"
 #include "tests/fixtures.h"
 #include "tests/test_util.h"
@@ -49,7 +49,7 @@ bool holdsLandmark(const SceneGraph& g, NodeId room, const std::string& landmark
   return false;
 }
 
-std::vector<NodeId> fits(const World& w, const engine::Reference& r) {
+std::vector<NodeId> fits(const World& w, const datagen::Reference& r) {
   std::vector<NodeId> out;
   for (const auto& n : w.scene.nodes()) {
     if (r.is_room) {
@@ -101,7 +101,7 @@ void checkWellFormed(const std::string& text) {
     if (w[i] == w[i - 1]) CHECK_MESSAGE(w[i] == "orange", text);
 }
 
-void checkTasks(engine::TaskGenerator& gen, int n, int* qualified = nullptr) {
+void checkTasks(datagen::TaskGenerator& gen, int n, int* qualified = nullptr) {
   for (int i = 0; i < n; ++i) {
     auto t = gen.next(i);
     checkWellFormed(t.task.instruction);
@@ -209,10 +209,10 @@ World worldOf(const SceneGraph& g) {
 
 TEST_CASE("two white tables: the realiser says which room") {
   World w = worldOf(twoTables(false));
-  engine::Realiser r;
+  datagen::Realiser r;
   for (std::uint64_t seed = 0; seed < 30; ++seed) {
     engine::Rng rng(seed);
-    engine::Clause c{"move_place_to_finish", {{'T', 5, 0}, {'H', 8, 0}}};
+    datagen::Clause c{"move_place_to_finish", {{'T', 5, 0}, {'H', 8, 0}}};
     auto out = r.realise({c}, {w}, rng);
     REQUIRE(out);
     REQUIRE(out->references.size() == 1);
@@ -226,7 +226,7 @@ TEST_CASE("two white tables: the realiser says which room") {
 
 TEST_CASE("two red apples in one room: the realiser says what each lies on") {
   World w = worldOf(twoTables(false));
-  engine::Realiser r;
+  datagen::Realiser r;
   std::set<std::string> texts;
   for (std::uint64_t seed = 0; seed < 30; ++seed) {
     engine::Rng rng(seed);
@@ -245,16 +245,16 @@ TEST_CASE("the realiser can say where the picked object lies: \"from the red she
   // shelf (3).  With from_source = 1 every instruction names the pear's table
   // as its source (role S), and that reference picks out the table alone.
   World w = worldOf(twoTables(false));
-  engine::RealiserOptions opt;
+  datagen::RealiserOptions opt;
   opt.from_source = 1;
-  engine::Realiser r(opt);
+  datagen::Realiser r(opt);
   std::set<std::string> texts;
   for (std::uint64_t seed = 0; seed < 40; ++seed) {
     engine::Rng rng(seed);
     auto out = r.realise({{"pick_move_place_to_finish", {{'O', 8, 0}, {'T', 3, 0}}}}, {w}, rng);
     REQUIRE(out);
     checkWellFormed(out->text);
-    const engine::Reference* src = nullptr;
+    const datagen::Reference* src = nullptr;
     for (const auto& ref : out->references)
       if (ref.role == 'S') src = &ref;
     REQUIRE_MESSAGE(src, out->text);
@@ -269,9 +269,9 @@ TEST_CASE("the realiser can say where the picked object lies: \"from the red she
   // A share of 0.3 names it in some of the tasks; the default (0) in none,
   // and never when O is in a container the clause opens (role C names it).
   auto count = [&](double share) {
-    engine::RealiserOptions o;
+    datagen::RealiserOptions o;
     o.from_source = share;
-    engine::Realiser rs(o);
+    datagen::Realiser rs(o);
     int named = 0;
     for (std::uint64_t seed = 0; seed < 200; ++seed) {
       engine::Rng rng(seed);
@@ -292,13 +292,13 @@ TEST_CASE("label_only: \"the pear\" when the label alone names one object") {
   // red apples (6, 7) are two.  With label_only = 1 (and no extra qualifiers)
   // the pear and the shelf lose their colour, the apple keeps what it needs.
   World w = worldOf(twoTables(false));
-  engine::RealiserOptions opt;
+  datagen::RealiserOptions opt;
   opt.extra_room = 0;
   opt.extra_container = 0;
   opt.label_only = 1;
-  engine::Realiser r(opt);
-  engine::Realiser plain_r([] {
-    engine::RealiserOptions o;
+  datagen::Realiser r(opt);
+  datagen::Realiser plain_r([] {
+    datagen::RealiserOptions o;
     o.extra_room = 0;
     o.extra_container = 0;
     o.label_only = 0;
@@ -307,7 +307,7 @@ TEST_CASE("label_only: \"the pear\" when the label alone names one object") {
   for (std::uint64_t seed = 0; seed < 30; ++seed) {
     for (NodeId o : {NodeId{8}, NodeId{6}}) {
       engine::Rng rng(seed), rng0(seed);
-      const std::vector<engine::Clause> task{
+      const std::vector<datagen::Clause> task{
           {"pick_move_place_to_finish", {{'O', o, 0}, {'T', 3, 0}}}};
       auto out = r.realise(task, {w}, rng);
       auto plain = plain_r.realise(task, {w}, rng0);
@@ -328,7 +328,7 @@ TEST_CASE("label_only: \"the pear\" when the label alone names one object") {
 TEST_CASE("an object no expression can single out is refused") {
   // Two red apples on the same white table: nothing tells them apart.
   World w = worldOf(twoTables(true));
-  engine::Realiser r;
+  datagen::Realiser r;
   engine::Rng rng(1);
   CHECK_FALSE(r.realise({{"move_pick_finish", {{'O', 6, 0}}}}, {w}, rng));
   // The one on the shelf is still fine.
@@ -350,7 +350,7 @@ TEST_CASE("a look-alike placed during the task makes an expression ambiguous lat
   std::vector<World> stages{w};
   engine::apply(w, engine::makeSubtask(w, engine::Action::kPlaceTo, 2), prof);
   stages.push_back(w);
-  engine::Realiser r;
+  datagen::Realiser r;
   engine::Rng rng(2);
   // Apple 6 is unique at stage 0 (7 is in the hand) but not at stage 1.
   CHECK(r.realise({{"move_pick_finish", {{'O', 6, 0}}}}, stages, rng));
@@ -360,43 +360,43 @@ TEST_CASE("a look-alike placed during the task makes an expression ambiguous lat
 TEST_CASE("generated references are unambiguous in every stage up to their use") {
   for (int objects : {40, 150, 500}) {
     auto scene = testing::generatedScene(objects, static_cast<std::uint64_t>(objects) * 7);
-    engine::TaskGenerator gen(scene, {}, 17);
+    datagen::TaskGenerator gen(scene, {}, 17);
     int qualified = 0;
     checkTasks(gen, objects == 500 ? 40 : 120, &qualified);
     if (objects == 500) CHECK(qualified > 0);  // big scenes need rooms and containers
-    engine::TaskOptions lh;
+    datagen::TaskOptions lh;
     lh.long_horizon = true;
-    engine::TaskGenerator lgen(scene, lh, 18);
+    datagen::TaskGenerator lgen(scene, lh, 18);
     checkTasks(lgen, 10);
   }
 }
 
 TEST_CASE("references stay unambiguous without colours and with repeated room types") {
-  engine::SceneOptions so;
+  datagen::SceneOptions so;
   so.objects = 90;
   so.rooms = 10;
   so.no_colors = 1;
   so.repeat_rooms = 1;
   for (std::uint64_t seed = 3; seed <= 4; ++seed) {
     engine::Rng rng(seed);
-    const auto scene = engine::generateScene(so, rng);
+    const auto scene = datagen::generateScene(so, rng);
     std::vector<std::string> rooms;
     for (const auto& n : scene.nodes())
       if (n.type == "room") rooms.push_back(n.label);
     // Two rooms of one type: "in the bathroom" alone may not single anything out.
     REQUIRE(std::set<std::string>(rooms.begin(), rooms.end()).size() < rooms.size());
-    engine::TaskOptions to;
+    datagen::TaskOptions to;
     to.go_to = 0.2;
-    engine::TaskGenerator gen(scene, to, 7);
+    datagen::TaskGenerator gen(scene, to, 7);
     int qualified = 0;
     checkTasks(gen, 120, &qualified);
     CHECK(qualified > 0);
-    engine::TaskGenerator cgen(scene, to, 8);
+    datagen::TaskGenerator cgen(scene, to, 8);
     for (int i = 0; i < 40; ++i)
       for (const auto& r : cgen.next(i).references) CHECK_MESSAGE(r.color.empty(), r.text);
-    engine::TaskOptions lh;
+    datagen::TaskOptions lh;
     lh.long_horizon = true;
-    engine::TaskGenerator lgen(scene, lh, 9);
+    datagen::TaskGenerator lgen(scene, lh, 9);
     checkTasks(lgen, 5);
   }
 }
@@ -425,16 +425,16 @@ TEST_CASE("typos: one slip in one word, the task and the rest of the wording unc
   // altogether, so only the first task of each generator is compared (one
   // pair of generators per seed).
   auto scene = testing::generatedScene(50, 9);
-  engine::TaskOptions clean_o, typo_o;
+  datagen::TaskOptions clean_o, typo_o;
   typo_o.realiser.typo = 1;
-  engine::TaskOptions lh_clean, lh_typo;
+  datagen::TaskOptions lh_clean, lh_typo;
   lh_clean.long_horizon = lh_typo.long_horizon = true;
   lh_typo.realiser.typo = 1;
   int differ = 0, compared = 0;
   for (std::uint64_t seed = 0; seed < 90; ++seed) {
     const bool lh = seed >= 80;  // the long-horizon realisation too
-    engine::TaskGenerator clean(scene, lh ? lh_clean : clean_o, seed);
-    engine::TaskGenerator typed(scene, lh ? lh_typo : typo_o, seed);
+    datagen::TaskGenerator clean(scene, lh ? lh_clean : clean_o, seed);
+    datagen::TaskGenerator typed(scene, lh ? lh_typo : typo_o, seed);
     const auto a = clean.next(0);
     const auto b = typed.next(0);
     ++compared;
@@ -455,13 +455,13 @@ TEST_CASE("typos: one slip in one word, the task and the rest of the wording unc
   // A share of 0.3, the same clause realised by two realisers from equal
   // streams: about 30 % get a slip; those that differ differ by one.
   World w = worldOf(twoTables(false));
-  engine::RealiserOptions some;
+  datagen::RealiserOptions some;
   some.typo = 0.3;
-  engine::Realiser plain_r, typo_r(some);
+  datagen::Realiser plain_r, typo_r(some);
   int slipped = 0;
   for (std::uint64_t seed = 0; seed < 200; ++seed) {
     engine::Rng r0(seed), r1(seed);
-    const std::vector<engine::Clause> task{
+    const std::vector<datagen::Clause> task{
         {"pick_move_place_to_finish", {{'O', 8, 0}, {'T', 3, 0}}}};
     auto a = plain_r.realise(task, {w}, r0);
     auto b = typo_r.realise(task, {w}, r1);
@@ -477,14 +477,14 @@ TEST_CASE("typos: one slip in one word, the task and the rest of the wording unc
 
 TEST_CASE("many phrasings per task type") {
   auto scene = testing::generatedScene(60, 5);
-  engine::TaskOptions to;
+  datagen::TaskOptions to;
   to.task_types = {"move_pick_finish"};
-  engine::TaskGenerator gen(scene, to, 3);
+  datagen::TaskGenerator gen(scene, to, 3);
   std::set<std::string> texts, frames;
   for (int i = 0; i < 200; ++i) {
     auto t = gen.next(i);
     texts.insert(t.task.instruction);
-    auto words = engine::instructionWords(t.task.instruction);
+    auto words = datagen::instructionWords(t.task.instruction);
     frames.insert(words.at(0));
   }
   CHECK(texts.size() > 150);
@@ -494,6 +494,6 @@ TEST_CASE("many phrasings per task type") {
 }
 
 TEST_CASE("instruction words") {
-  CHECK(engine::instructionWords("Can't you go to the Red apple, please?") ==
+  CHECK(datagen::instructionWords("Can't you go to the Red apple, please?") ==
         std::vector<std::string>{"can't", "you", "go", "to", "the", "red", "apple", "please"});
 }

@@ -12,7 +12,7 @@
 #include <fmt/format.h>
 
 #include "engine/effects.h"
-#include "engine/generator.h"
+#include "datagen/generator.h"
 #include "engine/grid_json.h"
 #include "engine/replay.h"
 #include "planner/closed_loop.h"
@@ -87,7 +87,7 @@ std::string firstFarPlace(World w, const std::vector<Subtask>& subtasks) {
 }
 
 TEST_CASE("placesInOtherRoom: place_to only where the robot is") {
-  engine::TaskGenerator gen(testing::generatedScene(40, 5), {}, 5);
+  datagen::TaskGenerator gen(testing::generatedScene(40, 5), {}, 5);
   int checked = 0;
   for (int i = 0; i < 200 && checked == 0; ++i) {
     auto t = gen.next(i);
@@ -126,7 +126,7 @@ TEST_CASE("placesInOtherRoom: place_to only where the robot is") {
 }
 
 TEST_CASE("undoes: putting back what was just picked up, closing what was just opened") {
-  engine::TaskGenerator gen(testing::generatedScene(40, 5), {}, 5);
+  datagen::TaskGenerator gen(testing::generatedScene(40, 5), {}, 5);
   // Find a small object on a large one and a closed revolute container.
   int checked_pick = 0, checked_open = 0;
   for (int i = 0; i < 200 && (checked_pick == 0 || checked_open == 0); ++i) {
@@ -317,9 +317,9 @@ TEST_CASE(
     "that changes nothing or moves back: generated, long-horizon included") {
   for (bool long_horizon : {false, true}) {
     const auto bp = testing::generatedScene(long_horizon ? 50 : 40, long_horizon ? 21 : 20);
-    engine::TaskOptions to;
+    datagen::TaskOptions to;
     to.long_horizon = long_horizon;
-    engine::TaskGenerator gen(bp, to, 7);
+    datagen::TaskGenerator gen(bp, to, 7);
     const int n = long_horizon ? 120 : 600;
     int undos = 0, far = 0, noops = 0, backs = 0;
     for (int i = 0; i < n; ++i) {

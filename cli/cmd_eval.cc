@@ -1,0 +1,253 @@
+// sgdb eval [--model MODEL.pt] DATASET_DIR [DATASET_DIR...] [--json] [--variant V]
+//           [--batch-size B] [--threads T] [--latency N] [--encoder-path P]
+// sgdb eval --closed-loop DATASET_DIR...          closed-loop success on the datasets' tasks
+// sgdb eval --suite FILE... [--replay]            hand-written suites (planner/suite.h)
+#include <filesystem>
+#include <fstream>
+#include <functional>
+#include <iostream>
+#include <memory>
+
+#include <fmt/format.h>
+#include <CLI/CLI.hpp>
+#include <nlohmann/json.hpp>
+
+#include "engine/error.h"
+#include "cli/planner_module.h"
+#include "cli/registry.h"
+
+#ifdef SGDB_HAVE_PLANNER
+#include "planner/closed_loop.h"
+#include "planner/planner.h"
+#include "planner/search.h"
+#include "planner/suite.h"
+#include "cli/loop_flags.h"
+#endif
+
+namespace sgdb::cli {
+namespace {
+
+struct Options {
+  std::string model, variant, encoder_path;
+  std::vector<std::string> datasets;
+  int batch_size = 32, threads = 2, latency = 0;
+  bool json = false;
+  std::string row;  // --markdown-row NAME
+  bool closed_loop = false, quiet = false;
+  std::size_t max_tasks = 0;
+#ifdef SGDB_HAVE_PLANNER
+  planner::LoopOptions loop;  // closed loop: --max-steps, --no-mask, ... (addLoopFlags)
+#endif
+  std::string failures;             // closed loop: JSON lines of the tasks that fail
+  std::vector<std::string> suites;  // --suite FILE...
+  bool replay = false, search = false, give_goal = false;
+#ifdef SGDB_HAVE_PLANNER
+  planner::SearchOptions search_opt;  // --search: --beam, --expand, --max-expansions
+#endif
+};
+
+#ifdef SGDB_HAVE_PLANNER
+// Closed loop: every task from its stage 0, planned and executed until finish,
+// scored by the goal state it reaches (planner::runClosedLoopEvaluation).
+void runClosedLoop(const Options& o) {
+  planner::PlannerOptions po;
+  po.model = o.model;
+  po.encoder_path = o.encoder_path;
+  po.threads = 1;
+  auto p = planner::Planner::load(po);
+  if (!o.variant.empty() && p->info().variant != o.variant)
+    throw engine::Error(
+        engine::Code::kModel,
+        fmt::format("{} is variant '{}', not '{}'", p->info().path, p->info().variant, o.variant));
+  planner::ClosedLoopRequest r;
+  r.datasets = o.datasets;
+  r.max_tasks = o.max_tasks;
+  r.loop = o.loop;
+  if (o.search)
+    r.runner = [&](storage::Store& store, storage::EpisodeId ep, std::string_view text) {
+      return planner::runSearchLoop(store, ep, *p, text, o.search_opt);
+    };
+  if (!o.quiet)
+    r.progress = [](std::size_t done, std::size_t total) {
+      if (done % 10 == 0 || done == total)
+        fmt::print(stderr, "\rclosed loop: {}/{} tasks", done, total);
+      if (done == total) fmt::print(stderr, "\n");
+    };
+  std::ofstream fail_out;
+  if (!o.failures.empty()) {
+    fail_out.open(o.failures, std::ios::binary | std::ios::trunc);
+    if (!fail_out)
+      throw engine::Error(
+          engine::Code::kStorage,
+          fmt::format("--failures {}: cannot open the file for writing", o.failures));
+    r.on_failure = [&](const std::string& line) { fail_out << line << "\n"; };
+  }
+  auto j = nlohmann::ordered_json::parse(planner::runClosedLoopEvaluation(*p, r));
+  if (fail_out.is_open()) {
+    fail_out.close();
+    if (!fail_out)
+      throw engine::Error(engine::Code::kStorage,
+                          fmt::format("--failures {}: write failed", o.failures));
+  }
+  j["model"] = p->info().path;
+  if (!o.row.empty()) {
+    std::cout << fmt::format("| {} | {} | {:.1f}% | {} | {} of {} |\n", o.row,
+                             j["tasks"].get<std::int64_t>(), 100 * j["success_rate"].get<double>(),
+                             j["finished"].get<std::int64_t>(),
+                             j["masked_steps"].get<std::int64_t>(), j["steps"].get<std::int64_t>());
+    return;
+  }
+  if (o.json) {
+    std::cout << j.dump() << "\n";
+    return;
+  }
+  std::cout << fmt::format(
+      "model {}\nclosed loop: {} tasks, success {:.1f}% (finished {}), {} steps, masking changed "
+      "{} ({:.1f}%), {:.1f} ms per task\n",
+      p->info().path, j["tasks"].get<std::int64_t>(), 100 * j["success_rate"].get<double>(),
+      j["finished"].get<std::int64_t>(), j["steps"].get<std::int64_t>(),
+      j["masked_steps"].get<std::int64_t>(), 100 * j["masked_rate"].get<double>(),
+      j["mean_task_ms"].get<double>());
+  std::cout << "by task length:\n";
+  for (auto& [k, v] : j["by_length"].items())
+    std::cout << fmt::format("  {:>3} subtasks  {:>5} tasks  success {:5.1f}%\n", k,
+                             v["tasks"].get<std::int64_t>(), 100 * v["success_rate"].get<double>());
+  std::cout << "by task type:\n";
+  for (auto& [k, v] : j["by_type"].items())
+    std::cout << fmt::format("  {:<52} {:>5} tasks  success {:5.1f}%\n", k,
+                             v["tasks"].get<std::int64_t>(), 100 * v["success_rate"].get<double>());
+}
+#endif
+
+// Hand-written suites: every task planned in the closed loop (or, with
+// --replay, its reference solution executed) and checked against its goal.
+void runSuite(const Options& o) {
+  std::vector<std::filesystem::path> files(o.suites.begin(), o.suites.end());
+  std::vector<std::string> skipped;
+  auto suites = planner::readSuites(files, {}, &skipped);
+  for (const auto& s : skipped) fmt::print(stderr, "skipped {}\n", s);
+  std::unique_ptr<planner::Planner> p;
+  if (!o.replay) {
+    planner::PlannerOptions po;
+    po.model = o.model;
+    po.encoder_path = o.encoder_path;
+    po.threads = 1;
+    p = planner::Planner::load(po);
+  }
+  std::function<void(std::size_t, std::size_t)> progress;
+  if (!o.quiet)
+    progress = [](std::size_t done, std::size_t total) {
+      if (done % 10 == 0 || done == total) fmt::print(stderr, "\rsuite: {}/{} tasks", done, total);
+      if (done == total) fmt::print(stderr, "\n");
+    };
+  planner::SuiteMode mode;
+  mode.replay = o.replay;
+  mode.give_goal = o.give_goal;
+  if (o.search) mode.search = o.search_opt;
+  auto rep = planner::runSuites(p.get(), suites, o.loop, mode, progress);
+  if (!o.failures.empty()) {
+    std::ofstream out(o.failures, std::ios::binary | std::ios::trunc);
+    auto j = nlohmann::json::parse(rep.json());
+    for (const auto& r : j["results"])
+      if (!r["success"].get<bool>()) out << r.dump() << "\n";
+    if (!out)
+      throw engine::Error(engine::Code::kStorage,
+                          fmt::format("--failures {}: cannot write the file", o.failures));
+  }
+  std::cout << (o.json ? rep.json() + "\n" : rep.text());
+  if (o.replay && rep.overall.success != rep.overall.tasks)
+    throw engine::Error(engine::Code::kBadInput,
+                        fmt::format("{} of {} reference solutions do not reach their goal",
+                                    rep.overall.tasks - rep.overall.success, rep.overall.tasks));
+}
+
+void run(const Options& o) {
+#ifdef SGDB_HAVE_PLANNER
+  if (!o.suites.empty()) return runSuite(o);
+  if (o.replay) throw engine::Error(engine::Code::kInvalidArgument, "--replay needs --suite");
+  if (o.datasets.empty())
+    throw engine::Error(engine::Code::kInvalidArgument, "give DATASET_DIR... or --suite FILE...");
+  if (o.closed_loop) return runClosedLoop(o);
+  if (!o.failures.empty())
+    throw engine::Error(engine::Code::kInvalidArgument,
+                        "--failures needs --closed-loop (teacher-forced evaluation has no plans)");
+  planner::EvalRequest r;
+  r.model = o.model;
+  r.variant = o.variant;
+  r.encoder_path = o.encoder_path;
+  r.datasets = o.datasets;
+  r.batch_size = o.batch_size;
+  r.threads = o.threads;
+  r.latency_steps = o.latency;
+  auto s = planner::runEvaluation(r);
+  if (!o.row.empty()) {
+    auto j = nlohmann::json::parse(s.json);
+    auto pct = [&](const char* k) { return fmt::format("{:.1f}%", 100 * j[k].get<double>()); };
+    std::cout << fmt::format("| {} | {} | {} | {} | {} | {} | {} |\n", o.row,
+                             j["samples"].get<std::int64_t>(), j["tasks"].get<std::int64_t>(),
+                             pct("action_acc"), pct("object_acc"), pct("subtask_acc"),
+                             pct("task_acc"));
+    return;
+  }
+  std::cout << (o.json ? s.json + "\n" : s.text);
+#else
+  (void)o;
+  throw engine::Error(engine::Code::kInvalidArgument,
+                      "this sgdb was built without the planner (SGDB_WITH_PLANNER=OFF)");
+#endif
+}
+
+void setup(CLI::App& app) {
+  auto o = std::make_shared<Options>();
+  auto* sub = app.add_subcommand("eval", plannerCommandHelp("eval"));
+  sub->add_option("DATASET_DIR", o->datasets,
+                  "GRID-layout directories or sgdb databases (imported tasks)");
+  sub->add_option("--suite", o->suites,
+                  "hand-written suite files (tests/data/ood/*.tasks.json): closed-loop success "
+                  "against each task's goal, by suite and by tag")
+      ->expected(1, -1);
+  sub->add_flag("--search", o->search,
+                "with --suite or --closed-loop: plan by search over snapshots (planner/search.h) "
+                "instead of the greedy loop");
+  sub->add_flag("--give-goal", o->give_goal,
+                "with --suite: store each task's goal with its episode first, so the search plans "
+                "toward it (an oracle goal: an upper bound for a planner that reads the goal from "
+                "the words)");
+#ifdef SGDB_HAVE_PLANNER
+  addSearchFlags(*sub, o->search_opt);
+#endif
+  sub->add_flag("--replay", o->replay,
+                "with --suite: execute each task's reference solution instead of planning (a "
+                "check of the suite; fails unless every solution reaches its goal)");
+  sub->add_option("--model", o->model, "checkpoint (default: the shipped model)");
+  sub->add_option("--variant", o->variant,
+                  "ablation variant the model must be (full, no-gat, no-enhancer, "
+                  "no-gat-no-enhancer); without --model, planner/models/grid-<variant>.pt");
+  sub->add_option("--encoder-path", o->encoder_path, "text encoder file (overrides the model's)");
+  sub->add_option("--batch-size", o->batch_size, "samples per batch")->capture_default_str();
+  sub->add_option("--threads", o->threads, "torch threads")->capture_default_str();
+  sub->add_option("--latency", o->latency,
+                  "also time N single planning steps (1 thread, caches warm)");
+  sub->add_flag("--json", o->json, "print one JSON object");
+  sub->add_flag("--closed-loop", o->closed_loop,
+                "closed-loop success instead: run every task from stage 0 (predict, mask, apply) "
+                "until finish; a task succeeds when its final state meets the goal of its "
+                "ground-truth subtasks");
+  sub->add_option("--max-tasks", o->max_tasks, "closed loop: at most this many tasks (0 = all)");
+  sub->add_option("--failures", o->failures,
+                  "closed loop: write each task that fails as one JSON line to this file "
+                  "(instruction, expected and planned subtasks, why)");
+#ifdef SGDB_HAVE_PLANNER
+  addLoopFlags(*sub, o->loop, "closed loop: ");
+#endif
+  sub->add_flag("--quiet", o->quiet, "closed loop: no progress on stderr");
+  sub->add_option("--markdown-row", o->row,
+                  "print one Markdown table row: | NAME | samples | tasks | action | object | "
+                  "subtask | task |");
+  sub->callback([o] { run(*o); });
+}
+
+}  // namespace
+}  // namespace sgdb::cli
+
+SGDB_COMMAND(eval, sgdb::cli::setup)

@@ -1,0 +1,93 @@
+// sgdb train --data DIR[,DIR...] --out MODEL.pt [--config C.json] [--epochs E] [--seed S]
+//            [--resume CKPT] [--encoder KIND] [--encoder-path P] [--variant V] [--json]
+#include <iostream>
+#include <memory>
+#include <sstream>
+
+#include <fmt/format.h>
+#include <CLI/CLI.hpp>
+#include <nlohmann/json.hpp>
+
+#include "engine/error.h"
+#include "cli/planner_module.h"
+#include "cli/registry.h"
+
+#ifdef SGDB_HAVE_PLANNER
+#include "planner/planner.h"
+#endif
+
+namespace sgdb::cli {
+namespace {
+
+struct Options {
+  std::vector<std::string> data;
+  std::string out, config, resume, encoder, encoder_path, variant;
+  std::int64_t epochs = -1, seed = -1;
+  int threads = 0;
+  bool json = false, quiet = false;
+};
+
+std::string commandLine(const Options& o) {
+  std::string s = "sgdb train --data ";
+  for (std::size_t i = 0; i < o.data.size(); ++i) s += (i ? "," : "") + o.data[i];
+  s += " --out " + o.out;
+  if (!o.config.empty()) s += " --config " + o.config;
+  if (o.epochs > 0) s += fmt::format(" --epochs {}", o.epochs);
+  if (o.seed >= 0) s += fmt::format(" --seed {}", o.seed);
+  if (!o.resume.empty()) s += " --resume " + o.resume;
+  if (!o.encoder.empty()) s += " --encoder " + o.encoder;
+  if (!o.encoder_path.empty()) s += " --encoder-path " + o.encoder_path;
+  if (!o.variant.empty()) s += " --variant " + o.variant;
+  if (o.threads > 0) s += fmt::format(" --threads {}", o.threads);
+  return s;
+}
+
+void run(const Options& o) {
+#ifdef SGDB_HAVE_PLANNER
+  planner::TrainRequest t;
+  t.data = o.data;
+  t.out = o.out;
+  t.config = o.config;
+  t.resume = o.resume;
+  t.epochs = o.epochs;
+  t.seed = o.seed;
+  t.encoder = o.encoder;
+  t.encoder_path = o.encoder_path;
+  t.variant = o.variant;
+  t.threads = o.threads;
+  t.progress = !o.quiet;
+  t.created_by = commandLine(o);
+  std::string summary = planner::runTraining(t);
+  if (o.json) std::cout << summary << "\n";
+#else
+  (void)o;
+  throw engine::Error(engine::Code::kInvalidArgument,
+                      "this sgdb was built without the planner (SGDB_WITH_PLANNER=OFF)");
+#endif
+}
+
+void setup(CLI::App& app) {
+  auto o = std::make_shared<Options>();
+  auto* sub = app.add_subcommand("train", plannerCommandHelp("train"));
+  sub->add_option("--data", o->data, "GRID-layout directories or sgdb databases (comma-separated)")
+      ->required()
+      ->delimiter(',');
+  sub->add_option("--out", o->out, "checkpoint to write (MODEL.pt)")->required();
+  sub->add_option("--config", o->config, "JSON training config (see planner/train.h)");
+  sub->add_option("--epochs", o->epochs, "number of epochs (overrides the config)");
+  sub->add_option("--seed", o->seed, "random seed (overrides the config)");
+  sub->add_option("--resume", o->resume, "continue training from this checkpoint");
+  sub->add_option("--encoder", o->encoder, "text encoder kind: glove (default), hashing, torchscript");
+  sub->add_option("--encoder-path", o->encoder_path, "text encoder file");
+  sub->add_option("--variant", o->variant,
+                  "ablation variant: full, no-gat, no-enhancer, no-gat-no-enhancer");
+  sub->add_option("--threads", o->threads, "torch threads (overrides the config)");
+  sub->add_flag("--json", o->json, "print a JSON summary on stdout at the end");
+  sub->add_flag("--quiet", o->quiet, "no progress bar");
+  sub->callback([o] { run(*o); });
+}
+
+}  // namespace
+}  // namespace sgdb::cli
+
+SGDB_COMMAND(train, sgdb::cli::setup)

@@ -1,0 +1,69 @@
+#include "cli/loop_flags.h"
+
+#include <string>
+
+#include <CLI/CLI.hpp>
+
+#include "planner/closed_loop.h"
+#include "planner/search.h"
+
+namespace sgdb::cli {
+
+void addSearchFlags(CLI::App& sub, planner::SearchOptions& so) {
+  sub.add_option("--beam", so.beam, "search: states kept per level")
+      ->capture_default_str()
+      ->check(CLI::Range(1, 256));
+  sub.add_option("--expand", so.expand, "search: subtasks tried per state")
+      ->capture_default_str()
+      ->check(CLI::Range(1, 256));
+  sub.add_option("--max-expansions", so.max_expansions, "search: the budget in states")
+      ->capture_default_str()
+      ->check(CLI::Range(1, 1000000));
+  sub.add_option("--coverage-cost", so.coverage_cost,
+                 "search without a goal: nats per object the instruction names that the plan "
+                 "never touches (0: the network's finish alone ends a plan)")
+      ->capture_default_str()
+      ->check(CLI::Range(0.0, 100.0));
+  // Ablations (docs/closed-loop.md).
+  sub.add_flag_callback(
+      "--no-dedup", [&so] { so.dedup = false; },
+      "search ablation: keep states seen before instead of pruning them");
+  sub.add_flag_callback(
+      "--no-goal-test", [&so] { so.goal_test = false; },
+      "search ablation: ignore the goal; the network's finish ends a plan");
+}
+
+void addLoopFlags(CLI::App& sub, planner::LoopOptions& lo, std::string_view help_prefix) {
+  const std::string p(help_prefix);
+  sub.add_option("--max-steps", lo.max_steps, p + "step limit (subtasks per task, finish included)")
+      ->check(CLI::Range(1, 100000))
+      ->capture_default_str();
+  // Each flag switches one rule of the loop off (they are all on by default).
+  struct Off {
+    const char* name;
+    bool planner::LoopOptions::*rule;
+    const char* help;
+  };
+  static constexpr Off kOff[] = {
+      {"--no-mask", &planner::LoopOptions::mask_infeasible,
+       "execute the network's raw choice (no safe decoding)"},
+      {"--allow-undo", &planner::LoopOptions::avoid_undo,
+       "let a subtask undo the previous one (default: refused, the next best is taken)"},
+      {"--allow-revisit", &planner::LoopOptions::avoid_revisit,
+       "let a move go back to a state seen since the last non-move subtask (default: refused, "
+       "the next best is taken)"},
+      {"--allow-noop", &planner::LoopOptions::avoid_noop,
+       "let a subtask that changes nothing be executed (default: refused, the next best is "
+       "taken)"},
+      {"--place-anywhere", &planner::LoopOptions::place_in_room,
+       "let place_to target an object in another room than the robot's (default: refused, the "
+       "robot moves there first)"},
+      {"--no-split", &planner::LoopOptions::split_long,
+       "feed an instruction longer than the model reads whole (default: a part at a time)"},
+  };
+  for (const Off& f : kOff)
+    sub.add_flag_callback(
+        f.name, [&lo, rule = f.rule] { lo.*rule = false; }, p + f.help);
+}
+
+}  // namespace sgdb::cli
