@@ -8,6 +8,7 @@
 
 #include <fmt/format.h>
 
+#include "engine/containment.h"
 #include "engine/error.h"
 
 namespace sgdb::engine {
@@ -52,15 +53,6 @@ std::vector<std::string> normOps(const std::vector<std::string>& ops) {
     if (!o.empty()) out.push_back(o);
   std::sort(out.begin(), out.end());
   return out;
-}
-
-// Rank in the containment tree; a container has a lower rank than its content.
-int rank(const Node& n) {
-  if (n.type == node_type::kFloor) return 0;
-  if (n.type == node_type::kRoom) return 1;
-  if (n.type == node_type::kLarge) return 2;
-  if (n.type == node_type::kSmall) return 3;
-  return 4;  // blank or unknown: a leaf
 }
 
 }  // namespace
@@ -129,26 +121,15 @@ EdgeId SceneGraph::maxEdgeId() const {
 
 namespace {
 
-// The containment rule for one node, fed its `in` edges in file order: the
-// container is the neighbour of lowest rank below the node's own; a node of
-// unknown type falls back to the source of the first edge that targets it
-// (the blueprint direction).
-struct ContainerPick {
-  int self_rank = 4;
-  std::optional<NodeId> best, blueprint_dir;
-  int best_rank = 4;
-  explicit ContainerPick(int r) : self_rank(r), best_rank(r) {}
-  void consider(NodeId other, bool edge_targets_self, const SceneGraph& g) {
-    if (edge_targets_self && !blueprint_dir) blueprint_dir = other;
-    const Node* on = g.findNode(other);
-    if (!on) return;
-    const int r = rank(*on);
-    if (r < best_rank) {
-      best_rank = r;
-      best = other;
-    }
+// The other end's type for containment::Pick (nullptr when it is not in `g`).
+struct TypeRef {
+  std::string_view view;
+  const std::string_view* of(const SceneGraph& g, NodeId id) {
+    const Node* n = g.findNode(id);
+    if (!n) return nullptr;
+    view = n->type;
+    return &view;
   }
-  std::optional<NodeId> result() const { return best ? best : blueprint_dir; }
 };
 
 }  // namespace
@@ -156,31 +137,33 @@ struct ContainerPick {
 std::optional<NodeId> SceneGraph::containerOf(NodeId id) const {
   const Node* self = findNode(id);
   if (!self) return std::nullopt;
-  ContainerPick pick(rank(*self));
+  containment::Pick pick(containment::rank(self->type));
+  TypeRef t;
   for (const auto& e : edges_) {
     if (e.type != "in") continue;
     if (e.target == id)
-      pick.consider(e.source, true, *this);
+      pick.consider(e.source, true, t.of(*this, e.source));
     else if (e.source == id)
-      pick.consider(e.target, false, *this);
+      pick.consider(e.target, false, t.of(*this, e.target));
   }
   return pick.result();
 }
 
 std::unordered_map<NodeId, NodeId> SceneGraph::containerMap() const {
-  std::unordered_map<NodeId, ContainerPick> picks;
-  auto pickFor = [&](NodeId id) -> ContainerPick* {
+  std::unordered_map<NodeId, containment::Pick> picks;
+  auto pickFor = [&](NodeId id) -> containment::Pick* {
     auto it = picks.find(id);
     if (it != picks.end()) return &it->second;
     const Node* self = findNode(id);
     if (!self) return nullptr;
-    return &picks.emplace(id, ContainerPick(rank(*self))).first->second;
+    return &picks.emplace(id, containment::Pick(containment::rank(self->type))).first->second;
   };
+  TypeRef t;
   for (const auto& e : edges_) {
     if (e.type != "in") continue;
-    if (auto* p = pickFor(e.target)) p->consider(e.source, true, *this);
+    if (auto* p = pickFor(e.target)) p->consider(e.source, true, t.of(*this, e.source));
     if (e.source != e.target)
-      if (auto* p = pickFor(e.source)) p->consider(e.target, false, *this);
+      if (auto* p = pickFor(e.source)) p->consider(e.target, false, t.of(*this, e.target));
   }
   std::unordered_map<NodeId, NodeId> out;
   out.reserve(picks.size());
@@ -190,14 +173,12 @@ std::unordered_map<NodeId, NodeId> SceneGraph::containerMap() const {
 }
 
 std::optional<NodeId> SceneGraph::roomOf(NodeId id) const {
-  std::optional<NodeId> cur = id;
-  for (std::size_t guard = 0; cur && guard <= nodes_.size(); ++guard) {
-    const Node* n = findNode(*cur);
-    if (!n) return std::nullopt;
-    if (n->type == node_type::kRoom) return cur;
-    cur = containerOf(*cur);
-  }
-  return std::nullopt;
+  const auto typeOf = [this](NodeId n) -> std::optional<std::string_view> {
+    const Node* node = findNode(n);
+    return node ? std::optional<std::string_view>(node->type) : std::nullopt;
+  };
+  return containment::roomOf(id, nodes_.size(), typeOf,
+                             [this](NodeId n) { return containerOf(n); });
 }
 
 std::vector<NodeId> SceneGraph::contentsOf(NodeId id) const {

@@ -24,14 +24,6 @@ void StageRows::buildIndex() {
   for (std::size_t i = 0; i < nodes.size(); ++i) index_.emplace(nodes[i].id, i);
 }
 
-int containmentRank(std::string_view type) {
-  if (type == engine::node_type::kFloor) return 0;
-  if (type == engine::node_type::kRoom) return 1;
-  if (type == engine::node_type::kLarge) return 2;
-  if (type == engine::node_type::kSmall) return 3;
-  return 4;
-}
-
 // ---- Containment --------------------------------------------------------------
 
 Containment::Containment(const StageRows& s) : s_(s) {

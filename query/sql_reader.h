@@ -31,8 +31,11 @@
 #include <unordered_map>
 #include <vector>
 
+#include "engine/containment.h"
 #include "engine/types.h"
 #include "storage/sqlite.h"
+#include "storage/stage_rule.h"
+#include "storage/store.h"
 
 namespace sgdb::query {
 
@@ -40,10 +43,10 @@ using engine::EdgeId;
 using engine::NodeId;
 using engine::ObjectUid;
 using engine::StageIndex;
-using EpisodeId = std::int64_t;
-using SceneId = std::int64_t;
+using storage::EpisodeId;
+using storage::SceneId;
 
-inline constexpr std::int64_t kOpenStage = 2147483647;  // stage_to of a version still valid
+using storage::stage_rule::kOpenStage;  // stage_to of a version still valid
 
 struct EpisodeMeta {
   EpisodeId id = 0;
@@ -87,53 +90,36 @@ struct StageRows {
   std::unordered_map<NodeId, std::size_t> index_;
 };
 
-// Rank in the containment tree (engine/types.cc): floor 0, room 1, large 2,
-// small 3, anything else (blank, unknown) 4.
-int containmentRank(std::string_view type);
-
-// The rule of engine::SceneGraph::containerOf, over any graph view:
+// The containment rule (engine/containment.h) over any graph view:
 // `typeOf(id)` gives a node's type (nullptr when absent) and
 // `forEachIn(id, f)` calls f(source, target) for each `in` edge touching the
-// node, in the scene's edge order.  Among those edges the other end with the
-// lowest rank below the node's own wins (the first on ties); otherwise the
-// source of the first blueprint-direction edge (target == node).
+// node, in the scene's edge order.
 template <class TypeOf, class ForEachIn>
 std::optional<NodeId> containerRule(NodeId id, const TypeOf& typeOf, const ForEachIn& forEachIn) {
   const std::string* self = typeOf(id);
   if (!self) return std::nullopt;
-  int best_rank = containmentRank(*self);
-  std::optional<NodeId> best, blueprint_dir;
+  engine::containment::Pick pick(engine::containment::rank(*self));
+  std::string_view other_type;
   forEachIn(id, [&](NodeId source, NodeId target) {
-    NodeId other;
-    if (target == id) {
-      other = source;
-      if (!blueprint_dir) blueprint_dir = other;
-    } else {
-      other = target;
-    }
+    const NodeId other = target == id ? source : target;
     const std::string* t = typeOf(other);
-    if (!t) return;
-    int r = containmentRank(*t);
-    if (r < best_rank) {
-      best_rank = r;
-      best = other;
-    }
+    if (t) other_type = *t;
+    pick.consider(other, target == id, t ? &other_type : nullptr);
   });
-  return best ? best : blueprint_dir;
+  return pick.result();
 }
 
-// engine::SceneGraph::roomOf: follow containerRule up to a node of type room.
+// engine::SceneGraph::roomOf over the same view.
 template <class TypeOf, class ForEachIn>
 std::optional<NodeId> roomRule(NodeId id, std::size_t node_count, const TypeOf& typeOf,
                                const ForEachIn& forEachIn) {
-  std::optional<NodeId> cur = id;
-  for (std::size_t guard = 0; cur && guard <= node_count; ++guard) {
-    const std::string* t = typeOf(*cur);
-    if (!t) return std::nullopt;
-    if (*t == engine::node_type::kRoom) return cur;
-    cur = containerRule(*cur, typeOf, forEachIn);
-  }
-  return std::nullopt;
+  return engine::containment::roomOf(
+      id, node_count,
+      [&](NodeId n) -> std::optional<std::string_view> {
+        const std::string* t = typeOf(n);
+        return t ? std::optional<std::string_view>(*t) : std::nullopt;
+      },
+      [&](NodeId n) { return containerRule(n, typeOf, forEachIn); });
 }
 
 // engine::SceneGraph::containerOf / roomOf over a StageRows.

@@ -21,6 +21,9 @@
 
 namespace sgdb::storage::stage_rule {
 
+// stage_to of a version that is still valid (schema/001_init.sql).
+inline constexpr std::int64_t kOpenStage = 2147483647;
+
 // ?1 = episode, ?2 = stage.  Columns: node_id, present, stage_from, type,
 // color, label, state, operations, position, attr_mask, uid.
 inline constexpr const char* kNodeVersionsAt =

@@ -25,7 +25,7 @@ using engine::World;
 
 namespace {
 
-[[maybe_unused]] constexpr std::int64_t kOpen = 2147483647;  // stage_to of a version still valid
+[[maybe_unused]] constexpr std::int64_t kOpen = stage_rule::kOpenStage;
 
 std::string encodeOps(const std::vector<std::string>& ops) { return nlohmann::json(ops).dump(); }
 std::string encodePos(const std::vector<double>& p) { return nlohmann::json(p).dump(); }
