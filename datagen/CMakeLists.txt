@@ -2,8 +2,12 @@
 # evaluation (`sgdb generate`), and dataset statistics.  Depends on engine/.
 add_library(sgdb_datagen
   vocabulary.cc
+  template.cc
+  grammar.cc
   realiser.cc
-  generator.cc
+  scenes.cc
+  tasks.cc
+  dataset_writer.cc
   dataset_stats.cc)
 add_library(sgdb::datagen ALIAS sgdb_datagen)
 target_include_directories(sgdb_datagen PUBLIC

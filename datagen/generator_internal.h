@@ -1,0 +1,27 @@
+// Internal to datagen/ (not installed): what the scene, task and dataset
+// parts of the generator share.
+#pragma once
+
+#include <cstdint>
+#include <vector>
+
+#include "datagen/generator.h"
+#include "datagen/vocabulary.h"
+
+namespace sgdb::datagen::internal {
+
+inline constexpr int kMaxObjects = 5000;
+inline constexpr std::uint64_t kTaskStream = 0x7461736b73ULL;  // "tasks": the task RNG stream
+
+// The object kinds a scene may draw from (SceneOptions' exclusions and
+// held-out labels applied).
+struct VocabView {
+  std::vector<const vocab::RoomKind*> rooms;
+  std::vector<const vocab::LargeKind*> large;
+  std::vector<const vocab::SmallKind*> small;
+};
+VocabView vocabFor(const SceneOptions& o, vocab::Domain d);
+// Throws Error(kInvalidArgument) when too few kinds are left to make a scene.
+void checkVocab(const VocabView& v);
+
+}  // namespace sgdb::datagen::internal
