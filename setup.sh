@@ -73,7 +73,7 @@ install_python() {
 prepare_glove() {
   local out="$ROOT/data/glove-100d.sgv"
   [[ -s "$out" ]] && return
-  local sgdb="$BUILD_DIR/query/sgdb"
+  local sgdb="$BUILD_DIR/cli/sgdb"
   if ! "$sgdb" glove-convert --help >/dev/null 2>&1; then
     log "sgdb glove-convert not available; skipping GloVe (the hashing encoder still works)"
     return
@@ -101,7 +101,7 @@ run_tests() {
 }
 
 demo() {
-  local sgdb="$BUILD_DIR/query/sgdb"
+  local sgdb="$BUILD_DIR/cli/sgdb"
   local db="$ROOT/data/demo.db"
   mkdir -p "$ROOT/data"
   rm -f "$db" "$db-wal" "$db-shm"

@@ -4,7 +4,7 @@
 # when one of them runs (cli/planner_module.h); with static libraries they are
 # linked into the program instead.
 set(SGDB_CLI_PLANNER_SOURCES cmd_plan.cc cmd_train.cc cmd_eval.cc cmd_glove.cc
-    cmd_bench_planner.cc loop_flags.cc planner_services.cc)
+    cmd_bench_planner.cc loop_flags.cc planner_services.cc results_json.cc)
 file(GLOB SGDB_CLI_COMMANDS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cmd_*.cc)
 foreach(f ${SGDB_CLI_PLANNER_SOURCES})
   list(REMOVE_ITEM SGDB_CLI_COMMANDS ${CMAKE_CURRENT_SOURCE_DIR}/${f})

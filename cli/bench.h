@@ -1,4 +1,4 @@
-// Benchmark registry for `sgdb bench` (query/cmd_bench.cc).  A file adds a
+// Benchmark registry for `sgdb bench` (cli/cmd_bench.cc).  A file adds a
 // benchmark with SGDB_BENCH(name, fn) where fn(const Context&, Reporter&)
 // measures and calls Reporter::report() once.
 #pragma once

@@ -207,13 +207,13 @@ void benchTrain(const Context& ctx, Reporter& out) {
   if (fs::exists(cfg)) r.config = cfg.string();
   r.epochs = 2;
   r.progress = false;
-  auto j = nlohmann::json::parse(planner::runTraining(r));
+  const planner::TrainSummary sum = planner::runTraining(r);
   double rate = 0;
-  for (const auto& e : j["epochs"]) rate = std::max(rate, e["samples_per_s"].get<double>());
+  for (const auto& e : sum.epochs) rate = std::max(rate, e.samples_per_s);
   out.report(
       "train",
       {{"config", r.config},
-       {"train_samples", j["train_samples"]},
+       {"train_samples", sum.train_samples},
        {"samples_per_s", rate},
        {"peak_rss_mib", peakRssMiB()}},
       fmt::format("training ({}): {:.0f} samples/s; peak RSS {:.0f} MiB",

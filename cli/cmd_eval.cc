@@ -15,9 +15,11 @@
 #include "engine/error.h"
 #include "cli/planner_module.h"
 #include "cli/registry.h"
+#include "cli/results_json.h"
 
 #ifdef SGDB_HAVE_PLANNER
 #include "planner/closed_loop.h"
+#include "planner/closed_loop_eval.h"
 #include "planner/planner.h"
 #include "planner/search.h"
 #include "planner/suite.h"
@@ -80,42 +82,27 @@ void runClosedLoop(const Options& o) {
       throw engine::Error(
           engine::Code::kStorage,
           fmt::format("--failures {}: cannot open the file for writing", o.failures));
-    r.on_failure = [&](const std::string& line) { fail_out << line << "\n"; };
+    r.on_failure = [&](const planner::ClosedLoopFailure& f) {
+      fail_out << toJson(f).dump() << "\n";
+    };
   }
-  auto j = nlohmann::ordered_json::parse(planner::runClosedLoopEvaluation(*p, r));
+  const planner::ClosedLoopReport rep = planner::runClosedLoopEvaluation(*p, r);
   if (fail_out.is_open()) {
     fail_out.close();
     if (!fail_out)
       throw engine::Error(engine::Code::kStorage,
                           fmt::format("--failures {}: write failed", o.failures));
   }
-  j["model"] = p->info().path;
   if (!o.row.empty()) {
-    std::cout << fmt::format("| {} | {} | {:.1f}% | {} | {} of {} |\n", o.row,
-                             j["tasks"].get<std::int64_t>(), 100 * j["success_rate"].get<double>(),
-                             j["finished"].get<std::int64_t>(),
-                             j["masked_steps"].get<std::int64_t>(), j["steps"].get<std::int64_t>());
+    std::cout << fmt::format("| {} | {} | {:.1f}% | {} | {} of {} |\n", o.row, rep.all.tasks,
+                             100 * rep.all.successRate(), rep.finished, rep.masked, rep.steps);
     return;
   }
   if (o.json) {
-    std::cout << j.dump() << "\n";
+    std::cout << toJson(rep, p->info().path).dump() << "\n";
     return;
   }
-  std::cout << fmt::format(
-      "model {}\nclosed loop: {} tasks, success {:.1f}% (finished {}), {} steps, masking changed "
-      "{} ({:.1f}%), {:.1f} ms per task\n",
-      p->info().path, j["tasks"].get<std::int64_t>(), 100 * j["success_rate"].get<double>(),
-      j["finished"].get<std::int64_t>(), j["steps"].get<std::int64_t>(),
-      j["masked_steps"].get<std::int64_t>(), 100 * j["masked_rate"].get<double>(),
-      j["mean_task_ms"].get<double>());
-  std::cout << "by task length:\n";
-  for (auto& [k, v] : j["by_length"].items())
-    std::cout << fmt::format("  {:>3} subtasks  {:>5} tasks  success {:5.1f}%\n", k,
-                             v["tasks"].get<std::int64_t>(), 100 * v["success_rate"].get<double>());
-  std::cout << "by task type:\n";
-  for (auto& [k, v] : j["by_type"].items())
-    std::cout << fmt::format("  {:<52} {:>5} tasks  success {:5.1f}%\n", k,
-                             v["tasks"].get<std::int64_t>(), 100 * v["success_rate"].get<double>());
+  std::cout << toText(rep, p->info().path);
 }
 #endif
 
@@ -179,17 +166,16 @@ void run(const Options& o) {
   r.batch_size = o.batch_size;
   r.threads = o.threads;
   r.latency_steps = o.latency;
-  auto s = planner::runEvaluation(r);
+  const planner::EvalReport rep = planner::runEvaluation(r);
   if (!o.row.empty()) {
-    auto j = nlohmann::json::parse(s.json);
-    auto pct = [&](const char* k) { return fmt::format("{:.1f}%", 100 * j[k].get<double>()); };
-    std::cout << fmt::format("| {} | {} | {} | {} | {} | {} | {} |\n", o.row,
-                             j["samples"].get<std::int64_t>(), j["tasks"].get<std::int64_t>(),
-                             pct("action_acc"), pct("object_acc"), pct("subtask_acc"),
-                             pct("task_acc"));
+    const auto& a = rep.all;
+    auto pct = [](double v) { return fmt::format("{:.1f}%", 100 * v); };
+    std::cout << fmt::format("| {} | {} | {} | {} | {} | {} | {} |\n", o.row, a.samples, a.tasks,
+                             pct(a.action_acc), pct(a.object_acc), pct(a.subtask_acc),
+                             pct(a.task_acc));
     return;
   }
-  std::cout << (o.json ? s.json + "\n" : s.text);
+  std::cout << (o.json ? toJson(rep).dump() + "\n" : toText(rep));
 #else
   (void)o;
   throw engine::Error(engine::Code::kInvalidArgument,

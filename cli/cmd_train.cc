@@ -11,6 +11,7 @@
 #include "engine/error.h"
 #include "cli/planner_module.h"
 #include "cli/registry.h"
+#include "cli/results_json.h"
 
 #ifdef SGDB_HAVE_PLANNER
 #include "planner/planner.h"
@@ -57,8 +58,8 @@ void run(const Options& o) {
   t.threads = o.threads;
   t.progress = !o.quiet;
   t.created_by = commandLine(o);
-  std::string summary = planner::runTraining(t);
-  if (o.json) std::cout << summary << "\n";
+  const planner::TrainSummary summary = planner::runTraining(t);
+  if (o.json) std::cout << toJson(summary).dump() << "\n";
 #else
   (void)o;
   throw engine::Error(engine::Code::kInvalidArgument,

@@ -1,5 +1,5 @@
 // The `sgdb` command line: a thin driver over the commands registered in
-// query/cmd_*.cc (see query/cli.h).
+// cli/cmd_*.cc (see cli/registry.h).
 #include <algorithm>
 #include <charconv>
 #include <cstdio>

@@ -1,4 +1,4 @@
-// Registry of `sgdb` subcommands.  Each query/cmd_*.cc file registers its
+// Registry of `sgdb` subcommands.  Each cli/cmd_*.cc file registers its
 // commands with a static SGDB_COMMAND(...) so that commands live beside the
 // code they drive and cli_main.cc stays small.
 //

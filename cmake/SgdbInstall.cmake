@@ -18,7 +18,7 @@ set(SGDB_PUBLIC_HEADERS_storage store.h grid_io.h schema.h sqlite.h)
 set(SGDB_PUBLIC_HEADERS_query functions.h extension.h sql_session.h serve.h render.h
     sql_policy.h shell.h)
 set(SGDB_PUBLIC_HEADERS_planner planner.h closed_loop.h search.h suite.h info.h glove.h
-    text_encoder.h data_dir.h)
+    text_encoder.h data_dir.h results.h instruction.h state_key.h closed_loop_eval.h)
 set(SGDB_PUBLIC_HEADERS_datagen generator.h realiser.h dataset_stats.h vocabulary.h)
 
 # component -> the components it needs

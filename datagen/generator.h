@@ -7,7 +7,7 @@
 //   options
 //
 // Scenes (generateScene) are trees floor -> rooms -> large objects -> small
-// objects drawn from engine/vocabulary.h; openable containers start closed
+// objects drawn from datagen/vocabulary.h; openable containers start closed
 // (revolute_close / longitudinal_close) as in the GRID data.
 //
 // Tasks (TaskGenerator) are the 17 task types of the GRID data, drawn in
@@ -59,7 +59,7 @@ struct SceneOptions {
   // which makes such look-alikes rare (a few per 70-object scene at most).
   // 0 (default) draws nothing extra: the output is as before this option.
   double look_alikes = 0;
-  // Probability that a scene is a workplace (engine/vocabulary.h: laboratory,
+  // Probability that a scene is a workplace (datagen/vocabulary.h: laboratory,
   // office, meeting room ...; tables, workbenches, paper cups) instead of a
   // home.  0 (default) draws nothing extra: the output is as before this
   // option; 1 gives workplace scenes only.

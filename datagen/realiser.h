@@ -1,7 +1,7 @@
 // The instruction realiser: natural-language instructions for generated tasks.
 //
 // GRID's instructions were written by GPT-4; ours come from a hand-written
-// grammar in the same style (engine/realiser.cc): many phrasings per task
+// grammar in the same style (datagen/realiser.cc): many phrasings per task
 // type, verb synonyms, imperative / polite / question / declarative frames,
 // "the object" for what the robot holds and "it" for what it has picked up,
 // ordinal connectives for long tasks.

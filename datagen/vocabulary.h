@@ -1,4 +1,4 @@
-// The object vocabulary of the dataset generator (engine/generator.h).
+// The object vocabulary of the dataset generator (datagen/generator.h).
 //
 // It contains everything that occurs in the GRID authors' public scene (7 room
 // types, 31 large objects, 42 small objects, 10 colours, revolute and

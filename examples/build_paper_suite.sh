@@ -11,7 +11,7 @@
 # long70 (long-horizon tasks: 2-4 goals, >= 3 rooms, >= 12 subtasks).
 #
 # Environment:
-#   SGDB      the sgdb binary            (default: build/query/sgdb)
+#   SGDB      the sgdb binary            (default: build/cli/sgdb)
 #   SCENES    scenes per set             (default: 4)
 #   TASKS     tasks per scene            (default: 500)
 #   LH_TASKS  long-horizon tasks/scene   (default: 100)
@@ -24,7 +24,7 @@
 set -euo pipefail
 
 here="$(cd "$(dirname "$0")/.." && pwd)"
-SGDB="${SGDB:-$here/build/query/sgdb}"
+SGDB="${SGDB:-$here/build/cli/sgdb}"
 OUT="${1:-$here/data/paper-suite}"
 SCENES="${SCENES:-4}"
 TASKS="${TASKS:-500}"

@@ -5,7 +5,7 @@
 #   examples/demo.sh [SGDB_BINARY] [DB]
 set -euo pipefail
 cd "$(dirname "$0")/.."
-SGDB=${1:-build/query/sgdb}
+SGDB=${1:-build/cli/sgdb}
 DB=${2:-data/demo.db}
 mkdir -p "$(dirname "$DB")"
 rm -f "$DB" "$DB-wal" "$DB-shm"

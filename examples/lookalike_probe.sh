@@ -9,7 +9,7 @@
 #   [NEAR=N|none] examples/lookalike_probe.sh [SGDB_BINARY] [MODEL]
 set -euo pipefail
 cd "$(dirname "$0")/.."
-SGDB=${1:-build/query/sgdb}
+SGDB=${1:-build/cli/sgdb}
 NEAR=${NEAR:-26}
 ARGS=()  # plan's options: where the robot starts, which model
 [[ "$NEAR" != none ]] && ARGS+=(--near "$NEAR")

@@ -40,6 +40,10 @@ struct EncoderInfo {
   int hashing_dim = 100;
 };
 
+// Builds the encoder named by `info` and fills info.id and info.dim
+// (planner/encoder_factory.cc, beside makeEncoder).  Throws as makeEncoder.
+std::unique_ptr<TextEncoder> makeEncoder(EncoderInfo& info);
+
 struct CheckpointMeta {
   int format_version = kCheckpointFormatVersion;
   ModelConfig model;

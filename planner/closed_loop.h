@@ -29,7 +29,9 @@
 #include <vector>
 
 #include "engine/types.h"
+#include "planner/instruction.h"
 #include "planner/planner.h"
+#include "planner/state_key.h"
 #include "storage/store.h"
 
 namespace sgdb::planner {
@@ -216,54 +218,6 @@ void reportGoal(const storage::Store& store, storage::EpisodeId ep, LoopResult& 
 LoopResult runLoop(storage::Store& store, storage::EpisodeId ep, const Planner& planner,
                    std::string_view instruction, const LoopOptions& opt = {});
 
-// The placement of every object (by uid: its container object and state) and
-// what the robot holds, as text; where the robot is (near, room) is left out.
-// Two worlds with equal keys differ only in the robot's position.
-std::string placementKey(const engine::World& w);
-
-// The whole world state as text (every node's id, type, attributes and state,
-// the robot's slots, the edges; normalised as the GRID comparison counts):
-// what loop detection and the no-op rule compare.
-std::string stateKey(const engine::World& w);
-
-// Splits an instruction of more than `max_tokens` tokens (text_encoder's
-// tokenize) into parts the network can read: sentences, and a sentence still
-// too long at its clause connectives (", then", ", next", ", and finally", ...;
-// the connective starts the next part).  A part may still be too long when no
-// connective splits it.  An instruction that fits is returned whole.
-std::vector<std::string> splitInstruction(std::string_view text, int max_tokens);
-
-// The labels of the scene's objects (not rooms, not blank) that `text` names:
-// the label as whole words, case-insensitive, a label inside a longer named
-// label's words not counted again ("table" in "the kitchen table" is the
-// kitchen table).  Each label once, in order of first mention.
-std::vector<std::string> namedObjects(std::string_view text, const engine::SceneGraph& scene);
-
-// LoopResult::untouched for any planner: the objects the instruction names
-// (namedObjects) that no executed subtask touched (named the object, or an
-// object it was in or on: a "from X" source).
-class UntouchedObjects {
- public:
-  UntouchedObjects(std::string_view instruction, const engine::SceneGraph& scene);
-  // `s` was executed at world `before`.
-  void executed(const engine::World& before, const engine::Subtask& s);
-  std::vector<std::string> remaining() const;
-
- private:
-  std::vector<std::string> named_;
-  std::set<std::string> touched_;
-};
-
-// The parts the loop plans, from splitInstruction's, given the scene: leading
-// parts that name no object of the scene are a preamble ("I have some tasks
-// for you.", "Here is the plan.") and are dropped; a later part that names
-// none ("then close it.") is joined to the part before it, whose goal it
-// finishes.  Planned alone, such a part makes the network act on an object of
-// its own choosing, or finish the previous goal early.  Parts of which none
-// names an object are returned as they are.
-std::vector<std::string> partsToPlan(const std::vector<std::string>& parts,
-                                     const engine::SceneGraph& scene);
-
 // Whether applying `s` to `w` puts the world back in the placement `before`
 // (a placementKey).  False for move and finish, which place nothing, and for
 // opening (ground-truth long tasks close a container and reopen it).
@@ -278,34 +232,5 @@ bool placesInOtherRoom(const engine::World& w, const engine::Subtask& s);
 // place_to in another room and that move passes `profile`; nullopt otherwise.
 std::optional<engine::Subtask> moveBeforePlace(const engine::World& w, const engine::Subtask& s,
                                                const engine::EffectProfile& profile);
-
-// Whether `got` reaches the goal of `want` (the state the ground-truth subtasks
-// reach): every object (by uid) is in the same container object with the same
-// state, and the robot holds the same object.  Node ids may differ (GRID
-// re-numbers placed objects).  `why`, when given, gets the first difference.
-bool sameGoalState(const engine::World& got, const engine::World& want, std::string* why = nullptr);
-
-struct ClosedLoopRequest {
-  std::vector<std::string> datasets;  // GRID-layout directories
-  LoopOptions loop;
-  std::size_t max_tasks = 0;  // 0 = all
-  std::function<void(std::size_t, std::size_t)> progress;
-  // Called with one JSON object per task that does not succeed, for auditing
-  // (sgdb eval --closed-loop --failures F):
-  // {"dataset", "scene", "task", "type", "instruction", "expected": [...],
-  //  "planned": [...], "finished", "stop", "why"} ("why": the first object
-  // whose final state differs from the goal's, when the loop finished).
-  std::function<void(const std::string&)> on_failure;
-  // Plans each task instead of runLoop(store, ep, planner, instruction, loop)
-  // when set (sgdb eval --closed-loop --search: planner::runSearchLoop).
-  std::function<LoopResult(storage::Store&, storage::EpisodeId, std::string_view)> runner;
-};
-
-// Closed-loop evaluation: each task of the datasets runs from its stage 0 in
-// an in-memory store; it succeeds when the loop finishes in a state that
-// satisfies the goal of its ground-truth subtasks.  Returns JSON:
-// {"tasks", "success", "success_rate", "finished", "masked_steps", "steps",
-//  "by_length": {...}, "by_type": {...}, "mean_task_ms"}.
-std::string runClosedLoopEvaluation(const Planner& planner, const ClosedLoopRequest& req);
 
 }  // namespace sgdb::planner

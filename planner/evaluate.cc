@@ -49,11 +49,6 @@ struct Tally {
   }
 };
 
-json accJson(const Accuracy& a) {
-  return {{"samples", a.samples},         {"tasks", a.tasks},
-          {"action_acc", a.action_acc},   {"object_acc", a.object_acc},
-          {"subtask_acc", a.subtask_acc}, {"task_acc", a.task_acc}};
-}
 
 }  // namespace
 
@@ -142,48 +137,6 @@ EvalReport aggregate(const std::vector<Sample>& samples,
   return r;
 }
 
-std::string EvalReport::toJson() const {
-  json j = accJson(all);
-  j["model"] = model;
-  j["variant"] = variant;
-  j["samples_per_s"] = samples_per_s;
-  j["seconds"] = seconds;
-  j["featurize_seconds"] = featurize_seconds;
-  json m = json::array();
-  for (std::size_t i = 0; i < mistakes.size() && i < 100; ++i) m.push_back(mistakes[i]);
-  j["mistakes"] = m;
-  json bl = json::object(), bt = json::object();
-  for (auto& [k, a] : by_length) bl[std::to_string(k)] = accJson(a);
-  for (auto& [k, a] : by_type) bt[k] = accJson(a);
-  j["by_length"] = bl;
-  j["by_type"] = bt;
-  json br = json::object();
-  for (auto& [k, a] : by_reference) br[k] = accJson(a);
-  j["by_reference"] = br;
-  return j.dump();
-}
-
-std::string EvalReport::toText() const {
-  std::string s = fmt::format(
-      "model {} (variant {})\n{} samples, {} tasks: action {:.1f}%  object {:.1f}%  subtask "
-      "{:.1f}%  task {:.1f}%\n{:.0f} samples/s (network {:.2f} s, featurisation {:.2f} s)\n",
-      model, variant, all.samples, all.tasks, 100 * all.action_acc, 100 * all.object_acc,
-      100 * all.subtask_acc, 100 * all.task_acc, samples_per_s, seconds, featurize_seconds);
-  s += "by task length:\n";
-  for (auto& [k, a] : by_length)
-    s += fmt::format("  {:2d} subtasks  {:4d} tasks  subtask {:5.1f}%  task {:5.1f}%\n", k, a.tasks,
-                     100 * a.subtask_acc, 100 * a.task_acc);
-  s += "by task type:\n";
-  for (auto& [k, a] : by_type)
-    s += fmt::format("  {:50s} {:4d} tasks  subtask {:5.1f}%  task {:5.1f}%\n", k, a.tasks,
-                     100 * a.subtask_acc, 100 * a.task_acc);
-  s += "by how the object is told apart (finish left out):\n";
-  for (auto& [k, a] : by_reference)
-    s += fmt::format("  {:24s} {:6d} samples  object {:5.1f}%  subtask {:5.1f}%\n", k, a.samples,
-                     100 * a.object_acc, 100 * a.subtask_acc);
-  return s;
-}
-
 std::filesystem::path resolveModelPath(const std::string& model, const std::string& variant) {
   if (!model.empty()) return model;
   const std::filesystem::path dir = dataFiles().models;
@@ -208,7 +161,7 @@ EvalReport evaluate(const EvalOptions& opt) {
   EncoderInfo enc_info = meta.encoder;
   if (!opt.encoder_path.empty()) enc_info.path = opt.encoder_path;
   const std::string trained_id = meta.encoder.id;
-  auto encoder = makeEncoderFor(enc_info);
+  auto encoder = makeEncoder(enc_info);
   if (!trained_id.empty() && enc_info.id != trained_id)
     throw Error(Code::kModel, fmt::format("{}: trained with text encoder '{}', but '{}' was loaded",
                                           path.string(), trained_id, enc_info.id));
@@ -216,13 +169,7 @@ EvalReport evaluate(const EvalOptions& opt) {
   auto samples = loadGridSamples(opt.datasets);
   auto t0 = std::chrono::steady_clock::now();
   std::vector<SampleFeatures> feats;
-  FeaturizeOptions fo;
-  fo.max_words = static_cast<int>(meta.model.max_words);
-  fo.node_fields = static_cast<int>(meta.model.node_fields);
-  fo.mention_profiles = meta.model.mention_profiles;
-  fo.room_profile = meta.model.room_profile;
-  fo.skip_blank = meta.model.skip_blank;
-  fo.small_object_operations = meta.model.small_object_operations;
+  const FeaturizeOptions fo = meta.model.featurizeOptions();
   for (auto& s : samples) {
     auto f = featurize(s.world, s.instruction, cache, fo);
     if (!setTarget(f, s.target)) {

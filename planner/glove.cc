@@ -18,6 +18,9 @@
 #include <type_traits>
 #include <vector>
 
+#include <fmt/format.h>
+#include <nlohmann/json.hpp>
+
 #include "engine/error.h"
 #include "planner/data_dir.h"
 #include "planner/encoder_internal.h"
@@ -127,196 +130,7 @@ class Mapping {
   std::size_t size_ = 0;
 };
 
-// ---------------------------------------------------------------- JSON scanner
-
-// A minimal scanner over the bytes of the package's JSON: strings (with all escapes), numbers,
-// and skipping of any other value.  Errors name the file and the byte offset.
-class Scanner {
- public:
-  Scanner(const std::string& path, const char* begin, const char* end)
-      : path_(path), begin_(begin), p_(begin), end_(end) {}
-
-  [[noreturn]] void fail(const std::string& what) const {
-    throw Error(Code::kBadInput, path_ + ": bad JSON at byte " +
-                                     std::to_string(static_cast<long long>(p_ - begin_)) + ": " +
-                                     what);
-  }
-  void ws() {
-    while (p_ < end_ && (*p_ == ' ' || *p_ == '\n' || *p_ == '\r' || *p_ == '\t')) ++p_;
-  }
-  bool atEnd() const { return p_ >= end_; }
-  char peek() {
-    ws();
-    if (p_ >= end_) fail("unexpected end of file (truncated?)");
-    return *p_;
-  }
-  bool consume(char c) {
-    if (peek() != c) return false;
-    ++p_;
-    return true;
-  }
-  void expect(char c) {
-    if (!consume(c)) fail(std::string("expected '") + c + "', found '" + *p_ + "'");
-  }
-
-  std::string string() {
-    expect('"');
-    std::string out;
-    for (;;) {
-      const char* q = p_;
-      while (q < end_ && *q != '"' && *q != '\\' && static_cast<unsigned char>(*q) >= 0x20) ++q;
-      out.append(p_, q);
-      p_ = q;
-      if (p_ >= end_) fail("unterminated string (truncated?)");
-      char c = *p_++;
-      if (c == '"') return out;
-      if (c != '\\') {
-        --p_;
-        fail("control character in string");
-      }
-      if (p_ >= end_) fail("unterminated escape");
-      char e = *p_++;
-      switch (e) {
-        case '"':
-          out += '"';
-          break;
-        case '\\':
-          out += '\\';
-          break;
-        case '/':
-          out += '/';
-          break;
-        case 'b':
-          out += '\b';
-          break;
-        case 'f':
-          out += '\f';
-          break;
-        case 'n':
-          out += '\n';
-          break;
-        case 'r':
-          out += '\r';
-          break;
-        case 't':
-          out += '\t';
-          break;
-        case 'u':
-          appendUtf8(out, codePoint());
-          break;
-        default:
-          --p_;
-          fail(std::string("bad escape '\\") + e + "'");
-      }
-    }
-  }
-
-  // A number as float32 (correctly rounded from the decimal text).
-  float floatNumber() {
-    ws();
-    float v = 0;
-    auto [q, ec] = std::from_chars(p_, end_, v, std::chars_format::general);
-    if (ec == std::errc::result_out_of_range) fail("number out of float range");
-    if (ec != std::errc() || !std::isfinite(v)) fail("expected a number");
-    p_ = q;
-    return v;
-  }
-  double doubleNumber() {
-    ws();
-    double v = 0;
-    auto [q, ec] = std::from_chars(p_, end_, v, std::chars_format::general);
-    if (ec != std::errc() || !std::isfinite(v)) fail("expected a number");
-    p_ = q;
-    return v;
-  }
-
-  void skipValue(int depth = 0) {
-    if (depth > 64) fail("nesting too deep");
-    char c = peek();
-    if (c == '"') {
-      string();
-    } else if (c == '{') {
-      ++p_;
-      if (consume('}')) return;
-      do {
-        string();
-        expect(':');
-        skipValue(depth + 1);
-      } while (consume(','));
-      expect('}');
-    } else if (c == '[') {
-      ++p_;
-      if (consume(']')) return;
-      do skipValue(depth + 1);
-      while (consume(','));
-      expect(']');
-    } else if (c == 't' || c == 'f' || c == 'n') {
-      for (std::string_view lit : {"true", "false", "null"})
-        if (static_cast<std::size_t>(end_ - p_) >= lit.size() &&
-            std::string_view(p_, lit.size()) == lit) {
-          p_ += lit.size();
-          return;
-        }
-      fail("unexpected literal");
-    } else {
-      doubleNumber();
-    }
-  }
-
- private:
-  unsigned hex4() {
-    if (end_ - p_ < 4) fail("truncated \\u escape");
-    unsigned v = 0;
-    for (int i = 0; i < 4; ++i) {
-      char c = *p_++;
-      v <<= 4;
-      if (c >= '0' && c <= '9')
-        v |= static_cast<unsigned>(c - '0');
-      else if (c >= 'a' && c <= 'f')
-        v |= static_cast<unsigned>(c - 'a' + 10);
-      else if (c >= 'A' && c <= 'F')
-        v |= static_cast<unsigned>(c - 'A' + 10);
-      else
-        fail("bad \\u escape");
-    }
-    return v;
-  }
-  unsigned codePoint() {
-    unsigned cp = hex4();
-    if (cp >= 0xd800 && cp <= 0xdbff) {
-      if (end_ - p_ < 6 || p_[0] != '\\' || p_[1] != 'u') fail("unpaired surrogate");
-      p_ += 2;
-      unsigned lo = hex4();
-      if (lo < 0xdc00 || lo > 0xdfff) fail("bad low surrogate");
-      cp = 0x10000 + ((cp - 0xd800) << 10) + (lo - 0xdc00);
-    } else if (cp >= 0xdc00 && cp <= 0xdfff) {
-      fail("unpaired surrogate");
-    }
-    return cp;
-  }
-  static void appendUtf8(std::string& out, unsigned cp) {
-    if (cp < 0x80) {
-      out += static_cast<char>(cp);
-    } else if (cp < 0x800) {
-      out += static_cast<char>(0xc0 | (cp >> 6));
-      out += static_cast<char>(0x80 | (cp & 0x3f));
-    } else if (cp < 0x10000) {
-      out += static_cast<char>(0xe0 | (cp >> 12));
-      out += static_cast<char>(0x80 | ((cp >> 6) & 0x3f));
-      out += static_cast<char>(0x80 | (cp & 0x3f));
-    } else {
-      out += static_cast<char>(0xf0 | (cp >> 18));
-      out += static_cast<char>(0x80 | ((cp >> 12) & 0x3f));
-      out += static_cast<char>(0x80 | ((cp >> 6) & 0x3f));
-      out += static_cast<char>(0x80 | (cp & 0x3f));
-    }
-  }
-
-  const std::string& path_;
-  const char* begin_;
-  const char* p_;
-  const char* end_;
-};
+// ---------------------------------------------------------------- reading the package
 
 // What the scan of the package collects.
 struct Package {
@@ -329,60 +143,121 @@ struct Package {
   std::vector<std::uint64_t> value_end;
 };
 
-long long integerField(Scanner& s, const char* name) {
-  double v = s.doubleNumber();
-  if (v != std::floor(v) || v < 0 || v > 1e12)
-    s.fail(std::string("\"") + name + "\" must be a non-negative integer");
-  return static_cast<long long>(v);
-}
+// nlohmann-json's SAX parser over the package: the top-level integers, and
+// "vectors" as words and their numbers, without building the whole document
+// (the package is hundreds of megabytes).  Errors name the file and the byte.
+class PackageReader : public nlohmann::json_sax<nlohmann::json> {
+ public:
+  PackageReader(const std::string& path, Package& pkg) : path_(path), pkg_(pkg) {}
 
-void scanVectors(Scanner& s, Package& pkg) {
-  pkg.has_vectors = true;
-  s.expect('{');
-  if (s.consume('}')) return;
-  do {
-    std::string w = s.string();
-    s.expect(':');
-    s.expect('[');
-    if (!s.consume(']')) {
-      do pkg.values.push_back(s.floatNumber());
-      while (s.consume(','));
-      s.expect(']');
+  bool null() override { return other(); }
+  bool boolean(bool) override { return other(); }
+  bool number_integer(number_integer_t v) override {
+    return number(static_cast<double>(v), static_cast<float>(v), v >= 0);
+  }
+  bool number_unsigned(number_unsigned_t v) override {
+    return number(static_cast<double>(v), static_cast<float>(v), true);
+  }
+  bool number_float(number_float_t v, const string_t& text) override {
+    // The vectors' floats are read from their text, rounded once to float.
+    float f = 0;
+    auto [q, ec] = std::from_chars(text.data(), text.data() + text.size(), f,
+                                   std::chars_format::general);
+    if (ec == std::errc::result_out_of_range) fail("number out of float range");
+    if (ec != std::errc() || q != text.data() + text.size() || !std::isfinite(f))
+      fail("expected a number");
+    return number(v, f, v >= 0 && v == std::floor(v));
+  }
+  bool string(string_t&) override { return other(); }
+  bool binary(binary_t&) override { return other(); }
+  bool start_object(std::size_t) override {
+    ++depth_;
+    if (depth_ == 2 && key_ == "vectors") {
+      if (pkg_.has_vectors) fail("second \"vectors\" object");
+      pkg_.has_vectors = true;
+      in_vectors_ = true;
+    } else if (in_vectors_) {
+      fail("a word's vector must be an array of numbers");
     }
-    pkg.words += w;
-    pkg.word_end.push_back(pkg.words.size());
-    pkg.value_end.push_back(pkg.values.size());
-  } while (s.consume(','));
-  s.expect('}');
-}
+    return true;
+  }
+  bool end_object() override {
+    if (depth_ == 2 && in_vectors_) in_vectors_ = false;
+    --depth_;
+    return true;
+  }
+  bool start_array(std::size_t) override {
+    ++depth_;
+    if (depth_ == 1) fail("the package must be a JSON object");
+    if (in_vectors_) {
+      if (depth_ != 3) fail("a word's vector must be an array of numbers");
+      in_vector_ = true;
+    }
+    return true;
+  }
+  bool end_array() override {
+    if (in_vector_) {
+      pkg_.words += word_;
+      pkg_.word_end.push_back(pkg_.words.size());
+      pkg_.value_end.push_back(pkg_.values.size());
+      in_vector_ = false;
+    }
+    --depth_;
+    return true;
+  }
+  bool key(string_t& k) override {
+    if (depth_ == 1) key_ = k;
+    if (in_vectors_ && depth_ == 2) word_ = k;
+    return true;
+  }
+  bool parse_error(std::size_t position, const std::string&,
+                   const nlohmann::detail::exception& e) override {
+    std::string what = e.what();
+    if (auto at = what.find("] "); at != std::string::npos) what = what.substr(at + 2);
+    throw Error(Code::kBadInput, fmt::format("{}: bad JSON at byte {}: {}", path_,
+                                             position > 0 ? position - 1 : 0, what));
+  }
+
+ private:
+  [[noreturn]] void fail(const std::string& what) const {
+    throw Error(Code::kBadInput, path_ + ": " + what);
+  }
+  // A value that is not a number: fine outside "vectors", an error inside.
+  bool other() {
+    if (in_vectors_) fail("a word's vector must be an array of numbers");
+    return true;
+  }
+  bool number(double v, float f, bool non_negative_integer) {
+    if (in_vector_) {
+      pkg_.values.push_back(f);
+      return true;
+    }
+    if (in_vectors_) fail("a word's vector must be an array of numbers");
+    if (depth_ != 1) return true;
+    long long* field = key_ == "dimensions"    ? &pkg_.dimensions
+                       : key_ == "l2NormIndex" ? &pkg_.l2_norm_index
+                       : key_ == "wordIndex"   ? &pkg_.word_index
+                       : key_ == "size"        ? &pkg_.size
+                                               : nullptr;
+    if (!field) return true;
+    if (!non_negative_integer || v > 1e12)
+      fail("\"" + key_ + "\" must be a non-negative integer");
+    *field = static_cast<long long>(v);
+    return true;
+  }
+
+  const std::string& path_;
+  Package& pkg_;
+  int depth_ = 0;
+  std::string key_;   // the current top-level key
+  std::string word_;  // the current word of "vectors"
+  bool in_vectors_ = false, in_vector_ = false;
+};
 
 Package scanPackage(const std::string& path, const char* begin, const char* end) {
-  Scanner s(path, begin, end);
   Package pkg;
-  s.expect('{');
-  if (!s.consume('}')) {
-    do {
-      std::string key = s.string();
-      s.expect(':');
-      if (key == "vectors") {
-        if (pkg.has_vectors) s.fail("second \"vectors\" object");
-        scanVectors(s, pkg);
-      } else if (key == "dimensions") {
-        pkg.dimensions = integerField(s, "dimensions");
-      } else if (key == "l2NormIndex") {
-        pkg.l2_norm_index = integerField(s, "l2NormIndex");
-      } else if (key == "wordIndex") {
-        pkg.word_index = integerField(s, "wordIndex");
-      } else if (key == "size") {
-        pkg.size = integerField(s, "size");
-      } else {
-        s.skipValue();
-      }
-    } while (s.consume(','));
-    s.expect('}');
-  }
-  s.ws();
-  if (!s.atEnd()) s.fail("data after the top-level object");
+  PackageReader reader(path, pkg);
+  nlohmann::json::sax_parse(begin, end, &reader);
   return pkg;
 }
 

@@ -55,6 +55,17 @@ void ModelConfig::setVariant(std::string_view name) {
   X(mention_profiles) X(gat_skip) X(skip_blank) X(small_object_operations) X(room_profile)
 // clang-format on
 
+FeaturizeOptions ModelConfig::featurizeOptions() const {
+  FeaturizeOptions fo;
+  fo.max_words = static_cast<int>(max_words);
+  fo.node_fields = static_cast<int>(node_fields);
+  fo.mention_profiles = mention_profiles;
+  fo.room_profile = room_profile;
+  fo.skip_blank = skip_blank;
+  fo.small_object_operations = small_object_operations;
+  return fo;
+}
+
 std::string ModelConfig::toJson() const {
   json j;
 #define X(f) j[#f] = f;

@@ -84,6 +84,8 @@ struct ModelConfig {
   void setVariant(std::string_view name);
 
   std::string toJson() const;
+  // How samples are featurised for a model of this configuration.
+  FeaturizeOptions featurizeOptions() const;
   // Missing keys keep their defaults; unknown keys or wrong types throw
   // engine::Error(kInvalidArgument) naming the key.
   static ModelConfig fromJson(std::string_view json);

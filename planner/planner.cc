@@ -49,7 +49,7 @@ std::unique_ptr<Planner> Planner::load(const PlannerOptions& opts) {
   }
   EncoderInfo enc = impl->meta.encoder;
   if (!opts.encoder_path.empty()) enc.path = opts.encoder_path;
-  impl->encoder = makeEncoderFor(enc);
+  impl->encoder = makeEncoder(enc);
   if (opts.embedding_store)
     impl->encoder = std::make_shared<CachedEncoder>(
         impl->encoder, CacheOptions{.max_entries = 0, .store = opts.embedding_store});
@@ -61,12 +61,7 @@ std::unique_ptr<Planner> Planner::load(const PlannerOptions& opts) {
                                           "gives {}",
                                           path.string(), impl->meta.model.text_dim, enc.dim));
   impl->cache = std::make_unique<EmbeddingCache>(*impl->encoder);
-  impl->fo.max_words = static_cast<int>(impl->meta.model.max_words);
-  impl->fo.node_fields = static_cast<int>(impl->meta.model.node_fields);
-  impl->fo.mention_profiles = impl->meta.model.mention_profiles;
-  impl->fo.room_profile = impl->meta.model.room_profile;
-  impl->fo.skip_blank = impl->meta.model.skip_blank;
-  impl->fo.small_object_operations = impl->meta.model.small_object_operations;
+  impl->fo = impl->meta.model.featurizeOptions();
   impl->info.path = path.string();
   impl->info.variant = impl->meta.model.variant();
   impl->info.encoder_id = enc.id;
@@ -212,7 +207,7 @@ std::optional<engine::Subtask> bestFeasible(
 
 namespace sgdb::planner {
 
-std::string runTraining(const TrainRequest& req) {
+TrainSummary runTraining(const TrainRequest& req) {
   TrainOptions o;
   for (const auto& d : req.data) o.data.emplace_back(d);
   o.out = req.out;
@@ -234,29 +229,19 @@ std::string runTraining(const TrainRequest& req) {
   } catch (const c10::Error& e) {
     throw Error(Code::kModel, fmt::format("training failed: {}", e.what_without_backtrace()));
   }
-  nlohmann::ordered_json j;
-  j["out"] = req.out;
-  j["train_samples"] = r.train_samples;
-  j["val_samples"] = r.val_samples;
-  j["train_tasks"] = r.train_tasks;
-  j["val_tasks"] = r.val_tasks;
-  j["encoder"] = r.config.encoder.id;
-  j["variant"] = r.config.model.variant();
-  auto& ep = j["epochs"] = nlohmann::ordered_json::array();
-  for (const auto& e : r.epochs)
-    ep.push_back({{"epoch", e.epoch},
-                  {"loss", e.loss},
-                  {"train_subtask_acc", e.train_subtask_acc},
-                  {"val_action_acc", e.val_action_acc},
-                  {"val_object_acc", e.val_object_acc},
-                  {"val_subtask_acc", e.val_subtask_acc},
-                  {"val_task_acc", e.val_task_acc},
-                  {"seconds", e.seconds},
-                  {"samples_per_s", e.samples_per_s}});
-  return j.dump();
+  TrainSummary sum;
+  sum.out = req.out;
+  sum.encoder = r.config.encoder.id;
+  sum.variant = r.config.model.variant();
+  sum.train_samples = r.train_samples;
+  sum.val_samples = r.val_samples;
+  sum.train_tasks = r.train_tasks;
+  sum.val_tasks = r.val_tasks;
+  sum.epochs = r.epochs;
+  return sum;
 }
 
-EvalSummary runEvaluation(const EvalRequest& req) {
+EvalReport runEvaluation(const EvalRequest& req) {
   EvalOptions o;
   o.model = req.model;
   o.variant = req.variant;
@@ -270,9 +255,6 @@ EvalSummary runEvaluation(const EvalRequest& req) {
   } catch (const c10::Error& e) {
     throw Error(Code::kModel, fmt::format("evaluation failed: {}", e.what_without_backtrace()));
   }
-  EvalSummary s;
-  auto j = nlohmann::ordered_json::parse(r.toJson());
-  s.text = r.toText();
   if (req.latency_steps > 0) {
     const int saved_threads = torch::get_num_threads();
     PlannerOptions po;
@@ -296,16 +278,12 @@ EvalSummary runEvaluation(const EvalRequest& req) {
     std::sort(ms.begin(), ms.end());
     if (!ms.empty()) {
       const double p50 = ms[ms.size() / 2], p95 = ms[std::min(ms.size() - 1, ms.size() * 95 / 100)];
-      j["step_ms_p50"] = p50;
-      j["step_ms_p95"] = p95;
-      j["step_threads"] = 1;
-      s.text += fmt::format(
-          "one planning step (1 thread, caches warm, {} steps): p50 {:.2f} ms, p95 {:.2f} ms\n",
-          ms.size(), p50, p95);
+      r.step_ms_p50 = p50;
+      r.step_ms_p95 = p95;
+      r.latency_steps = static_cast<std::int64_t>(ms.size());
     }
   }
-  s.json = j.dump();
-  return s;
+  return r;
 }
 
 }  // namespace sgdb::planner

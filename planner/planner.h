@@ -21,6 +21,7 @@
 
 #include "engine/effects.h"
 #include "engine/types.h"
+#include "planner/results.h"
 
 namespace sgdb::planner {
 
@@ -146,10 +147,9 @@ struct TrainRequest {
   std::string created_by;         // recorded in the checkpoint (e.g. the command line)
 };
 
-// Trains and returns a JSON summary {"train_samples", "val_samples", "train_tasks",
-// "val_tasks", "epochs": [{"epoch","loss","val_subtask_acc",...,"seconds","samples_per_s"}]}.
+// Trains; returns the sizes of the split and every epoch's figures.
 // Throws engine::Error.
-std::string runTraining(const TrainRequest& req);
+TrainSummary runTraining(const TrainRequest& req);
 
 struct EvalRequest {
   std::string model;    // "" = the shipped default model (or the variant's file)
@@ -161,14 +161,8 @@ struct EvalRequest {
   int latency_steps = 0;  // > 0: also time this many single planning steps (1 thread)
 };
 
-struct EvalSummary {
-  std::string json;  // {"samples","tasks","action_acc","object_acc","subtask_acc","task_acc",
-                     //  "by_length","by_type","samples_per_s",...[,"step_ms_p50","step_ms_p95"]}
-  std::string text;  // the same for people
-};
-
 // Teacher-forced evaluation of the tasks listed in the datasets' scene.N.instr.json.
 // Throws engine::Error.
-EvalSummary runEvaluation(const EvalRequest& req);
+EvalReport runEvaluation(const EvalRequest& req);
 
 }  // namespace sgdb::planner

@@ -6,9 +6,6 @@
 
 #include "engine/error.h"
 #include "planner/encoder_internal.h"
-#include "planner/glove.h"
-#include "planner/hashing_encoder.h"
-#include "planner/torchscript_encoder.h"
 
 namespace sgdb::planner {
 namespace {
@@ -211,19 +208,5 @@ std::string hex64(std::uint64_t v) {
 }
 
 }  // namespace internal
-
-std::unique_ptr<TextEncoder> makeEncoder(const EncoderOptions& opts) {
-  if (opts.kind == "hashing") return std::make_unique<HashingEncoder>(opts.hashing_dim);
-  if (opts.kind == "glove") return GloveEncoder::open(opts.path);
-  if (opts.kind == "torchscript") {
-    if (opts.path.empty())
-      throw Error(
-          Code::kInvalidArgument,
-          "text encoder 'torchscript' needs the path of a .pt module (EncoderOptions::path)");
-    return TorchScriptEncoder::open(opts.path);
-  }
-  throw Error(Code::kInvalidArgument, "unknown text encoder kind '" + opts.kind +
-                                          "' (expected glove, hashing or torchscript)");
-}
 
 }  // namespace sgdb::planner

@@ -165,17 +165,6 @@ double oneCycleLr(const TrainConfig& c, std::int64_t step, std::int64_t total) {
   return cosAnneal(c.max_lr, min_lr, down > 0 ? (step - up_end) / down : 1.0);
 }
 
-std::unique_ptr<TextEncoder> makeEncoderFor(EncoderInfo& info) {
-  EncoderOptions eo;
-  eo.kind = info.kind;
-  eo.path = info.path;
-  eo.hashing_dim = info.hashing_dim;
-  auto enc = makeEncoder(eo);
-  info.id = enc->id();
-  info.dim = enc->dim();
-  return enc;
-}
-
 // ---- train
 // -------------------------------------------------------------------------------------------
 
@@ -199,7 +188,7 @@ TrainResult train(const TrainOptions& opt) {
   if (opt.seed >= 0) cfg.seed = static_cast<std::uint64_t>(opt.seed);
   if (opt.adjust) opt.adjust(cfg);
 
-  auto encoder = makeEncoderFor(cfg.encoder);
+  auto encoder = makeEncoder(cfg.encoder);
   if (!opt.resume.empty() && !resumed.encoder.id.empty() && resumed.encoder.id != cfg.encoder.id)
     throw Error(Code::kModel, fmt::format("{}: trained with encoder '{}', now '{}'",
                                           opt.resume.string(), resumed.encoder.id, cfg.encoder.id));
@@ -214,13 +203,7 @@ TrainResult train(const TrainOptions& opt) {
   auto t_load = std::chrono::steady_clock::now();
   auto all = loadGridSamples(opt.data);
   EmbeddingCache cache(*encoder);
-  FeaturizeOptions fo;
-  fo.max_words = static_cast<int>(cfg.model.max_words);
-  fo.node_fields = static_cast<int>(cfg.model.node_fields);
-  fo.mention_profiles = cfg.model.mention_profiles;
-  fo.room_profile = cfg.model.room_profile;
-  fo.skip_blank = cfg.model.skip_blank;
-  fo.small_object_operations = cfg.model.small_object_operations;
+  const FeaturizeOptions fo = cfg.model.featurizeOptions();
   std::vector<std::int64_t> keys;
   for (auto& s : all) keys.push_back(s.task_key);
   auto [train_keys, val_keys] = splitTasks(keys, cfg.val_fraction, cfg.seed);

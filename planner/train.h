@@ -26,6 +26,7 @@
 
 #include "planner/checkpoint.h"
 #include "planner/model.h"
+#include "planner/results.h"
 
 namespace sgdb::planner {
 
@@ -53,15 +54,6 @@ struct TrainConfig {
   // missing keys keep defaults, unknown keys throw engine::Error(kInvalidArgument).
   static TrainConfig fromJson(std::string_view json);
   void validate() const;
-};
-
-struct EpochStats {
-  std::int64_t epoch = 0;  // 1-based
-  double loss = 0;         // mean training loss
-  double train_subtask_acc = 0;
-  double val_action_acc = -1, val_object_acc = -1, val_subtask_acc = -1, val_task_acc = -1;
-  double seconds = 0;
-  double samples_per_s = 0;  // training throughput
 };
 
 struct TrainOptions {
@@ -101,8 +93,5 @@ std::pair<std::vector<std::int64_t>, std::vector<std::int64_t>> splitTasks(
 
 // The one-cycle learning rate at optimizer step `step` of `total` (PyTorch OneCycleLR, cos).
 double oneCycleLr(const TrainConfig& c, std::int64_t step, std::int64_t total);
-
-// Builds the encoder named by `info` (fills info.id and info.dim).
-std::unique_ptr<TextEncoder> makeEncoderFor(EncoderInfo& info);
 
 }  // namespace sgdb::planner

@@ -1,6 +1,6 @@
 // The robot bridge's protocol (`sgdb serve`, docs/serve.md): one JSON request
 // line in, one JSON response line out.  The transport (stdin/stdout, a TCP
-// connection) lives in query/cmd_serve.cc; this is the part a fuzzer and the
+// connection) lives in cli/cmd_serve.cc; this is the part a fuzzer and the
 // tests drive directly.
 //
 //   query::ServeSession s("world.db", plan_handler);   // its own connection

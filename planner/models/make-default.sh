@@ -34,7 +34,7 @@
 # LibTorch keys by tensor address, differs in order and names, not in content).
 set -euo pipefail
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/../.." && pwd)"
-SGDB="${SGDB:-$ROOT/build/query/sgdb}"
+SGDB="${SGDB:-$ROOT/build/cli/sgdb}"
 GRID_MINI="${GRID_MINI:-$ROOT/../shared/datasets/grid-mini}"
 WORK="${WORK:-$ROOT/build/model-data}"
 MODELS="$ROOT/planner/models"

@@ -3,7 +3,7 @@
 an 81-node stage <= 2x the C++ time; episode.apply <= 2x).
 
     PYTHONPATH=build/python /usr/bin/python3 python/bench/bench_python.py \\
-        --sgdb build/query/sgdb --scene-dir ../shared/datasets/grid-mini
+        --sgdb build/cli/sgdb --scene-dir ../shared/datasets/grid-mini
 
 The C++ side is `sgdb bench --only query_scene_at,apply_commit`: scene_at(E, 10)
 of a 10-stage random episode (p50 of 500, statement prepared once) and one
@@ -62,7 +62,7 @@ def import_time(runs=7):
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--sgdb", default="build/query/sgdb")
+    ap.add_argument("--sgdb", default="build/cli/sgdb")
     ap.add_argument("--scene-dir", default="../shared/datasets/grid-mini")
     ap.add_argument("--json", action="store_true")
     args = ap.parse_args()

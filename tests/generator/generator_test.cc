@@ -1,4 +1,4 @@
-// Tests of the dataset generator (engine/generator.h).
+// Tests of the dataset generator (datagen/generator.h).
 #include <doctest/doctest.h>
 
 #include <algorithm>

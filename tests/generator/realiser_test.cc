@@ -1,4 +1,4 @@
-// Tests of the instruction realiser (engine/realiser.h): referring expressions
+// Tests of the instruction realiser (datagen/realiser.h): referring expressions
 // are unambiguous in the scene, and the text is well formed.
 #include <doctest/doctest.h>
 

@@ -15,6 +15,7 @@
 #include "engine/error.h"
 #include "planner/checkpoint.h"
 #include "planner/closed_loop.h"
+#include "planner/closed_loop_eval.h"
 #include "planner/embedding_cache.h"
 #include "planner/evaluate.h"
 #include "planner/planner.h"
@@ -191,10 +192,8 @@ TEST_CASE("train + evaluate + plan end to end on generated data") {
   CHECK(rep.by_length.size() == 2);
   CHECK(rep.by_length.at(2).tasks == 30);
   CHECK(rep.by_type.at("move_pick_finish").tasks == 10);
-  auto j = nlohmann::json::parse(rep.toJson());
-  for (const char* k : {"samples", "tasks", "action_acc", "object_acc", "subtask_acc", "task_acc",
-                        "by_length", "by_type"})
-    CHECK(j.contains(k));
+  CHECK(rep.samples_per_s > 0);
+  CHECK(!rep.model.empty());
   eo.variant = "no-gat";
   CHECK_THROWS_AS(evaluate(eo), engine::Error);
 
@@ -278,23 +277,20 @@ TEST_CASE("train + evaluate + plan end to end on generated data") {
     // Closed-loop evaluation over the data set: goal states, not subtask matches.
     ClosedLoopRequest cr;
     cr.datasets = {(tmp / "data").string()};
-    std::vector<nlohmann::json> failures;
-    cr.on_failure = [&](const std::string& line) {
-      failures.push_back(nlohmann::json::parse(line));
-    };
-    auto cj = nlohmann::json::parse(runClosedLoopEvaluation(*planner, cr));
-    CHECK(cj["tasks"] == 40);
-    CHECK(cj["success_rate"].get<double>() >= 0.75);
-    CHECK(cj["success"].get<std::int64_t>() <= cj["finished"].get<std::int64_t>());
-    CHECK(cj["by_length"].contains("3"));
+    std::vector<ClosedLoopFailure> failures;
+    cr.on_failure = [&](const ClosedLoopFailure& f) { failures.push_back(f); };
+    const ClosedLoopReport rep = runClosedLoopEvaluation(*planner, cr);
+    CHECK(rep.all.tasks == 40);
+    CHECK(rep.all.successRate() >= 0.75);
+    CHECK(rep.all.success <= rep.finished);
+    CHECK(rep.by_length.count(3) == 1);
     // One failure record per failed task, naming what was expected and planned.
-    CHECK(static_cast<std::int64_t>(failures.size()) ==
-          cj["tasks"].get<std::int64_t>() - cj["success"].get<std::int64_t>());
+    CHECK(static_cast<std::int64_t>(failures.size()) == rep.all.tasks - rep.all.success);
     for (const auto& f : failures) {
-      CHECK_FALSE(f["instruction"].get<std::string>().empty());
-      CHECK_FALSE(f["expected"].empty());
-      CHECK(f["expected"] != f["planned"]);
-      CHECK((!f["finished"].get<bool>() || !f["why"].get<std::string>().empty()));
+      CHECK_FALSE(f.instruction.empty());
+      CHECK_FALSE(f.expected.empty());
+      CHECK(f.expected != f.planned);
+      CHECK((!f.finished || !f.why.empty()));
     }
   }
 
@@ -400,7 +396,6 @@ TEST_CASE("eval's by_reference classes: how the object differs from its look-ali
   CHECK(r.by_reference.at("shared label").samples == 1);
   CHECK(r.by_reference.at("shared label").subtask_acc == 0.0);
   CHECK(r.by_reference.at("unique label").subtask_acc == 1.0);
-  CHECK(r.toJson().find("\"by_reference\"") != std::string::npos);
 }
 
 }  // namespace

@@ -1,4 +1,4 @@
-// The sgdb command line's conventions (query/cli_main.cc): --version, help,
+// The sgdb command line's conventions (cli/main.cc): --version, help,
 // unknown commands with a suggestion, and the exit-code scheme (0 ok, 2 bad
 // input, argument errors included).
 #include <doctest/doctest.h>

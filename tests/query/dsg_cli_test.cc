@@ -1,4 +1,4 @@
-// `sgdb import-dsg` / `sgdb export-dsg` (query/cmd_dsg.cc) on the Spark-DSG
+// `sgdb import-dsg` / `sgdb export-dsg` (cli/cmd_dsg.cc) on the Spark-DSG
 // apartment fixture (tests/data/dsg/).
 #include <doctest/doctest.h>
 

@@ -1,4 +1,4 @@
-// `sgdb plan` and `sgdb eval --closed-loop`: the loop's flags (query/loop_flags.h),
+// `sgdb plan` and `sgdb eval --closed-loop`: the loop's flags (cli/loop_flags.h),
 // shared by both commands, reach the loop.
 #include <doctest/doctest.h>
 

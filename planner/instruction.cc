@@ -1,0 +1,184 @@
+#include "planner/instruction.h"
+
+#include <algorithm>
+#include <cctype>
+
+#include "planner/text_encoder.h"
+
+namespace sgdb::planner {
+
+using engine::World;
+
+namespace {
+
+std::string trimmed(std::string_view s) {
+  const auto b = s.find_first_not_of(" \t\n\r");
+  if (b == std::string_view::npos) return {};
+  const auto e = s.find_last_not_of(" \t\n\r");
+  return std::string(s.substr(b, e - b + 1));
+}
+
+std::size_t tokenCount(std::string_view s) { return tokenize(s).size(); }
+
+// Sentences: a '.', '!' or '?' followed by whitespace or the end closes one
+// ("3.5" does not).
+std::vector<std::string> sentences(std::string_view text) {
+  std::vector<std::string> out;
+  std::size_t start = 0;
+  for (std::size_t i = 0; i < text.size(); ++i) {
+    const char c = text[i];
+    if ((c == '.' || c == '!' || c == '?') &&
+        (i + 1 == text.size() || std::isspace(static_cast<unsigned char>(text[i + 1])))) {
+      if (auto t = trimmed(text.substr(start, i + 1 - start)); !t.empty()) out.push_back(t);
+      start = i + 1;
+    }
+  }
+  if (auto t = trimmed(text.substr(start)); !t.empty()) out.push_back(t);
+  return out;
+}
+
+// Clause connectives that start a new goal inside a sentence: ", " or "; "
+// followed by one of these (lower case), which begins the next part.
+constexpr std::string_view kConnectives[] = {
+    "then ",           "and then ",    "next ",       "and next ",       "after that ",
+    "afterwards ",     "and finally ", "finally ",    "lastly ",         "and lastly ",
+    "and at the end ", "at the end ",  "in the end ", "and in the end ", "subsequently "};
+
+std::vector<std::string> clauses(const std::string& sentence) {
+  std::string lower = sentence;
+  for (auto& c : lower) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  std::vector<std::string> out;
+  std::size_t start = 0;
+  for (std::size_t i = 0; i + 2 < lower.size(); ++i) {
+    if ((lower[i] != ',' && lower[i] != ';') || lower[i + 1] != ' ') continue;
+    const std::string_view rest = std::string_view(lower).substr(i + 2);
+    for (auto k : kConnectives)
+      if (rest.substr(0, k.size()) == k) {
+        if (auto t = trimmed(std::string_view(sentence).substr(start, i - start)); !t.empty())
+          out.push_back(t + ".");
+        start = i + 2;
+        break;
+      }
+  }
+  if (auto t = trimmed(std::string_view(sentence).substr(start)); !t.empty()) out.push_back(t);
+  return out;
+}
+
+
+}  // namespace
+
+bool namesAnObject(std::string_view text, const engine::SceneGraph& scene) {
+  // Lower case, every non-alphanumeric a space, padded: " red mug " is then a
+  // whole-word match inside " bring the red mug ".
+  auto padded = [](std::string_view s) {
+    std::string out = " ";
+    for (char c : s) {
+      const auto u = static_cast<unsigned char>(c);
+      out += std::isalnum(u) ? static_cast<char>(std::tolower(u)) : ' ';
+    }
+    return out + ' ';
+  };
+  const std::string t = padded(text);
+  for (const auto& n : scene.nodes()) {
+    if (n.blank() || n.label.empty() || n.type == "room") continue;
+    if (t.find(padded(n.label)) != std::string::npos) return true;
+  }
+  return false;
+}
+
+std::vector<std::string> namedObjects(std::string_view text, const engine::SceneGraph& scene) {
+  auto padded = [](std::string_view s) {
+    std::string out = " ";
+    for (char c : s) {
+      const auto u = static_cast<unsigned char>(c);
+      out += std::isalnum(u) ? static_cast<char>(std::tolower(u)) : ' ';
+    }
+    return out + ' ';
+  };
+  std::string t = padded(text);
+  // Longest labels first; a match blanks its words out of `t`, so "table"
+  // does not match again inside "kitchen table".
+  std::vector<std::string> labels;
+  std::set<std::string> seen;
+  for (const auto& n : scene.nodes())
+    if (!n.blank() && !n.label.empty() && n.type != "room" && n.type != "floor" &&
+        seen.insert(n.label).second)
+      labels.push_back(n.label);
+  std::stable_sort(labels.begin(), labels.end(),
+                   [](const std::string& a, const std::string& b) { return a.size() > b.size(); });
+  std::vector<std::pair<std::size_t, std::string>> found;  // (first position, label)
+  for (const auto& l : labels) {
+    const std::string p = padded(l);
+    std::size_t first = std::string::npos;
+    for (auto at = t.find(p); at != std::string::npos; at = t.find(p, at + 1)) {
+      if (first == std::string::npos) first = at;
+      for (std::size_t i = at + 1; i + 1 < at + p.size(); ++i) t[i] = '#';
+    }
+    if (first != std::string::npos) found.emplace_back(first, l);
+  }
+  std::sort(found.begin(), found.end());
+  std::vector<std::string> out;
+  for (auto& f : found) out.push_back(std::move(f.second));
+  return out;
+}
+
+UntouchedObjects::UntouchedObjects(std::string_view instruction, const engine::SceneGraph& scene)
+    : named_(namedObjects(instruction, scene)) {}
+
+void UntouchedObjects::executed(const World& before, const engine::Subtask& s) {
+  if (s.action == engine::Action::kFinish) return;
+  touched_.insert(s.label);
+  for (auto c = before.scene.containerOf(s.object); c; c = before.scene.containerOf(*c)) {
+    const engine::Node* n = before.scene.findNode(*c);
+    if (!n || n->type == "room" || n->type == "floor") break;
+    touched_.insert(n->label);
+  }
+}
+
+std::vector<std::string> UntouchedObjects::remaining() const {
+  std::vector<std::string> out;
+  for (const auto& label : named_)
+    if (!touched_.count(label)) out.push_back(label);
+  return out;
+}
+
+std::vector<std::string> splitInstruction(std::string_view text, int max_tokens) {
+  if (static_cast<int>(tokenCount(text)) <= max_tokens) return {std::string(text)};
+  std::vector<std::string> parts;
+  for (auto& sentence : sentences(text)) {
+    if (static_cast<int>(tokenCount(sentence)) <= max_tokens) {
+      parts.push_back(std::move(sentence));
+      continue;
+    }
+    for (auto& c : clauses(sentence)) parts.push_back(std::move(c));
+  }
+  if (parts.empty()) parts.emplace_back(text);
+  return parts;
+}
+
+std::vector<std::string> partsToPlan(const std::vector<std::string>& parts,
+                                     const engine::SceneGraph& scene) {
+  // Leading parts that name nothing are a preamble ("I have some tasks for you.").
+  std::size_t first = 0;
+  while (first < parts.size() && !namesAnObject(parts[first], scene)) ++first;
+  if (first == parts.size()) return parts;  // no part names an object: as split
+  std::vector<std::string> out{parts[first]};
+  for (std::size_t i = first + 1; i < parts.size(); ++i) {
+    const std::string& p = parts[i];
+    if (namesAnObject(p, scene)) {
+      out.push_back(p);
+      continue;
+    }
+    // A later part that names nothing ("then close it.") is the rest of the
+    // part before it: a clause split ("..., then close it") is rejoined with
+    // its comma, a sentence split with its full stop.
+    std::string& prev = out.back();
+    if (!p.empty() && std::islower(static_cast<unsigned char>(p[0])) && !prev.empty() &&
+        prev.back() == '.')
+      prev.back() = ',';
+    prev += ' ' + p;
+  }
+  return out;
+}
+
+}  // namespace sgdb::planner
