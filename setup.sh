@@ -2,7 +2,8 @@
 # sgdb setup: install what is needed, build, and run.  Idempotent.
 #
 #   ./setup.sh          install packages, build (Release), prepare GloVe, run the demo
-#   ./setup.sh test     install packages, build, run the whole test suite (ctest), then
+#   ./setup.sh test     install packages, check formatting (tests/check_format.sh), build
+#                       with warnings as errors, run the whole test suite (ctest), then
 #                       the sanitizer job: the unit tests under ASan+UBSan and each
 #                       libFuzzer target briefly, in one clang build (tests/ci_sanitize.sh ci)
 #   ./setup.sh build    install packages and build only
@@ -29,7 +30,7 @@ log() { printf '\033[1m==> %s\033[0m\n' "$*" >&2; }
 PKGS=(build-essential cmake pkg-config git ca-certificates
       libsqlite3-dev sqlite3 libboost-graph-dev libtorch-dev libfmt-dev doctest-dev
       nlohmann-json3-dev libcli11-dev libedit-dev libopenblas0-pthread graphviz
-      clang libclang-rt-14-dev python3 python3-dev pybind11-dev python3-pytest python3-numpy)
+      clang clang-format libclang-rt-14-dev python3 python3-dev pybind11-dev python3-pytest python3-numpy)
 install_packages() {
   [[ "${SGDB_SKIP_APT:-0}" == 1 ]] && return
   local missing=()
@@ -51,6 +52,8 @@ build() {
   local type=Release
   # test builds Release too: debug info made the build and its links slower
   # (the sanitizer job keeps -g1 for its stack traces)
+  # The test build (what CI runs) treats warnings as errors.
+  if [[ "$MODE" == test ]]; then CMAKE_EXTRA+=(-DSGDB_WERROR=ON); fi
   cmake -S . -B "$BUILD_DIR" -DCMAKE_BUILD_TYPE=$type "${CMAKE_EXTRA[@]}" >/dev/null
   log "building with $JOBS jobs"
   cmake --build "$BUILD_DIR" -j "$JOBS"
@@ -105,30 +108,13 @@ demo() {
   local db="$ROOT/data/demo.db"
   mkdir -p "$ROOT/data"
   rm -f "$db" "$db-wal" "$db-shm"
-  if [[ -s "$ROOT/planner/models/grid-default.pt" ]] && "$sgdb" plan --help >/dev/null 2>&1; then
-    examples/demo.sh "$sgdb" "$db"
-    return
-  fi
-  # No shipped planner model yet: run the teacup task of the paper's demo
-  # through the updater by hand, then read the recorded history back.
-  log "demo: the teacup task on the bundled home scene (subtasks applied by the updater)"
-  "$sgdb" add-scene --db "$db" --name home examples/data/home/scene.1.scene_graph.json
-  local ep
-  ep=$("$sgdb" new-episode --db "$db" --scene home --near 20 \
-        --instruction "Please help me take the teacup from the dining table to the kitchen table")
-  for st in "move teacup 3" "pick teacup 3" "move kitchen table 10" "place_to kitchen table 10" \
-            "finish floor 0"; do
-    echo "  $st"
-    "$sgdb" apply --db "$db" --episode "$ep" "$st"
-  done
-  "$sgdb" sql --db "$db" "SELECT stage, cause, subtask FROM stage WHERE episode_id = $ep ORDER BY stage"
-  "$sgdb" sql --db "$db" "SELECT * FROM history($ep, 3)"
+  examples/demo.sh "$sgdb" "$db"
 }
 
 install_packages
 case "$MODE" in
   demo) build; prepare_glove; install_python; demo ;;
-  test) build; prepare_glove; run_tests ;;
+  test) tests/check_format.sh; build; prepare_glove; run_tests ;;
   build) build; prepare_glove; install_python ;;
   *) echo "usage: $0 [demo|test|build]" >&2; exit 2 ;;
 esac

@@ -10,7 +10,7 @@ foreach(f ${SGDB_CLI_PLANNER_SOURCES})
   list(REMOVE_ITEM SGDB_CLI_COMMANDS ${CMAKE_CURRENT_SOURCE_DIR}/${f})
 endforeach()
 
-add_executable(sgdb main.cc planner_module.cc bench_query.cc ${SGDB_CLI_COMMANDS})
+add_executable(sgdb main.cc planner_module.cc progress.cc bench_query.cc ${SGDB_CLI_COMMANDS})
 target_compile_definitions(sgdb PRIVATE SGDB_VERSION="${PROJECT_VERSION}"
   SGDB_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 target_link_libraries(sgdb PRIVATE sgdb::engine sgdb::storage sgdb::datagen sgdb::query edit
@@ -29,8 +29,7 @@ if(TARGET sgdb_planner)
     add_library(sgdb_cli_planner MODULE ${SGDB_CLI_PLANNER_SOURCES})
     target_link_libraries(sgdb_cli_planner PRIVATE sgdb sgdb::planner sgdb::datagen sgdb::query
       sgdb::storage CLI11::CLI11 fmt::fmt nlohmann_json::nlohmann_json)
-    target_compile_definitions(sgdb_cli_planner PRIVATE SGDB_HAVE_PLANNER=1
-      SGDB_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+    target_compile_definitions(sgdb_cli_planner PRIVATE SGDB_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
     set_target_properties(sgdb_cli_planner PROPERTIES PREFIX "lib" INSTALL_RPATH "$ORIGIN/..")
     sgdb_target_defaults(sgdb_cli_planner)
     file(RELATIVE_PATH SGDB_PLANNER_MODULE_FROM_BIN ${CMAKE_INSTALL_FULL_BINDIR}

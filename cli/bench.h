@@ -58,5 +58,4 @@ std::vector<std::pair<std::string, BenchFn>>& benchRegistry();
 
 }  // namespace sgdb::cli::bench
 
-#define SGDB_BENCH(name, fn) \
-  static ::sgdb::cli::bench::BenchRegistrar sgdb_bench_##name(#name, fn);
+#define SGDB_BENCH(name, fn) static ::sgdb::cli::bench::BenchRegistrar sgdb_bench_##name(#name, fn);

@@ -34,9 +34,9 @@
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
 
+#include "cli/bench.h"
 #include "engine/effects.h"
 #include "engine/error.h"
-#include "cli/bench.h"
 #include "query/functions.h"
 #include "storage/sqlite.h"
 #include "storage/store.h"
@@ -138,8 +138,12 @@ double threadCpuMicros() {
 // every integer would measure sqlite3's number formatting, not the query).
 void readColumn(sqlite3_stmt* st, int c) {
   switch (sqlite3_column_type(st, c)) {
-    case SQLITE_INTEGER: (void)sqlite3_column_int64(st, c); break;
-    case SQLITE_FLOAT: (void)sqlite3_column_double(st, c); break;
+    case SQLITE_INTEGER:
+      (void)sqlite3_column_int64(st, c);
+      break;
+    case SQLITE_FLOAT:
+      (void)sqlite3_column_double(st, c);
+      break;
     case SQLITE_TEXT:
       (void)sqlite3_column_text(st, c);
       (void)sqlite3_column_bytes(st, c);
@@ -148,7 +152,8 @@ void readColumn(sqlite3_stmt* st, int c) {
       (void)sqlite3_column_blob(st, c);
       (void)sqlite3_column_bytes(st, c);
       break;
-    default: break;
+    default:
+      break;
   }
 }
 

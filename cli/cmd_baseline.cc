@@ -15,8 +15,8 @@
 // tolerantly: the first "ACTION NAME ID" in it (action names case-insensitive,
 // NAME may have spaces, surrounding text ignored).  A missing or unparsable
 // reply counts as wrong.
-#include <CLI/CLI.hpp>
 #include <fmt/format.h>
+#include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
 
 #include <cctype>
@@ -29,10 +29,10 @@
 #include <string>
 #include <vector>
 
+#include "cli/registry.h"
 #include "engine/error.h"
 #include "engine/grid_json.h"
 #include "engine/types.h"
-#include "cli/registry.h"
 
 namespace sgdb::cli {
 namespace {
@@ -112,9 +112,10 @@ std::string promptOf(const engine::World& w, const engine::Task& t) {
                    slotText(w.robot.slot(engine::Slot::kHeld)),
                    slotText(w.robot.slot(engine::Slot::kRoom)));
   p += std::string(kExamples);
-  p += fmt::format("\nInstruction: {}\nTask: give the next subtask for this instruction in the "
-                   "current scene.\nAnswer:",
-                   t.instruction);
+  p += fmt::format(
+      "\nInstruction: {}\nTask: give the next subtask for this instruction in the "
+      "current scene.\nAnswer:",
+      t.instruction);
   return p;
 }
 
@@ -127,8 +128,8 @@ std::optional<engine::Subtask> parseReply(const std::string& reply) {
   if (!std::regex_search(reply, m, re)) return std::nullopt;
   std::string a = m[1].str();
   static const std::map<std::string, std::string> canon = {
-      {"move", "move"},         {"pick", "pick"},           {"place_to", "place_to"},
-      {"revopen", "RevOpen"},   {"revclose", "RevClose"},   {"longopen", "LongOpen"},
+      {"move", "move"},           {"pick", "pick"},         {"place_to", "place_to"},
+      {"revopen", "RevOpen"},     {"revclose", "RevClose"}, {"longopen", "LongOpen"},
       {"longclose", "LongClose"}, {"finish", "finish"}};
   for (auto& c : a) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
   auto action = engine::parseAction(canon.at(a));

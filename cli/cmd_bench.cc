@@ -13,17 +13,17 @@
 #include <set>
 #include <thread>
 
-#include <CLI/CLI.hpp>
 #include <fmt/format.h>
+#include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
 
+#include "cli/bench.h"
+#include "cli/planner_module.h"
+#include "cli/registry.h"
 #include "engine/effects.h"
 #include "engine/error.h"
 #include "engine/grid_json.h"
 #include "engine/replay.h"
-#include "cli/bench.h"
-#include "cli/planner_module.h"
-#include "cli/registry.h"
 #include "storage/grid_io.h"
 #include "storage/sqlite.h"
 #include "storage/store.h"
@@ -60,7 +60,10 @@ Stats summarize(std::vector<double> us) {
 }
 
 nlohmann::ordered_json toJson(const Stats& s) {
-  return {{"n", s.n}, {"p50_us", s.p50_us}, {"p99_us", s.p99_us}, {"min_us", s.min_us},
+  return {{"n", s.n},
+          {"p50_us", s.p50_us},
+          {"p99_us", s.p99_us},
+          {"min_us", s.min_us},
           {"mean_us", s.mean_us}};
 }
 
@@ -84,8 +87,7 @@ engine::World startOf(const engine::SceneGraph& bp) {
   return engine::startWorld(bp, std::nullopt);
 }
 
-void randomWalk(storage::Store& db, storage::EpisodeId ep, int n, std::uint64_t seed,
-                bool grow) {
+void randomWalk(storage::Store& db, storage::EpisodeId ep, int n, std::uint64_t seed, bool grow) {
   std::mt19937_64 rng(seed);
   engine::World w = db.current(ep);
   const auto& p = engine::profile("grid");
@@ -134,7 +136,8 @@ void benchImport(const Context& ctx, Reporter& out) {
   j["json_mb"] = static_cast<double>(rep.json_bytes) / 1e6;
   j["import_s"] = toJson(st);
   j["p50_s"] = st.p50_us / 1e6;
-  out.report("import", j, fmt::format("{} files in {:.2f} s (p50 of 3)", rep.files, st.p50_us / 1e6));
+  out.report("import", j,
+             fmt::format("{} files in {:.2f} s (p50 of 3)", rep.files, st.p50_us / 1e6));
 }
 
 void benchApply(const Context& ctx, Reporter& out) {
@@ -251,7 +254,8 @@ void setup(CLI::App& app) {
   sub->add_option("--scene-dir", o->ctx.scene_dir,
                   "GRID-layout directory to use (e.g. ../shared/datasets/grid-mini)");
   sub->add_option("--stages", o->ctx.stages, "stages of the long episode")->capture_default_str();
-  sub->add_option("--threads", o->ctx.threads, "torch threads of plan_batch")->capture_default_str();
+  sub->add_option("--threads", o->ctx.threads, "torch threads of plan_batch")
+      ->capture_default_str();
   sub->add_option("--model", o->ctx.model, "planner model (default: the shipped one)");
   sub->add_flag("--json", o->json, "one JSON object per benchmark");
   sub->add_flag("--list", o->ctx.list, "list the benchmarks");

@@ -31,17 +31,17 @@
 #include <string>
 #include <vector>
 
+#include "cli/bench.h"
+#include "datagen/generator.h"
 #include "engine/effects.h"
 #include "engine/error.h"
-#include "datagen/generator.h"
 #include "engine/rng.h"
-#include "planner/data_dir.h"
 #include "planner/closed_loop.h"
+#include "planner/data_dir.h"
 #include "planner/embedding_cache.h"
 #include "planner/planner.h"
 #include "planner/sqlite_embedding_store.h"
 #include "planner/text_encoder.h"
-#include "cli/bench.h"
 #include "storage/store.h"
 
 namespace sgdb::cli::bench {

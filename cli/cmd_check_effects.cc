@@ -2,13 +2,13 @@
 #include <iostream>
 #include <memory>
 
-#include <CLI/CLI.hpp>
 #include <fmt/format.h>
+#include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
 
+#include "cli/registry.h"
 #include "engine/effects.h"
 #include "engine/replay.h"
-#include "cli/registry.h"
 
 namespace sgdb::cli {
 namespace {
@@ -31,19 +31,22 @@ void run(const Options& o) {
     j["profile"] = o.profile;
     auto& mm = j["mismatches"] = nlohmann::ordered_json::array();
     for (auto& m : rep.mismatches)
-      mm.push_back({{"scene", m.scene}, {"task", m.task}, {"stage", m.stage},
-                    {"subtask", m.subtask}, {"detail", m.detail}});
+      mm.push_back({{"scene", m.scene},
+                    {"task", m.task},
+                    {"stage", m.stage},
+                    {"subtask", m.subtask},
+                    {"detail", m.detail}});
     j["violation_samples"] = rep.violation_samples;
     std::cout << j.dump() << "\n";
   } else {
-    fmt::print("{} tasks, {} transitions, {} matched ({:.1f}%), {} precondition violations "
-               "(profile {})\n",
-               rep.tasks, rep.transitions, rep.matched,
-               rep.transitions ? 100.0 * rep.matched / rep.transitions : 100.0, rep.violations,
-               o.profile);
+    fmt::print(
+        "{} tasks, {} transitions, {} matched ({:.1f}%), {} precondition violations "
+        "(profile {})\n",
+        rep.tasks, rep.transitions, rep.matched,
+        rep.transitions ? 100.0 * rep.matched / rep.transitions : 100.0, rep.violations, o.profile);
     for (auto& m : rep.mismatches)
-      fmt::print("  mismatch: scene {} task {} stage {} after '{}': {}\n", m.scene, m.task,
-                 m.stage, m.subtask, m.detail);
+      fmt::print("  mismatch: scene {} task {} stage {} after '{}': {}\n", m.scene, m.task, m.stage,
+                 m.subtask, m.detail);
     std::size_t shown = 0;
     for (auto& v : rep.violation_samples) {
       if (!o.verbose && ++shown > 10) {

@@ -13,10 +13,10 @@
 #include <fmt/format.h>
 #include <CLI/CLI.hpp>
 
+#include "cli/registry.h"
 #include "engine/dsg_json.h"
 #include "engine/error.h"
 #include "engine/grid_json.h"
-#include "cli/registry.h"
 #include "storage/store.h"
 
 namespace sgdb::cli {

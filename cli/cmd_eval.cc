@@ -12,19 +12,18 @@
 #include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
 
-#include "engine/error.h"
 #include "cli/planner_module.h"
+#include "cli/progress.h"
 #include "cli/registry.h"
 #include "cli/results_json.h"
+#include "engine/error.h"
 
-#ifdef SGDB_HAVE_PLANNER
+#include "cli/loop_flags.h"
 #include "planner/closed_loop.h"
 #include "planner/closed_loop_eval.h"
 #include "planner/planner.h"
 #include "planner/search.h"
 #include "planner/suite.h"
-#include "cli/loop_flags.h"
-#endif
 
 namespace sgdb::cli {
 namespace {
@@ -37,18 +36,13 @@ struct Options {
   std::string row;  // --markdown-row NAME
   bool closed_loop = false, quiet = false;
   std::size_t max_tasks = 0;
-#ifdef SGDB_HAVE_PLANNER
-  planner::LoopOptions loop;  // closed loop: --max-steps, --no-mask, ... (addLoopFlags)
-#endif
+  planner::LoopOptions loop;        // closed loop: --max-steps, --no-mask, ... (addLoopFlags)
   std::string failures;             // closed loop: JSON lines of the tasks that fail
   std::vector<std::string> suites;  // --suite FILE...
   bool replay = false, search = false, give_goal = false;
-#ifdef SGDB_HAVE_PLANNER
   planner::SearchOptions search_opt;  // --search: --beam, --expand, --max-expansions
-#endif
 };
 
-#ifdef SGDB_HAVE_PLANNER
 // Closed loop: every task from its stage 0, planned and executed until finish,
 // scored by the goal state it reaches (planner::runClosedLoopEvaluation).
 void runClosedLoop(const Options& o) {
@@ -69,12 +63,10 @@ void runClosedLoop(const Options& o) {
     r.runner = [&](storage::Store& store, storage::EpisodeId ep, std::string_view text) {
       return planner::runSearchLoop(store, ep, *p, text, o.search_opt);
     };
-  if (!o.quiet)
-    r.progress = [](std::size_t done, std::size_t total) {
-      if (done % 10 == 0 || done == total)
-        fmt::print(stderr, "\rclosed loop: {}/{} tasks", done, total);
-      if (done == total) fmt::print(stderr, "\n");
-    };
+  auto bar = std::make_shared<Progress>("closed loop", "tasks", o.quiet);
+  r.progress = [bar](std::size_t done, std::size_t total) {
+    (*bar)(static_cast<std::int64_t>(done), static_cast<std::int64_t>(total));
+  };
   std::ofstream fail_out;
   if (!o.failures.empty()) {
     fail_out.open(o.failures, std::ios::binary | std::ios::trunc);
@@ -104,7 +96,6 @@ void runClosedLoop(const Options& o) {
   }
   std::cout << toText(rep, p->info().path);
 }
-#endif
 
 // Hand-written suites: every task planned in the closed loop (or, with
 // --replay, its reference solution executed) and checked against its goal.
@@ -121,12 +112,11 @@ void runSuite(const Options& o) {
     po.threads = 1;
     p = planner::Planner::load(po);
   }
-  std::function<void(std::size_t, std::size_t)> progress;
-  if (!o.quiet)
-    progress = [](std::size_t done, std::size_t total) {
-      if (done % 10 == 0 || done == total) fmt::print(stderr, "\rsuite: {}/{} tasks", done, total);
-      if (done == total) fmt::print(stderr, "\n");
-    };
+  auto bar = std::make_shared<Progress>("suite", "tasks", o.quiet);
+  const std::function<void(std::size_t, std::size_t)> progress = [bar](std::size_t done,
+                                                                       std::size_t total) {
+    (*bar)(static_cast<std::int64_t>(done), static_cast<std::int64_t>(total));
+  };
   planner::SuiteMode mode;
   mode.replay = o.replay;
   mode.give_goal = o.give_goal;
@@ -149,7 +139,6 @@ void runSuite(const Options& o) {
 }
 
 void run(const Options& o) {
-#ifdef SGDB_HAVE_PLANNER
   if (!o.suites.empty()) return runSuite(o);
   if (o.replay) throw engine::Error(engine::Code::kInvalidArgument, "--replay needs --suite");
   if (o.datasets.empty())
@@ -166,6 +155,8 @@ void run(const Options& o) {
   r.batch_size = o.batch_size;
   r.threads = o.threads;
   r.latency_steps = o.latency;
+  auto bar = std::make_shared<Progress>("eval", "samples", o.quiet);
+  r.progress = [bar](std::int64_t done, std::int64_t total) { (*bar)(done, total); };
   const planner::EvalReport rep = planner::runEvaluation(r);
   if (!o.row.empty()) {
     const auto& a = rep.all;
@@ -176,11 +167,6 @@ void run(const Options& o) {
     return;
   }
   std::cout << (o.json ? toJson(rep).dump() + "\n" : toText(rep));
-#else
-  (void)o;
-  throw engine::Error(engine::Code::kInvalidArgument,
-                      "this sgdb was built without the planner (SGDB_WITH_PLANNER=OFF)");
-#endif
 }
 
 void setup(CLI::App& app) {
@@ -199,9 +185,7 @@ void setup(CLI::App& app) {
                 "with --suite: store each task's goal with its episode first, so the search plans "
                 "toward it (an oracle goal: an upper bound for a planner that reads the goal from "
                 "the words)");
-#ifdef SGDB_HAVE_PLANNER
   addSearchFlags(*sub, o->search_opt);
-#endif
   sub->add_flag("--replay", o->replay,
                 "with --suite: execute each task's reference solution instead of planning (a "
                 "check of the suite; fails unless every solution reaches its goal)");
@@ -223,10 +207,8 @@ void setup(CLI::App& app) {
   sub->add_option("--failures", o->failures,
                   "closed loop: write each task that fails as one JSON line to this file "
                   "(instruction, expected and planned subtasks, why)");
-#ifdef SGDB_HAVE_PLANNER
   addLoopFlags(*sub, o->loop, "closed loop: ");
-#endif
-  sub->add_flag("--quiet", o->quiet, "closed loop: no progress on stderr");
+  sub->add_flag("--quiet", o->quiet, "no progress on stderr");
   sub->add_option("--markdown-row", o->row,
                   "print one Markdown table row: | NAME | samples | tasks | action | object | "
                   "subtask | task |");

@@ -1,6 +1,7 @@
 // sgdb generate --out DIR [--objects N] [--scenes K] [--tasks-per-scene T] [--seed S]
 //               [--rooms R] [--unseen-from DIR[,DIR...] [--unseen-vocabulary]] [--long-horizon]
-//               [--task-types a,b,...] [--respect-closure] [--from-source P] [--label-only P] [--force]
+//               [--task-types a,b,...] [--respect-closure] [--from-source P] [--label-only P]
+//               [--force]
 //               [--quiet]
 //               [--db FILE]
 // sgdb dataset-stats DIR... [--json | --markdown]
@@ -16,10 +17,11 @@
 #include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
 
-#include "datagen/dataset_stats.h"
-#include "engine/error.h"
-#include "datagen/generator.h"
+#include "cli/progress.h"
 #include "cli/registry.h"
+#include "datagen/dataset_stats.h"
+#include "datagen/generator.h"
+#include "engine/error.h"
 #include "storage/grid_io.h"
 #include "storage/store.h"
 
@@ -48,48 +50,11 @@ std::vector<std::string> splitList(const std::string& s) {
   return out;
 }
 
-// A progress bar on stderr: redrawn in place on a terminal, a line per 10% otherwise.
-class ProgressBar {
- public:
-  explicit ProgressBar(bool quiet) : quiet_(quiet), tty_(::isatty(2) != 0) {
-    start_ = std::chrono::steady_clock::now();
-  }
-  void operator()(std::int64_t done, std::int64_t total) {
-    if (quiet_ || total <= 0) return;
-    auto now = std::chrono::steady_clock::now();
-    double secs = std::chrono::duration<double>(now - start_).count();
-    const bool last = done == total;
-    if (tty_) {
-      if (!last && now - drawn_ < std::chrono::milliseconds(150)) return;
-      drawn_ = now;
-    } else {
-      int decile = static_cast<int>(10 * done / total);
-      if (!last && decile == decile_) return;
-      decile_ = decile;
-    }
-    const int width = 30;
-    int fill = static_cast<int>(width * done / total);
-    double rate = secs > 0 ? done / secs : 0;
-    double eta = rate > 0 ? (total - done) / rate : 0;
-    std::string bar(fill, '#');
-    bar += std::string(width - fill, '.');
-    fmt::print(stderr, "{}[{}] {}/{} tasks  {:.0f} tasks/s  {} {:.0f}s{}", tty_ ? "\r" : "", bar,
-               done, total, rate, last ? "took" : "eta", last ? secs : eta,
-               tty_ && !last ? "" : "\n");
-    std::fflush(stderr);
-  }
-
- private:
-  bool quiet_, tty_;
-  int decile_ = -1;
-  std::chrono::steady_clock::time_point start_, drawn_{};
-};
-
 void runGenerate(GenerateArgs& a) {
   a.o.out = a.out;
   for (const auto& dir : splitList(a.unseen_from)) a.o.unseen_from.emplace_back(dir);
   a.o.tasks.task_types = splitList(a.task_types);
-  ProgressBar bar(a.quiet);
+  Progress bar("generate", "tasks", a.quiet);
   auto rep = datagen::generateDataset(a.o, [&](std::int64_t d, std::int64_t t) { bar(d, t); });
   fmt::print(
       "generated {} scene{} ({} objects each), {} tasks, {} subtasks, {} files in {} "
@@ -103,7 +68,7 @@ void runGenerate(GenerateArgs& a) {
     // Straight into a database: the store's GRID import (one transaction).
     auto store = storage::Store::open(a.db, cli::storeOptions());
     storage::ImportOptions io;
-    ProgressBar ibar(a.quiet);
+    Progress ibar("import", "files", a.quiet);
     io.progress = [&](std::size_t d, std::size_t t) {
       ibar(static_cast<std::int64_t>(d), static_cast<std::int64_t>(t));
     };

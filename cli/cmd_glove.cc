@@ -13,11 +13,10 @@
 #include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
 
-#include "engine/error.h"
 #include "cli/planner_module.h"
 #include "cli/registry.h"
+#include "engine/error.h"
 
-#ifdef SGDB_HAVE_PLANNER
 #include "planner/glove.h"
 
 namespace sgdb::cli {
@@ -136,4 +135,3 @@ void setup(CLI::App& app) {
 }  // namespace sgdb::cli
 
 SGDB_COMMAND(glove, sgdb::cli::setup)
-#endif  // SGDB_HAVE_PLANNER

@@ -14,6 +14,9 @@
 #include <fmt/ranges.h>
 #include <CLI/CLI.hpp>
 
+#include "cli/loop_flags.h"
+#include "cli/planner_module.h"
+#include "cli/registry.h"
 #include "engine/effects.h"
 #include "engine/error.h"
 #include "engine/goal.h"
@@ -22,9 +25,6 @@
 #include "planner/planner.h"
 #include "planner/search.h"
 #include "planner/sqlite_embedding_store.h"
-#include "cli/planner_module.h"
-#include "cli/registry.h"
-#include "cli/loop_flags.h"
 #include "storage/store.h"
 
 namespace sgdb::cli {
@@ -43,8 +43,7 @@ void setupPlan(CLI::App& app) {
     planner::SearchOptions search_opt;  // --search: --beam, --expand, --max-expansions
   };
   auto o = std::make_shared<O>();
-  auto* sub =
-      app.add_subcommand("plan", plannerCommandHelp("plan"));
+  auto* sub = app.add_subcommand("plan", plannerCommandHelp("plan"));
   sub->add_option("INSTRUCTION", o->instruction, "what the robot should do")->required();
   sub->add_option("--db", o->db, "database file (default: a temporary in-memory one)");
   sub->add_option("--episode", o->episode, "continue this episode");

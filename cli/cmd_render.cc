@@ -12,8 +12,8 @@
 #include <fmt/format.h>
 #include <CLI/CLI.hpp>
 
-#include "engine/error.h"
 #include "cli/registry.h"
+#include "engine/error.h"
 #include "query/render.h"
 #include "query/sql_session.h"
 #include "storage/sqlite.h"
@@ -37,8 +37,8 @@ void run(const Options& o) {
   ro.show_blank = o.blank;
   ro.max_stages = o.max_stages;
   ro.show_all_rooms = o.all_rooms;
-  std::string dot =
-      o.strip ? query::stripDot(db, o.episode, o.from, o.to, ro) : query::stageDot(db, o.episode, o.stage, ro);
+  std::string dot = o.strip ? query::stripDot(db, o.episode, o.from, o.to, ro)
+                            : query::stageDot(db, o.episode, o.stage, ro);
   query::writeGraph(dot, o.out);
   fmt::print("wrote {}\n", o.out);
 }

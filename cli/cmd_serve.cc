@@ -47,15 +47,14 @@
 #include <string>
 #include <thread>
 
-#include "engine/effects.h"
-#include "engine/error.h"
 #include "cli/planner_module.h"
 #include "cli/registry.h"
+#include "engine/effects.h"
+#include "engine/error.h"
 #include "planner/planner.h"
 #include "query/line_reader.h"
 #include "query/serve.h"
 #include "storage/store.h"
-
 
 namespace sgdb::cli {
 namespace {
@@ -234,8 +233,8 @@ void serveTcp(const ServeOptions& o, const query::PlanHandler& plan) {
       clients->fetch_sub(1);
       writeAll(c,
                query::refusalLine(Code::kBusy, fmt::format("the server has {} clients already "
-                                                    "(--max-clients); try again later",
-                                                    o.max_clients)) +
+                                                           "(--max-clients); try again later",
+                                                           o.max_clients)) +
                    "\n",
                /*socket=*/true);
       ::close(c);

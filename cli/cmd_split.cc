@@ -9,8 +9,8 @@
 // the blueprint and the scene.N.graphs folder are symbolic links to the
 // source (absolute paths), so a split costs a few kilobytes.  Tools that read a
 // GRID directory (train, eval, import) read only the tasks listed in instr.json.
-#include <CLI/CLI.hpp>
 #include <fmt/format.h>
+#include <CLI/CLI.hpp>
 
 #include <cmath>
 #include <cstdint>
@@ -19,10 +19,10 @@
 #include <string>
 #include <vector>
 
+#include "cli/registry.h"
 #include "engine/error.h"
 #include "engine/grid_json.h"
 #include "engine/rng.h"
-#include "cli/registry.h"
 
 namespace sgdb::cli {
 namespace {
@@ -42,9 +42,9 @@ struct SplitArgs {
 void prepare(const fs::path& out, bool force) {
   if (fs::exists(out) && !fs::is_empty(out)) {
     if (!force)
-      throw Error(Code::kInvalidArgument,
-                  fmt::format("{}: exists and is not empty (use --force to replace it)",
-                              out.string()));
+      throw Error(
+          Code::kInvalidArgument,
+          fmt::format("{}: exists and is not empty (use --force to replace it)", out.string()));
     fs::remove_all(out);
   }
   fs::create_directories(out);
@@ -82,8 +82,8 @@ void runSplit(const SplitArgs& a) {
     na += ta.size();
     nb += tb.size();
   }
-  fmt::print("{} scene(s): {} tasks in {}, {} tasks in {}\n", scenes.size(), na, out_a.string(),
-             nb, out_b.string());
+  fmt::print("{} scene(s): {} tasks in {}, {} tasks in {}\n", scenes.size(), na, out_a.string(), nb,
+             out_b.string());
 }
 
 void setupSplit(CLI::App& app) {

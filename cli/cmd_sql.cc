@@ -12,9 +12,9 @@
 
 #include <CLI/CLI.hpp>
 
-#include "engine/error.h"
 #include "cli/planner_module.h"
 #include "cli/registry.h"
+#include "engine/error.h"
 #include "query/functions.h"
 #include "query/shell.h"
 #include "query/sql_policy.h"

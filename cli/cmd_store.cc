@@ -18,10 +18,11 @@
 #include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
 
+#include "cli/progress.h"
+#include "cli/registry.h"
 #include "engine/effects.h"
 #include "engine/error.h"
 #include "engine/grid_json.h"
-#include "cli/registry.h"
 #include "storage/grid_io.h"
 #include "storage/sqlite.h"
 #include "storage/store.h"
@@ -43,20 +44,6 @@ std::unique_ptr<storage::Store> openExisting(const std::string& path, bool read_
   o.create_if_missing = false;
   return storage::Store::open(path, o);
 }
-
-// A one-line progress bar on stderr (only when stderr is a terminal).
-struct Progress {
-  std::string what;
-  bool tty = isatty(fileno(stderr));
-  void operator()(std::size_t done, std::size_t total) const {
-    if (!tty || total == 0) return;
-    if (done != total && done % 16 != 0) return;
-    int width = 30;
-    int fill = static_cast<int>(width * done / total);
-    fmt::print(stderr, "\r{} [{:<{}}] {}/{}", what, std::string(fill, '#'), width, done, total);
-    if (done == total) fmt::print(stderr, "\n");
-  }
-};
 
 void setupImport(CLI::App& app) {
   struct O {
@@ -88,7 +75,10 @@ void setupImport(CLI::App& app) {
     io.threads = o->threads;
     io.max_file_bytes = static_cast<std::uintmax_t>(o->max_file_mb * 1024 * 1024);
     auto store = storage::Store::open(o->db, cli::storeOptions());
-    io.progress = Progress{"import"};
+    auto bar = std::make_shared<Progress>("import", "files");
+    io.progress = [bar](std::size_t done, std::size_t total) {
+      (*bar)(static_cast<std::int64_t>(done), static_cast<std::int64_t>(total));
+    };
     auto rep = storage::importGrid(*store, o->dir, io);
     double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     store->connection().exec("PRAGMA wal_checkpoint(TRUNCATE)");

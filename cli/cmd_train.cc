@@ -8,14 +8,12 @@
 #include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
 
-#include "engine/error.h"
 #include "cli/planner_module.h"
 #include "cli/registry.h"
 #include "cli/results_json.h"
+#include "engine/error.h"
 
-#ifdef SGDB_HAVE_PLANNER
 #include "planner/planner.h"
-#endif
 
 namespace sgdb::cli {
 namespace {
@@ -44,7 +42,6 @@ std::string commandLine(const Options& o) {
 }
 
 void run(const Options& o) {
-#ifdef SGDB_HAVE_PLANNER
   planner::TrainRequest t;
   t.data = o.data;
   t.out = o.out;
@@ -60,11 +57,6 @@ void run(const Options& o) {
   t.created_by = commandLine(o);
   const planner::TrainSummary summary = planner::runTraining(t);
   if (o.json) std::cout << toJson(summary).dump() << "\n";
-#else
-  (void)o;
-  throw engine::Error(engine::Code::kInvalidArgument,
-                      "this sgdb was built without the planner (SGDB_WITH_PLANNER=OFF)");
-#endif
 }
 
 void setup(CLI::App& app) {
@@ -78,7 +70,8 @@ void setup(CLI::App& app) {
   sub->add_option("--epochs", o->epochs, "number of epochs (overrides the config)");
   sub->add_option("--seed", o->seed, "random seed (overrides the config)");
   sub->add_option("--resume", o->resume, "continue training from this checkpoint");
-  sub->add_option("--encoder", o->encoder, "text encoder kind: glove (default), hashing, torchscript");
+  sub->add_option("--encoder", o->encoder,
+                  "text encoder kind: glove (default), hashing, torchscript");
   sub->add_option("--encoder-path", o->encoder_path, "text encoder file");
   sub->add_option("--variant", o->variant,
                   "ablation variant: full, no-gat, no-enhancer, no-gat-no-enhancer");

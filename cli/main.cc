@@ -10,9 +10,9 @@
 #include <fmt/format.h>
 #include <CLI/CLI.hpp>
 
-#include "engine/error.h"
 #include "cli/planner_module.h"
 #include "cli/registry.h"
+#include "engine/error.h"
 
 namespace sgdb::cli {
 

@@ -49,5 +49,4 @@ storage::Options storeOptions();
 
 }  // namespace sgdb::cli
 
-#define SGDB_COMMAND(name, fn) \
-  static ::sgdb::cli::Registrar sgdb_registrar_##name(#name, fn);
+#define SGDB_COMMAND(name, fn) static ::sgdb::cli::Registrar sgdb_registrar_##name(#name, fn);

@@ -46,8 +46,9 @@ std::string toText(const planner::EvalReport& r) {
   std::string s = fmt::format(
       "model {} (variant {})\n{} samples, {} tasks: action {:.1f}%  object {:.1f}%  subtask "
       "{:.1f}%  task {:.1f}%\n{:.0f} samples/s (network {:.2f} s, featurisation {:.2f} s)\n",
-      r.model, r.variant, r.all.samples, r.all.tasks, 100 * r.all.action_acc, 100 * r.all.object_acc,
-      100 * r.all.subtask_acc, 100 * r.all.task_acc, r.samples_per_s, r.seconds, r.featurize_seconds);
+      r.model, r.variant, r.all.samples, r.all.tasks, 100 * r.all.action_acc,
+      100 * r.all.object_acc, 100 * r.all.subtask_acc, 100 * r.all.task_acc, r.samples_per_s,
+      r.seconds, r.featurize_seconds);
   s += "by task length:\n";
   for (auto& [k, a] : r.by_length)
     s += fmt::format("  {:2d} subtasks  {:4d} tasks  subtask {:5.1f}%  task {:5.1f}%\n", k, a.tasks,
@@ -108,7 +109,8 @@ json toJson(const planner::ClosedLoopReport& r, const std::string& model) {
   for (const auto& [len, c] : r.by_length)
     bl[std::to_string(len)] = {{"tasks", c.tasks}, {"success_rate", c.successRate()}};
   auto& bt = j["by_type"] = json::object();
-  for (const auto& [t, c] : r.by_type) bt[t] = {{"tasks", c.tasks}, {"success_rate", c.successRate()}};
+  for (const auto& [t, c] : r.by_type)
+    bt[t] = {{"tasks", c.tasks}, {"success_rate", c.successRate()}};
   j["model"] = model;
   return j;
 }
@@ -127,8 +129,7 @@ std::string toText(const planner::ClosedLoopReport& r, const std::string& model)
                      100 * c.successRate());
   s += "by task type:\n";
   for (const auto& [k, c] : r.by_type)
-    s += fmt::format("  {:<52} {:>5} tasks  success {:5.1f}%\n", k, c.tasks,
-                     100 * c.successRate());
+    s += fmt::format("  {:<52} {:>5} tasks  success {:5.1f}%\n", k, c.tasks, 100 * c.successRate());
   return s;
 }
 

@@ -13,6 +13,7 @@
 include(CMakePackageConfigHelpers)
 
 set(SGDB_PUBLIC_HEADERS_engine types.h error.h effects.h grid_json.h dsg_json.h replay.h goal.h
+    containment.h
     rng.h)
 set(SGDB_PUBLIC_HEADERS_storage store.h grid_io.h schema.h sqlite.h)
 set(SGDB_PUBLIC_HEADERS_query functions.h extension.h sql_session.h serve.h render.h

@@ -4,6 +4,11 @@ function(sgdb_target_defaults target)
   if(SGDB_WERROR)
     target_compile_options(${target} PRIVATE -Werror)
   endif()
+  # GCC 12 at -O3 reports -Wrestrict inside libstdc++ for `"text" + std::string`
+  # (GCC bug 105651, a false positive); it is not a warning about sgdb code.
+  if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND CMAKE_CXX_COMPILER_VERSION VERSION_LESS 13)
+    target_compile_options(${target} PRIVATE -Wno-restrict)
+  endif()
 endfunction()
 
 if(SGDB_SANITIZE)

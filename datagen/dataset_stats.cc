@@ -3,8 +3,8 @@
 #include <set>
 #include <unordered_set>
 
-#include "engine/grid_json.h"
 #include "datagen/realiser.h"
+#include "engine/grid_json.h"
 
 namespace sgdb::datagen {
 

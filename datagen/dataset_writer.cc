@@ -2,31 +2,18 @@
 // (datagen/generator.h: generateDataset).
 #include "datagen/generator.h"
 
-#include <algorithm>
 #include <chrono>
-#include <cmath>
-#include <numeric>
-#include <optional>
 #include <regex>
-#include <unordered_map>
 #include <unordered_set>
 
 #include <fmt/format.h>
 
-#include "engine/effects.h"
+#include "datagen/generator_internal.h"
 #include "engine/error.h"
 #include "engine/grid_json.h"
-#include "engine/replay.h"
-#include "datagen/generator_internal.h"
-#include "datagen/vocabulary.h"
 
 namespace sgdb::datagen {
 
-namespace grid = engine::grid;
-using engine::EffectProfile;
-using engine::profile;
-using vocab::Joint;
-namespace fs = std::filesystem;
 using namespace internal;
 
 // ---- Datasets --------------------------------------------------------------------
@@ -201,4 +188,3 @@ GenerateReport generateDataset(const GeneratorOptions& o,
 }
 
 }  // namespace sgdb::datagen
-

@@ -1,12 +1,26 @@
-// Internal to datagen/ (not installed): what the scene, task and dataset
-// parts of the generator share.
+// Internal to datagen/: not installed (public headers: cmake/SgdbInstall.cmake).
+// What the scene, task and dataset parts of the generator share.
 #pragma once
 
 #include <cstdint>
+#include <filesystem>
 #include <vector>
 
 #include "datagen/generator.h"
 #include "datagen/vocabulary.h"
+#include "engine/effects.h"
+#include "engine/grid_json.h"
+
+namespace sgdb::datagen {
+
+// Names the generator's files use throughout.
+namespace fs = std::filesystem;
+namespace grid = engine::grid;
+using engine::EffectProfile;
+using engine::profile;
+using vocab::Joint;
+
+}  // namespace sgdb::datagen
 
 namespace sgdb::datagen::internal {
 
@@ -23,5 +37,7 @@ struct VocabView {
 VocabView vocabFor(const SceneOptions& o, vocab::Domain d);
 // Throws Error(kInvalidArgument) when too few kinds are left to make a scene.
 void checkVocab(const VocabView& v);
+// Throws Error(kInvalidArgument) "FLAG must be in [0, 1], not V" unless 0 <= v <= 1.
+void requireShare(const char* flag, double v);
 
 }  // namespace sgdb::datagen::internal

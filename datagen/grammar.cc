@@ -12,7 +12,6 @@ using tmpl::parse;
 
 namespace {
 
-
 struct RawMacro {
   const char* name;
   const char* body;
@@ -421,7 +420,6 @@ const RawFrom kTerseTemplates[] = {
      {"@O out of @C {to|onto} @T; {close|shut} @C."}},
 };
 
-
 Grammar::Kind parseKind(const RawKind& r) {
   Grammar::Kind k;
   k.p_full = r.p_full;
@@ -449,20 +447,19 @@ const Grammar& grammar() {
         g.kinds.emplace(kind, parseKind(r));
       }
     }
-    for (const auto& f : kFromTemplates) {
-      auto it = g.kinds.find(f.kind);
-      if (it == g.kinds.end())
-        throw Error(Code::kInternal,
-                    fmt::format("realiser: from-templates for unknown kind {}", f.kind));
-      for (auto* s : f.vp) it->second.from.push_back(parse(s));
-    }
-    for (const auto& f : kTerseTemplates) {
-      auto it = g.kinds.find(f.kind);
-      if (it == g.kinds.end())
-        throw Error(Code::kInternal,
-                    fmt::format("realiser: terse templates for unknown kind {}", f.kind));
-      for (auto* s : f.vp) it->second.terse.push_back(parse(s));
-    }
+    // Adds a table of extra templates to the kinds they name.
+    auto addTemplates = [&](const auto& table, std::vector<GNode> Grammar::Kind::*member,
+                            const char* what) {
+      for (const auto& f : table) {
+        auto it = g.kinds.find(f.kind);
+        if (it == g.kinds.end())
+          throw Error(Code::kInternal,
+                      fmt::format("realiser: {} templates for unknown kind {}", what, f.kind));
+        for (auto* s : f.vp) (it->second.*member).push_back(parse(s));
+      }
+    };
+    addTemplates(kFromTemplates, &Grammar::Kind::from, "from");
+    addTemplates(kTerseTemplates, &Grammar::Kind::terse, "terse");
     for (auto* s : kImperativeFrames) g.imperative.push_back(parse(s));
     g.imperative_help = g.imperative;
     for (auto* s : kHelpFrames) g.imperative_help.push_back(parse(s));

@@ -1,4 +1,5 @@
-// Internal to datagen/ (not installed): the realiser's grammar, the
+// Internal to datagen/: not installed (public headers: cmake/SgdbInstall.cmake).
+// The realiser's grammar, the
 // templates of every task kind and sentence frame, parsed once.
 #pragma once
 

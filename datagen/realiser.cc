@@ -10,10 +10,10 @@
 
 #include <fmt/format.h>
 
-#include "engine/error.h"
 #include "datagen/grammar.h"
 #include "datagen/template.h"
 #include "datagen/vocabulary.h"
+#include "engine/error.h"
 
 namespace sgdb::datagen {
 
@@ -438,15 +438,19 @@ std::optional<Realisation> Realiser::realise(const std::vector<Clause>& clauses,
     };
     return e;
   };
+  // Every instruction ends the same way: tidied, then perhaps one typing slip.
+  auto done = [&](const std::string& text) {
+    out.text = tidy(text);
+    if (opt_.typo > 0 && rng.chance(opt_.typo)) addTypo(out.text, rng);
+    return out;
+  };
 
   if (bound.size() == 1) {
     const Bound& b = bound.front();
     const auto& k = *b.kind;
     Expander e = expanderFor(b);
     if (opt_.terse > 0 && !b.from && !k.terse.empty() && rng.chance(opt_.terse)) {
-      out.text = tidy(e(k.terse[rng.below(k.terse.size())]));
-      if (opt_.typo > 0 && rng.chance(opt_.typo)) addTypo(out.text, rng);
-      return out;
+      return done(e(k.terse[rng.below(k.terse.size())]));
     }
     double u = rng.unit();
     const bool has_ger = !k.ger.empty();
@@ -472,9 +476,7 @@ std::optional<Realisation> Realiser::realise(const std::vector<Clause>& clauses,
       const auto& frames = f < 0.42 ? imperative : f < 0.68 ? g.question : g.declarative;
       out.text = e(frames[rng.below(frames.size())]);
     }
-    out.text = tidy(out.text);
-    if (opt_.typo > 0 && rng.chance(opt_.typo)) addTypo(out.text, rng);
-    return out;
+    return done(out.text);
   }
 
   // Long horizon: one verb phrase per goal, joined by ordinal connectives.
@@ -515,9 +517,7 @@ std::optional<Realisation> Realiser::realise(const std::vector<Clause>& clauses,
     }
     text += question ? "?" : ".";
   }
-  out.text = tidy(text);
-  if (opt_.typo > 0 && rng.chance(opt_.typo)) addTypo(out.text, rng);
-  return out;
+  return done(text);
 }
 
 std::vector<std::string> instructionWords(std::string_view text) {

@@ -36,13 +36,13 @@ namespace sgdb::datagen {
 // The engine's vocabulary, which the generator speaks throughout.
 using engine::Action;
 using engine::Code;
-using engine::Error;
-using engine::kFloorId;
 using engine::Edge;
 using engine::EdgeId;
+using engine::Error;
 using engine::kAttrAll;
 using engine::kAttrColor;
 using engine::kAttrLabel;
+using engine::kFloorId;
 using engine::Node;
 using engine::NodeId;
 using engine::ObjectUid;
@@ -64,7 +64,7 @@ struct Reference {
   std::string text;     // as written in the instruction (without "the")
   std::string color;    // "" when the expression gives no colour
   std::string label;
-  std::string room;             // "in the kitchen"
+  std::string room;  // "in the kitchen"
   // "in the bathroom with the bathtub": a large object in that room that
   // rooms of the same label lack (scenes with repeated room types).
   std::string room_landmark;

@@ -3,30 +3,19 @@
 #include "datagen/generator.h"
 
 #include <algorithm>
-#include <chrono>
 #include <cmath>
 #include <numeric>
-#include <optional>
-#include <regex>
 #include <unordered_map>
 #include <unordered_set>
 
 #include <fmt/format.h>
 
-#include "engine/effects.h"
-#include "engine/error.h"
-#include "engine/grid_json.h"
-#include "engine/replay.h"
 #include "datagen/generator_internal.h"
 #include "datagen/vocabulary.h"
+#include "engine/error.h"
 
 namespace sgdb::datagen {
 
-namespace grid = engine::grid;
-using engine::EffectProfile;
-using engine::profile;
-using vocab::Joint;
-namespace fs = std::filesystem;
 using namespace internal;
 
 namespace internal {
@@ -60,6 +49,11 @@ void checkVocab(const VocabView& v) {
                             "labels is too small ({} revolute and {} longitudinal containers, {} "
                             "placeable large objects, {} small objects; need >= 1, 1, 2, 2)",
                             rev, lng, place, v.small.size()));
+}
+
+void requireShare(const char* flag, double v) {
+  if (!(v >= 0 && v <= 1))
+    throw Error(Code::kInvalidArgument, fmt::format("{} must be in [0, 1], not {}", flag, v));
 }
 
 }  // namespace internal
@@ -96,25 +90,16 @@ void validateSceneOptions(const SceneOptions& o) {
                             "large and 2 small objects, so at least {} objects{}",
                             o.objects, r, r == 1 ? "" : "s", need,
                             o.rooms > 0 ? " (or pass fewer --rooms)" : ""));
-  if (!(o.look_alikes >= 0 && o.look_alikes <= 1))
-    throw Error(Code::kInvalidArgument,
-                fmt::format("--look-alikes must be in [0, 1], not {}", o.look_alikes));
-  if (!(o.workplace >= 0 && o.workplace <= 1))
-    throw Error(Code::kInvalidArgument,
-                fmt::format("--workplace must be in [0, 1], not {}", o.workplace));
-  if (!(o.no_colors >= 0 && o.no_colors <= 1))
-    throw Error(Code::kInvalidArgument,
-                fmt::format("--no-colors must be in [0, 1], not {}", o.no_colors));
-  if (!(o.repeat_rooms >= 0 && o.repeat_rooms <= 1))
-    throw Error(Code::kInvalidArgument,
-                fmt::format("--repeat-rooms must be in [0, 1], not {}", o.repeat_rooms));
+  requireShare("--look-alikes", o.look_alikes);
+  requireShare("--workplace", o.workplace);
+  requireShare("--no-colors", o.no_colors);
+  requireShare("--repeat-rooms", o.repeat_rooms);
 }
 
 SceneGraph generateScene(const SceneOptions& o, Rng& rng) {
   validateSceneOptions(o);
-  const vocab::Domain domain = o.workplace > 0 && rng.chance(o.workplace)
-                                   ? vocab::Domain::kWorkplace
-                                   : vocab::Domain::kHome;
+  const vocab::Domain domain =
+      o.workplace > 0 && rng.chance(o.workplace) ? vocab::Domain::kWorkplace : vocab::Domain::kHome;
   const VocabView v = vocabFor(o, domain);
   checkVocab(v);
   // Drawn only when the option is on, so that the default output is unchanged.

@@ -3,30 +3,20 @@
 #include "datagen/generator.h"
 
 #include <algorithm>
-#include <chrono>
-#include <cmath>
 #include <numeric>
 #include <optional>
-#include <regex>
 #include <unordered_map>
 #include <unordered_set>
 
 #include <fmt/format.h>
 
-#include "engine/effects.h"
-#include "engine/error.h"
-#include "engine/grid_json.h"
-#include "engine/replay.h"
 #include "datagen/generator_internal.h"
 #include "datagen/vocabulary.h"
+#include "engine/error.h"
+#include "engine/replay.h"
 
 namespace sgdb::datagen {
 
-namespace grid = engine::grid;
-using engine::EffectProfile;
-using engine::profile;
-using vocab::Joint;
-namespace fs = std::filesystem;
 using namespace internal;
 
 namespace {
@@ -49,7 +39,6 @@ Action openAction(Joint j) { return j == Joint::kRevolute ? Action::kRevOpen : A
 Action closeAction(Joint j) {
   return j == Joint::kRevolute ? Action::kRevClose : Action::kLongClose;
 }
-
 
 }  // namespace
 
@@ -79,19 +68,14 @@ const std::vector<TaskTypeInfo>& gridTaskTypes() {
 }
 
 void validateTaskOptions(const TaskOptions& o) {
-  if (!(o.go_to >= 0 && o.go_to <= 1))
-    throw Error(Code::kInvalidArgument, fmt::format("--go-to must be in [0, 1], not {}", o.go_to));
-  if (!(o.realiser.typo >= 0 && o.realiser.typo <= 1))
-    throw Error(Code::kInvalidArgument,
-                fmt::format("--typos must be in [0, 1], not {}", o.realiser.typo));
-  if (!(o.realiser.relative >= 0 && o.realiser.relative <= 1))
-    throw Error(Code::kInvalidArgument,
-                fmt::format("--relative-clauses must be in [0, 1], not {}", o.realiser.relative));
-  for (auto [name, v] :
-       {std::pair{"--terse", o.realiser.terse}, std::pair{"--extra-room", o.realiser.extra_room},
-        std::pair{"--extra-container", o.realiser.extra_container}})
-    if (!(v >= 0 && v <= 1))
-      throw Error(Code::kInvalidArgument, fmt::format("{} must be in [0, 1], not {}", name, v));
+  requireShare("--go-to", o.go_to);
+  requireShare("--typos", o.realiser.typo);
+  requireShare("--relative-clauses", o.realiser.relative);
+  requireShare("--terse", o.realiser.terse);
+  requireShare("--extra-room", o.realiser.extra_room);
+  requireShare("--extra-container", o.realiser.extra_container);
+  requireShare("--start-near", o.start_near);
+  requireShare("--start-away", o.start_away);
   for (const auto& t : o.task_types) {
     bool ok = false;
     for (const auto& k : gridTaskTypes()) ok = ok || k.name == t;
@@ -103,12 +87,6 @@ void validateTaskOptions(const TaskOptions& o) {
                   fmt::format("unknown task type '{}' (known: {})", t, known));
     }
   }
-  if (!(o.start_near >= 0 && o.start_near <= 1))
-    throw Error(Code::kInvalidArgument,
-                fmt::format("--start-near must be in [0, 1], not {}", o.start_near));
-  if (!(o.start_away >= 0 && o.start_away <= 1))
-    throw Error(Code::kInvalidArgument,
-                fmt::format("--start-away must be in [0, 1], not {}", o.start_away));
   if (o.long_horizon && !o.task_types.empty())
     throw Error(Code::kInvalidArgument,
                 "--task-types and --long-horizon exclude each other (long-horizon tasks chain "
@@ -482,7 +460,8 @@ struct TaskGenerator::Impl {
       }
     }
     if (opt.start_near > 0 && p.near < 0 &&
-        (p.start == Start::kNowhere || p.start == Start::kHoldNowhere) && r.chance(opt.start_near)) {
+        (p.start == Start::kNowhere || p.start == Start::kHoldNowhere) &&
+        r.chance(opt.start_near)) {
       NodeId L = choose(
           larges,
           [&](NodeId y) {
@@ -498,9 +477,8 @@ struct TaskGenerator::Impl {
       NodeId L = choose(
           larges,
           [&](NodeId y) {
-            return y != cont.at(o) &&
-                   std::none_of(p.steps.begin(), p.steps.end(),
-                                [&](const Step& s) { return s.node == y; });
+            return y != cont.at(o) && std::none_of(p.steps.begin(), p.steps.end(),
+                                                   [&](const Step& s) { return s.node == y; });
           },
           r);
       if (L >= 0) {

@@ -1,4 +1,5 @@
-// Internal to datagen/ (not installed): the realiser's template language.
+// Internal to datagen/: not installed (public headers: cmake/SgdbInstall.cmake).
+// The realiser's template language.
 //
 //   {a|b|c}   one alternative, uniformly (an empty alternative is allowed)
 //   @X        the referring expression of role X ('H': the held object's phrase)
@@ -40,7 +41,6 @@ struct GNode {
 GNode parse(std::string_view text);
 
 using Macros = std::unordered_map<std::string, GNode>;
-
 
 struct Expander {
   const Macros& macros;

@@ -367,12 +367,12 @@ const std::vector<SmallKind>& homeSmall() {
 
 const std::vector<RoomKind>& workRooms() {
   static const std::vector<RoomKind> k = {
-      {"laboratory", true},     {"meeting room", true},  {"office", true},
-      {"corridor", true},       {"classroom", false},    {"break room", false},
-      {"lobby", false},         {"library", false},      {"workshop", false},
-      {"copy room", false},     {"reception", false},    {"server room", false},
-      {"lecture hall", false},  {"mail room", false},    {"computer lab", false},
-      {"staff kitchen", false}, {"lounge", false},       {"conference room", false},
+      {"laboratory", true},     {"meeting room", true}, {"office", true},
+      {"corridor", true},       {"classroom", false},   {"break room", false},
+      {"lobby", false},         {"library", false},     {"workshop", false},
+      {"copy room", false},     {"reception", false},   {"server room", false},
+      {"lecture hall", false},  {"mail room", false},   {"computer lab", false},
+      {"staff kitchen", false}, {"lounge", false},      {"conference room", false},
       {"supply room", false},   {"print room", false},
   };
   return k;
@@ -381,8 +381,8 @@ const std::vector<RoomKind>& workRooms() {
 const std::vector<LargeKind>& workLarge() {
   using J = Joint;
   static const std::vector<LargeKind> k = {
-      surface("table", {"laboratory", "office", "meeting room", "classroom", "break room",
-                        "library"}),
+      surface("table",
+              {"laboratory", "office", "meeting room", "classroom", "break room", "library"}),
       surface("workbench", {"laboratory", "workshop"}),
       surface("shelf", {"meeting room", "library", "supply room", "laboratory"}),
       surface("desk", {"office", "reception", "classroom"}),

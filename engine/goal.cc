@@ -33,13 +33,6 @@ std::string labelOf(const World& w, NodeId id) {
   return n->label.empty() ? n->type : n->label;
 }
 
-// The uid of node `id` of `w` (the held slot's for kHeldNode); 0 = none.
-ObjectUid uidOf(const World& w, NodeId id) {
-  if (id == kHeldNode) return w.robot.slot(Slot::kHeld).uid;
-  const Node* n = w.scene.findNode(id);
-  return n ? n->uid : 0;
-}
-
 // uid -> index into placements, for one world.
 struct Index {
   const std::vector<Placement>& pl;

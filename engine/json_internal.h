@@ -1,4 +1,5 @@
-// INTERNAL header of engine/ (not installed): reading JSON input whose errors
+// Internal to engine/: not installed (public headers: cmake/SgdbInstall.cmake).
+// Reading JSON input whose errors
 // name their source, shared by the GRID and the Spark-DSG readers.
 #pragma once
 

@@ -102,8 +102,8 @@ std::string describeDifference(const World& produced, const World& expected) {
     if (!m)
       out += fmt::format("scene node {} produced but not expected; ", n.id);
     else if (!n.sameAs(*m))
-      out += fmt::format("scene node {}: produced {} expected {}; ", n.id, nodeText(n),
-                         nodeText(*m));
+      out +=
+          fmt::format("scene node {}: produced {} expected {}; ", n.id, nodeText(n), nodeText(*m));
   }
   for (const auto& m : expected.scene.nodes())
     if (!produced.scene.hasNode(m.id)) out += fmt::format("scene node {} missing; ", m.id);

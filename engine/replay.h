@@ -47,8 +47,8 @@ struct ReplayReport {
   std::int64_t tasks = 0;
   std::int64_t transitions = 0;  // stage pairs compared
   std::int64_t matched = 0;
-  std::int64_t violations = 0;   // ground-truth subtasks whose preconditions fail
-  std::vector<Mismatch> mismatches;             // first 100
+  std::int64_t violations = 0;                 // ground-truth subtasks whose preconditions fail
+  std::vector<Mismatch> mismatches;            // first 100
   std::vector<std::string> violation_samples;  // first 100, "scene N task K stage S: ..."
 };
 

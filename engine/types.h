@@ -152,7 +152,7 @@ enum class Action : int {
   kFinish,
 };
 inline constexpr int kActionCount = 8;
-std::string_view actionName(Action a);          // "move", "place_to", "RevOpen", ...
+std::string_view actionName(Action a);  // "move", "place_to", "RevOpen", ...
 std::optional<Action> parseAction(std::string_view s);
 
 struct Subtask {
@@ -184,7 +184,7 @@ struct NodeChange {
 };
 
 struct ChangeSet {
-  std::vector<NodeChange> nodes;        // scene nodes added / changed / removed
+  std::vector<NodeChange> nodes;  // scene nodes added / changed / removed
   std::vector<Edge> edges_added;
   std::vector<Edge> edges_removed;
   std::vector<NodeChange> robot_slots;  // robot slots changed (before/after both set)

@@ -1,3 +1,4 @@
+// Internal to planner/: not installed (public headers: cmake/SgdbInstall.cmake).
 // The part of a large scene graph the network reads.  GRID's graph attention
 // and its decoder's self-attention are dense over the scene's nodes (memory
 // grows with the square of the node count: about 1 GB at 4,000 nodes), so a

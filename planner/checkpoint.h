@@ -1,5 +1,5 @@
+// Internal to planner/: not installed (public headers: cmake/SgdbInstall.cmake).
 // GRID checkpoints: weights + optimizer state + configuration in one file.
-// INTERNAL header of planner/ (includes LibTorch).
 //
 // Format (format_version 1): a torch::serialize archive (the TorchScript zip
 // container written by torch::save / OutputArchive, loadable from C++ without
@@ -34,7 +34,7 @@ inline constexpr int kCheckpointFormatVersion = 1;
 
 struct EncoderInfo {
   std::string kind = "glove";  // makeEncoder kind (GloVe: setup converts data/glove-100d.sgv)
-  std::string id;                // TextEncoder::id() at training time
+  std::string id;              // TextEncoder::id() at training time
   int dim = 0;
   std::string path;  // as given at training time ("" = the kind's default)
   int hashing_dim = 100;

@@ -123,5 +123,4 @@ ClosedLoopReport runClosedLoopEvaluation(const Planner& planner, const ClosedLoo
   return rep;
 }
 
-
 }  // namespace sgdb::planner

@@ -54,8 +54,7 @@ struct ClosedLoopReport {
   ClosedLoopCount all;
   std::int64_t finished = 0, steps = 0;
   // Steps where a loop rule changed the network's first choice.
-  std::int64_t masked = 0, undo_avoided = 0, moved_first = 0, noop_avoided = 0,
-               revisit_avoided = 0;
+  std::int64_t masked = 0, undo_avoided = 0, moved_first = 0, noop_avoided = 0, revisit_avoided = 0;
   double mean_task_ms = 0;
   std::map<std::size_t, ClosedLoopCount> by_length;  // ground-truth subtasks
   std::map<std::string, ClosedLoopCount> by_type;    // task type

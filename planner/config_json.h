@@ -1,4 +1,5 @@
-// Internal: reading a configuration (ModelConfig, TrainConfig) from JSON text, with
+// Internal to planner/: not installed (public headers: cmake/SgdbInstall.cmake).
+// Reading a configuration (ModelConfig, TrainConfig) from JSON text, with
 // the configs' one error style: engine::Error(kInvalidArgument) naming the config
 // and the key.
 //

@@ -1,3 +1,4 @@
+// Internal to planner/: not installed (public headers: cmake/SgdbInstall.cmake).
 // Caching of text encodings: in memory (bounded LRU) and in a persistent store (torch-free
 // header).
 //

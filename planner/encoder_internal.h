@@ -1,4 +1,5 @@
-// Helpers shared by the text encoders' sources (internal, torch-free; not a public API).
+// Internal to planner/: not installed (public headers: cmake/SgdbInstall.cmake).
+// Helpers shared by the text encoders' sources (torch-free).
 #pragma once
 
 #include <cstdint>

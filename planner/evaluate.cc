@@ -49,11 +49,11 @@ struct Tally {
   }
 };
 
-
 }  // namespace
 
 std::vector<SampleOutcome> predictOutcomes(GridNet& net, const std::vector<SampleFeatures>& feats,
-                                           int batch_size) {
+                                           int batch_size,
+                                           const std::function<void(std::int64_t)>& progress) {
   std::vector<SampleOutcome> out(feats.size());
   const bool was_training = net->is_training();
   net->eval();
@@ -80,6 +80,7 @@ std::vector<SampleOutcome> predictOutcomes(GridNet& net, const std::vector<Sampl
         const bool finish = f.action == static_cast<std::int64_t>(engine::Action::kFinish);
         r.subtask_ok = r.action_ok && (finish || r.object_ok);
       }
+      if (progress) progress(static_cast<std::int64_t>(end));
     }
   } catch (const c10::Error& e) {
     if (was_training) net->train();
@@ -170,7 +171,10 @@ EvalReport evaluate(const EvalOptions& opt) {
   auto t0 = std::chrono::steady_clock::now();
   std::vector<SampleFeatures> feats;
   const FeaturizeOptions fo = meta.model.featurizeOptions();
+  const auto n = static_cast<std::int64_t>(samples.size());
   for (auto& s : samples) {
+    if (opt.progress && feats.size() % 64 == 0)
+      opt.progress(static_cast<std::int64_t>(feats.size()), 2 * n);
     auto f = featurize(s.world, s.instruction, cache, fo);
     if (!setTarget(f, s.target)) {
       // The ground truth names no node of the stage: counts as a wrong prediction.
@@ -180,7 +184,9 @@ EvalReport evaluate(const EvalOptions& opt) {
     feats.push_back(std::move(f));
   }
   auto t1 = std::chrono::steady_clock::now();
-  auto outcomes = predictOutcomes(net, feats, opt.batch_size);
+  std::function<void(std::int64_t)> predicted;
+  if (opt.progress) predicted = [&](std::int64_t done) { opt.progress(n + done, 2 * n); };
+  auto outcomes = predictOutcomes(net, feats, opt.batch_size, predicted);
   auto t2 = std::chrono::steady_clock::now();
   EvalReport r = aggregate(samples, outcomes);
   r.model = path.string();

@@ -1,17 +1,18 @@
+// Internal to planner/: not installed (public headers: cmake/SgdbInstall.cmake).
 // Teacher-forced evaluation of a GRID model (`sgdb eval`), as in the paper:
 // every stage of every task is predicted from its ground-truth input stage.
-// INTERNAL header of planner/ (includes LibTorch through model.h).
 // Metrics and the report: planner/results.h.
 #pragma once
 
 #include <filesystem>
+#include <functional>
 #include <map>
 #include <string>
 #include <vector>
 
 #include "planner/featurize.h"
-#include "planner/results.h"
 #include "planner/model.h"
+#include "planner/results.h"
 
 namespace sgdb::planner {
 
@@ -23,6 +24,9 @@ struct EvalOptions {
   std::string encoder_path;  // override the encoder file recorded in the checkpoint
   int batch_size = 32;       // measured fastest on 2 cores (256 thrashes the cache)
   int threads = 2;
+  // Called now and then with (done, total): the samples featurised, then
+  // predicted (total = twice the samples).
+  std::function<void(std::int64_t, std::int64_t)> progress;
 };
 
 // Per-sample outcome, for aggregation.
@@ -38,8 +42,10 @@ std::string referenceClass(const Sample& s);
 
 // Runs `net` (eval mode, InferenceMode) over pre-featurised samples in batches.
 // REQUIRES: every feature has its target set.
+// `progress`, when set, gets the number of samples predicted after each batch.
 std::vector<SampleOutcome> predictOutcomes(GridNet& net, const std::vector<SampleFeatures>& feats,
-                                           int batch_size);
+                                           int batch_size,
+                                           const std::function<void(std::int64_t)>& progress = {});
 
 // Aggregates outcomes of `samples` (parallel to `outcomes`).
 EvalReport aggregate(const std::vector<Sample>& samples,

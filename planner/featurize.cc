@@ -212,7 +212,8 @@ torch::Tensor EmbeddingCache::unitWords(const std::string& text) {
   }
   TextEncoding e = enc_.encode(text);
   const std::int64_t d = enc_.dim();
-  const std::int64_t rows = static_cast<std::int64_t>(e.words.size()) / std::max<std::int64_t>(d, 1);
+  const std::int64_t rows =
+      static_cast<std::int64_t>(e.words.size()) / std::max<std::int64_t>(d, 1);
   torch::Tensor w = rows > 0 ? fromVector(e.words, rows, d) : torch::zeros({0, d});
   if (rows > 0) w = w / w.norm(2, 1, true).clamp_min(1e-6);
   std::lock_guard<std::mutex> lock(mu_);
@@ -319,9 +320,8 @@ SampleFeatures featurize(const engine::World& w, std::string_view instruction,
     for (int i = 0; i < engine::kSlotCount; ++i) {
       const auto slot = static_cast<engine::Slot>(i);
       // Robot slots are copies, not scene nodes: their room profile stays zero.
-      prof.push_back(slot == engine::Slot::kRobot
-                         ? torch::zeros({n_prof * opt.max_words})
-                         : profiles(w.robot.slot(slot), std::string()));
+      prof.push_back(slot == engine::Slot::kRobot ? torch::zeros({n_prof * opt.max_words})
+                                                  : profiles(w.robot.slot(slot), std::string()));
     }
     f.robot = torch::cat({f.robot, torch::stack(prof)}, 1);
   }

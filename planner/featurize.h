@@ -1,5 +1,5 @@
+// Internal to planner/: not installed (public headers: cmake/SgdbInstall.cmake).
 // Featurisation: World + instruction -> tensors for the GRID network.
-// INTERNAL header of planner/ (includes LibTorch); the CLI uses planner.h.
 //
 // Every graph node becomes one attribute sentence, encoded by the frozen text
 // encoder (sentence embedding only); the instruction is encoded as word
@@ -113,7 +113,7 @@ struct SampleFeatures {
 };
 
 struct FeaturizeOptions {
-  int max_words = 40;  // instruction tokens kept (the authors' max_sequence_length)
+  int max_words = 40;   // instruction tokens kept (the authors' max_sequence_length)
   int node_fields = 1;  // 1: one attribute sentence per node; 3: nodeFields/slotFields
   // Append two mention profiles of max_words floats to every node token, one for
   // the node's label and one for its color: at instruction word p, the mean over

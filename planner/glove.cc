@@ -26,7 +26,6 @@
 #include "planner/encoder_internal.h"
 #include "planner/hashing_encoder.h"
 
-
 namespace sgdb::planner {
 namespace {
 
@@ -161,8 +160,8 @@ class PackageReader : public nlohmann::json_sax<nlohmann::json> {
   bool number_float(number_float_t v, const string_t& text) override {
     // The vectors' floats are read from their text, rounded once to float.
     float f = 0;
-    auto [q, ec] = std::from_chars(text.data(), text.data() + text.size(), f,
-                                   std::chars_format::general);
+    auto [q, ec] =
+        std::from_chars(text.data(), text.data() + text.size(), f, std::chars_format::general);
     if (ec == std::errc::result_out_of_range) fail("number out of float range");
     if (ec != std::errc() || q != text.data() + text.size() || !std::isfinite(f))
       fail("expected a number");
@@ -240,8 +239,7 @@ class PackageReader : public nlohmann::json_sax<nlohmann::json> {
                        : key_ == "size"        ? &pkg_.size
                                                : nullptr;
     if (!field) return true;
-    if (!non_negative_integer || v > 1e12)
-      fail("\"" + key_ + "\" must be a non-negative integer");
+    if (!non_negative_integer || v > 1e12) fail("\"" + key_ + "\" must be a non-negative integer");
     *field = static_cast<long long>(v);
     return true;
   }

@@ -1,3 +1,4 @@
+// Internal to planner/: not installed (public headers: cmake/SgdbInstall.cmake).
 // The "hashing" text encoder: deterministic vectors from hashed character n-grams, no download
 // (torch-free header).
 //

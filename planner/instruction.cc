@@ -64,20 +64,20 @@ std::vector<std::string> clauses(const std::string& sentence) {
   return out;
 }
 
+// Lower case, every non-alphanumeric a space, padded: " red mug " is then a
+// whole-word match inside " bring the red mug ".
+std::string padded(std::string_view s) {
+  std::string out = " ";
+  for (char c : s) {
+    const auto u = static_cast<unsigned char>(c);
+    out += std::isalnum(u) ? static_cast<char>(std::tolower(u)) : ' ';
+  }
+  return out + ' ';
+}
 
 }  // namespace
 
 bool namesAnObject(std::string_view text, const engine::SceneGraph& scene) {
-  // Lower case, every non-alphanumeric a space, padded: " red mug " is then a
-  // whole-word match inside " bring the red mug ".
-  auto padded = [](std::string_view s) {
-    std::string out = " ";
-    for (char c : s) {
-      const auto u = static_cast<unsigned char>(c);
-      out += std::isalnum(u) ? static_cast<char>(std::tolower(u)) : ' ';
-    }
-    return out + ' ';
-  };
   const std::string t = padded(text);
   for (const auto& n : scene.nodes()) {
     if (n.blank() || n.label.empty() || n.type == "room") continue;
@@ -87,14 +87,6 @@ bool namesAnObject(std::string_view text, const engine::SceneGraph& scene) {
 }
 
 std::vector<std::string> namedObjects(std::string_view text, const engine::SceneGraph& scene) {
-  auto padded = [](std::string_view s) {
-    std::string out = " ";
-    for (char c : s) {
-      const auto u = static_cast<unsigned char>(c);
-      out += std::isalnum(u) ? static_cast<char>(std::tolower(u)) : ' ';
-    }
-    return out + ' ';
-  };
   std::string t = padded(text);
   // Longest labels first; a match blanks its words out of `t`, so "table"
   // does not match again inside "kitchen table".
@@ -140,6 +132,12 @@ std::vector<std::string> UntouchedObjects::remaining() const {
   for (const auto& label : named_)
     if (!touched_.count(label)) out.push_back(label);
   return out;
+}
+
+int UntouchedObjects::remainingCount() const {
+  int n = 0;
+  for (const auto& label : named_) n += touched_.count(label) ? 0 : 1;
+  return n;
 }
 
 std::vector<std::string> splitInstruction(std::string_view text, int max_tokens) {

@@ -37,6 +37,10 @@ class UntouchedObjects {
   // `s` was executed at world `before`.
   void executed(const engine::World& before, const engine::Subtask& s);
   std::vector<std::string> remaining() const;
+  // remaining().size(), without building the list.
+  int remainingCount() const;
+  // The labels the instruction names (namedObjects).
+  const std::vector<std::string>& named() const { return named_; }
 
  private:
   std::vector<std::string> named_;

@@ -1,5 +1,5 @@
+// Internal to planner/: not installed (public headers: cmake/SgdbInstall.cmake).
 // The GRID network (Ni et al., IROS 2024) in LibTorch.
-// INTERNAL header of planner/ (includes LibTorch); the CLI uses planner.h.
 //
 //   instruction words --instruct_projector-->  W [B,L,d]
 //   robot slots (+instr sentence) --robot GAT x2 + fc--+

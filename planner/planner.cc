@@ -249,6 +249,7 @@ EvalReport runEvaluation(const EvalRequest& req) {
   for (const auto& d : req.datasets) o.datasets.emplace_back(d);
   o.batch_size = req.batch_size;
   o.threads = req.threads;
+  o.progress = req.progress;
   EvalReport r;
   try {
     r = evaluate(o);

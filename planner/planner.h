@@ -159,6 +159,8 @@ struct EvalRequest {
   int batch_size = 32;  // measured fastest on 2 cores (256 thrashes the cache)
   int threads = 2;
   int latency_steps = 0;  // > 0: also time this many single planning steps (1 thread)
+  // Called now and then with (done, total) work units (samples featurised, then predicted).
+  std::function<void(std::int64_t, std::int64_t)> progress;
 };
 
 // Teacher-forced evaluation of the tasks listed in the datasets' scene.N.instr.json.

@@ -1,3 +1,4 @@
+// Internal to planner/: not installed (public headers: cmake/SgdbInstall.cmake).
 // Process-wide CPU runtime settings for LibTorch work (torch-free header).
 //
 // Measured on the 2-core development machine (training, 70-object scenes):

@@ -25,9 +25,7 @@ struct Node {
   double rank = 0;  // cost, plus the unmet goal parts' (or untouched objects') cost
   std::optional<UntouchedObjects> untouched;  // without a goal, with coverage_cost > 0
   std::string key;                            // stateKey(world), with dedup
-  int untouchedCount() const {
-    return untouched ? static_cast<int>(untouched->remaining().size()) : 0;
-  }
+  int untouchedCount() const { return untouched ? untouched->remainingCount() : 0; }
 };
 
 const std::vector<engine::ObjectUid> kNone;
@@ -117,8 +115,7 @@ SearchResult search(const Planner& planner, const engine::World& start,
   const bool coverage = !use_goal && opt.coverage_cost > 0;
   std::vector<engine::ObjectUid> named_uids;
   if (coverage) {
-    beam.front().untouched.emplace(instruction, start.scene);
-    const auto named = namedObjects(instruction, start.scene);
+    const auto& named = beam.front().untouched.emplace(instruction, start.scene).named();
     for (const auto& n : start.scene.nodes())
       if (!n.blank() && n.uid != 0 && std::find(named.begin(), named.end(), n.label) != named.end())
         named_uids.push_back(n.uid);

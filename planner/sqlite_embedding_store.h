@@ -1,3 +1,4 @@
+// Internal to planner/: not installed (public headers: cmake/SgdbInstall.cmake).
 // An EmbeddingStore (planner/embedding_cache.h) over a Store's `embedding`
 // table, so a planning process re-encodes a node sentence or instruction only
 // once per encoder, across runs.  Borrows the Store (must outlive this);

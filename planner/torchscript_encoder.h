@@ -1,3 +1,4 @@
+// Internal to planner/: not installed (public headers: cmake/SgdbInstall.cmake).
 // The "torchscript" text encoder: a user's exported sentence encoder (e.g. INSTRUCTOR) in a
 // TorchScript .pt file (torch-free header).
 //

@@ -1,5 +1,5 @@
+// Internal to planner/: not installed (public headers: cmake/SgdbInstall.cmake).
 // Training the GRID network (`sgdb train`).
-// INTERNAL header of planner/ (includes LibTorch through model.h).
 //
 //   TrainOptions o;
 //   o.data = {"../shared/datasets/grid-mini"};

@@ -1,3 +1,4 @@
+// Internal to query/: not installed (public headers: cmake/SgdbInstall.cmake).
 // Request framing of `sgdb serve`: one request per line, each line whole up to
 // a length limit.  A longer line is not kept: its bytes are skipped to its
 // newline and it is reported as too long, so a client cannot make the server

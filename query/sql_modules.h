@@ -1,4 +1,5 @@
-// Internal: the registration function of each SQL object (query/vtab_*.cc,
+// Internal to query/: not installed (public headers: cmake/SgdbInstall.cmake).
+// The registration function of each SQL object (query/vtab_*.cc,
 // query/sql_scalar.cc).  Each returns an SQLite result code.  Users call
 // query::registerFunctions (query/functions.h) instead.
 #pragma once

@@ -49,16 +49,12 @@ std::optional<NodeId> Containment::containerOf(NodeId id) const {
 }
 
 std::optional<NodeId> Containment::roomOf(NodeId id) const {
-  auto typeOf = [this](NodeId n) -> const std::string* {
+  const auto typeOf = [this](NodeId n) -> std::optional<std::string_view> {
     const NodeRow* r = s_.find(n);
-    return r ? &r->type : nullptr;
+    return r ? std::optional<std::string_view>(r->type) : std::nullopt;
   };
-  auto forEachIn = [this](NodeId n, const auto& f) {
-    auto it = incident_.find(n);
-    if (it == incident_.end()) return;
-    for (std::size_t i : it->second) f(s_.edges[i].source, s_.edges[i].target);
-  };
-  return roomRule(id, s_.nodes.size(), typeOf, forEachIn);
+  return engine::containment::roomOf(id, s_.nodes.size(), typeOf,
+                                     [this](NodeId n) { return containerOf(n); });
 }
 
 std::optional<NodeId> nodeOfSlot(const StageRows& s, int slot) {

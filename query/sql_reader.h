@@ -1,3 +1,4 @@
+// Internal to query/: not installed (public headers: cmake/SgdbInstall.cmake).
 // sgdb::query::StageReader — reads one stage of an episode straight from the
 // versioned tables on a raw sqlite3* (the query layer runs inside SQLite
 // callbacks and inside the loadable extension, where no storage::Store exists).

@@ -1,6 +1,7 @@
-// Internal plumbing shared by the query layer's table-valued functions
+// Internal to query/: not installed (public headers: cmake/SgdbInstall.cmake).
+// Plumbing shared by the query layer's table-valued functions
 // (query/vtab_*.cc): a materialising cursor, argument parsing and the
-// C++-exception-to-SQLite-error boundary.  Not a public header.
+// C++-exception-to-SQLite-error boundary.
 //
 // Each table-valued function is an eponymous-only virtual table: a class T with
 //   static constexpr const char* kName;     // the SQL name

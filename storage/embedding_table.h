@@ -1,3 +1,4 @@
+// Internal to storage/: not installed (public headers: cmake/SgdbInstall.cmake).
 // The persistent text-embedding cache: table `embedding` keyed by encoder id +
 // 64-bit text hash (schema/001_init.sql).  Blobs are opaque here (the planner
 // serialises encodings; planner/embedding_cache.h).  Non-copyable; borrows the

@@ -23,8 +23,8 @@ int migrate(Connection& c, bool read_only) {
   const std::int64_t app = pragmaInt(c, "application_id");
   std::int64_t version = pragmaInt(c, "user_version");
   if (app != 0 && app != kApplicationId)
-    throw Error(Code::kSchema, fmt::format("{}: not an sgdb database (application_id {:#x})",
-                                           c.path(), app));
+    throw Error(Code::kSchema,
+                fmt::format("{}: not an sgdb database (application_id {:#x})", c.path(), app));
   if (app == 0 && version != 0)
     throw Error(Code::kSchema,
                 fmt::format("{}: not an sgdb database (user_version {} without sgdb's "
@@ -34,9 +34,9 @@ int migrate(Connection& c, bool read_only) {
     // A brand-new file must be empty; anything else is someone else's database.
     Statement st(c, "SELECT count(*) FROM sqlite_schema");
     if (st.step() && st.integer(0) != 0)
-      throw Error(Code::kSchema,
-                  fmt::format("{}: not an sgdb database (it has tables but no sgdb schema)",
-                              c.path()));
+      throw Error(
+          Code::kSchema,
+          fmt::format("{}: not an sgdb database (it has tables but no sgdb schema)", c.path()));
   }
   if (version > latestSchemaVersion())
     throw Error(Code::kSchema,

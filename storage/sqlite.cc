@@ -12,10 +12,14 @@ using engine::Error;
 void throwSqlite(sqlite3* db, int rc, std::string_view context) {
   int primary = rc & 0xff;
   Code code = Code::kStorage;
-  if (primary == SQLITE_FULL) code = Code::kFull;
-  else if (primary == SQLITE_READONLY) code = Code::kReadOnly;
-  else if (primary == SQLITE_BUSY || primary == SQLITE_LOCKED) code = Code::kBusy;
-  else if (primary == SQLITE_CONSTRAINT) code = Code::kInvalidArgument;
+  if (primary == SQLITE_FULL)
+    code = Code::kFull;
+  else if (primary == SQLITE_READONLY)
+    code = Code::kReadOnly;
+  else if (primary == SQLITE_BUSY || primary == SQLITE_LOCKED)
+    code = Code::kBusy;
+  else if (primary == SQLITE_CONSTRAINT)
+    code = Code::kInvalidArgument;
   std::string msg = db ? sqlite3_errmsg(db) : sqlite3_errstr(rc);
   if (primary == SQLITE_FULL) msg += " (disk or database full)";
   throw Error(code, context.empty() ? fmt::format("sqlite: {}", msg)
@@ -24,8 +28,10 @@ void throwSqlite(sqlite3* db, int rc, std::string_view context) {
 
 Connection::Connection(const std::string& path, const Options& opt) : path_(path) {
   int flags = SQLITE_OPEN_NOMUTEX;
-  if (opt.read_only) flags |= SQLITE_OPEN_READONLY;
-  else flags |= SQLITE_OPEN_READWRITE | (opt.create ? SQLITE_OPEN_CREATE : 0);
+  if (opt.read_only)
+    flags |= SQLITE_OPEN_READONLY;
+  else
+    flags |= SQLITE_OPEN_READWRITE | (opt.create ? SQLITE_OPEN_CREATE : 0);
   int rc = sqlite3_open_v2(path.c_str(), &db_, flags, nullptr);
   if (rc != SQLITE_OK) {
     std::string msg = db_ ? sqlite3_errmsg(db_) : sqlite3_errstr(rc);
@@ -129,7 +135,8 @@ std::string Statement::text(int col) const { return std::string(textView(col)); 
 std::string_view Statement::textView(int col) const {
   const unsigned char* p = sqlite3_column_text(st_, col);
   if (!p) return {};
-  return {reinterpret_cast<const char*>(p), static_cast<std::size_t>(sqlite3_column_bytes(st_, col))};
+  return {reinterpret_cast<const char*>(p),
+          static_cast<std::size_t>(sqlite3_column_bytes(st_, col))};
 }
 
 Transaction::Transaction(Connection& c, bool immediate) : c_(c) {

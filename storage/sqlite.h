@@ -21,7 +21,7 @@ class Connection {
  public:
   struct Options {
     bool read_only = false;
-    bool create = true;        // create the file if missing (ignored when read_only)
+    bool create = true;  // create the file if missing (ignored when read_only)
     int busy_timeout_ms = 5000;
   };
   Connection(const std::string& path, const Options& opt);

@@ -1,3 +1,4 @@
+// Internal to storage/: not installed (public headers: cmake/SgdbInstall.cmake).
 // The rule that makes one stage out of the versioned tables, shared by
 // storage::Store::snapshot (engine::World) and query::StageReader (the SQL
 // functions' rows, which keep operations/position as stored JSON text).

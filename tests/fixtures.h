@@ -4,8 +4,8 @@
 #include <cstdint>
 #include <string>
 
-#include "engine/effects.h"
 #include "datagen/generator.h"
+#include "engine/effects.h"
 #include "engine/grid_json.h"
 #include "engine/replay.h"
 #include "engine/rng.h"
@@ -36,8 +36,8 @@ inline engine::Node mkNode(engine::NodeId id, std::string type, std::string colo
 }
 
 // floor 0
-//   kitchen 1:   white table 2 [apple 5 (red), mug 6 (yellow)], cabinet 3 (revolute, closed) [cup 7]
-//   bedroom 4:   white table 8, drawer 9 (longitudinal, closed) [pen 10 (blue)]
+//   kitchen 1:   white table 2 [apple 5 (red), mug 6 (yellow)], cabinet 3 (revolute, closed) [cup
+//   7] bedroom 4:   white table 8, drawer 9 (longitudinal, closed) [pen 10 (blue)]
 inline engine::SceneGraph tinyBlueprint() {
   using engine::Edge;
   engine::SceneGraph g;
@@ -116,8 +116,9 @@ inline engine::Task mkTask(std::int64_t id, std::string type, std::string instr,
 // Two tasks over the tiny scene.
 inline std::vector<engine::Task> tinyTasks() {
   return {
-      mkTask(0, "move_pick_place_to_finish", "Put the red apple on the table in the bedroom.",
-             {"move apple 5", "pick apple 5", "move table 8", "place_to table 8", "finish floor 0"}),
+      mkTask(
+          0, "move_pick_place_to_finish", "Put the red apple on the table in the bedroom.",
+          {"move apple 5", "pick apple 5", "move table 8", "place_to table 8", "finish floor 0"}),
       mkTask(1, "move_RevOpen_pick_RevClose_finish", "Take the cup out of the cabinet.",
              {"move cabinet 3", "RevOpen cabinet 3", "pick cup 7", "RevClose cabinet 3",
               "finish floor 0"}),

@@ -1,10 +1,10 @@
 // Helpers shared by the test suites.
 #pragma once
 
+#include <unistd.h>
 #include <cstdlib>
 #include <filesystem>
 #include <string>
-#include <unistd.h>
 
 #include <doctest/doctest.h>
 
@@ -13,8 +13,8 @@ namespace sgdb::testing {
 // The shared GRID scene: $SGDB_GRID_MINI, else the path CMake found; empty when absent.
 inline std::filesystem::path gridMini() {
   const char* env = std::getenv("SGDB_GRID_MINI");
-  std::filesystem::path p = env && *env ? std::filesystem::path(env)
-                                        : std::filesystem::path(SGDB_GRID_MINI);
+  std::filesystem::path p =
+      env && *env ? std::filesystem::path(env) : std::filesystem::path(SGDB_GRID_MINI);
   std::error_code ec;
   if (std::filesystem::is_directory(p, ec)) return p;
   return {};
@@ -26,7 +26,8 @@ class TempDir {
   TempDir() {
     auto base = std::filesystem::temp_directory_path();
     for (int i = 0;; ++i) {
-      path_ = base / ("sgdb-test-" + std::to_string(::getpid()) + "-" + std::to_string(counter()++));
+      path_ =
+          base / ("sgdb-test-" + std::to_string(::getpid()) + "-" + std::to_string(counter()++));
       if (std::filesystem::create_directory(path_)) break;
     }
   }
@@ -50,9 +51,9 @@ class TempDir {
 }  // namespace sgdb::testing
 
 // Skips the current test case with a message when the shared scene is absent.
-#define SGDB_REQUIRE_GRID_MINI(var)                                                   \
-  auto var = ::sgdb::testing::gridMini();                                             \
-  if (var.empty()) {                                                                  \
+#define SGDB_REQUIRE_GRID_MINI(var)                                                  \
+  auto var = ::sgdb::testing::gridMini();                                            \
+  if (var.empty()) {                                                                 \
     MESSAGE("skipped: ../shared/datasets/grid-mini not found (set SGDB_GRID_MINI)"); \
-    return;                                                                           \
+    return;                                                                          \
   }

@@ -51,7 +51,8 @@ int main(int argc, char** argv) {
     const engine::ObjectUid uid = db->snapshot(ep, 0).scene.getNode(cup).uid;
     for (int s = 0; s <= db->latestStage(ep); ++s) {
       engine::World past = db->snapshot(ep, s);
-      std::string where = past.robot.slot(engine::Slot::kHeld).uid == uid ? "in the robot's hand" : "?";
+      std::string where =
+          past.robot.slot(engine::Slot::kHeld).uid == uid ? "in the robot's hand" : "?";
       for (const auto& n : past.scene.nodes())
         if (n.uid == uid) where = "on " + past.scene.getNode(*past.scene.containerOf(n.id)).label;
       std::printf("stage %d: teacup %s\n", s, where.c_str());

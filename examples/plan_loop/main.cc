@@ -40,8 +40,7 @@ int main(int argc, char** argv) {
     auto store = storage::Store::open(db_path);
     // The bundled campus scene; the robot starts near the bench (node 26).
     auto sc = store->findScene("campus");
-    if (!sc)
-      sc = store->createScene("campus", engine::grid::readSceneGraph(scene_path));
+    if (!sc) sc = store->createScene("campus", engine::grid::readSceneGraph(scene_path));
     auto ep = store->createEpisode({.scene = *sc, .instruction = instruction},
                                    engine::startWorld(store->blueprint(*sc), 26));
 

@@ -77,19 +77,29 @@ TEST_CASE("bad graph files give typed errors naming the file and the problem") {
                               "dangling.json");
       },
       Code::kBadInput, {"dangling.json", "edge 4", "target 9"});
-  expectError([] { grid::parseSceneGraph(R"({"nodes": [{"id": "x", "type": "floor"}], "edges": []})", "t.json"); },
-              Code::kBadInput, {"\"id\" must be an integer"});
+  expectError(
+      [] {
+        grid::parseSceneGraph(R"({"nodes": [{"id": "x", "type": "floor"}], "edges": []})",
+                              "t.json");
+      },
+      Code::kBadInput, {"\"id\" must be an integer"});
   expectError([] { grid::parseRobotGraph(R"({"nodes": [], "edges": []})", "rg.json"); },
               Code::kBadInput, {"rg.json", "exactly 4 nodes"});
   expectError(
-      [] { grid::parseTasks(R"({"commands": [{"id": 0, "type": "t", "high": "h", "low": ["jump x 1"]}]})", "i.json"); },
+      [] {
+        grid::parseTasks(
+            R"({"commands": [{"id": 0, "type": "t", "high": "h", "low": ["jump x 1"]}]})",
+            "i.json");
+      },
       Code::kBadInput, {"i.json", "task 0", "low[0]", "unknown action 'jump'"});
-  expectError([] { grid::readFile("/nonexistent/x.json"); }, Code::kNotFound, {"/nonexistent/x.json"});
+  expectError([] { grid::readFile("/nonexistent/x.json"); }, Code::kNotFound,
+              {"/nonexistent/x.json"});
 }
 
 TEST_CASE("listScenes finds scene blueprints and rejects other directories") {
   testing::TempDir d;
-  expectError([&] { grid::listScenes(d.path()); }, Code::kBadInput, {"no scene.N.scene_graph.json"});
+  expectError([&] { grid::listScenes(d.path()); }, Code::kBadInput,
+              {"no scene.N.scene_graph.json"});
   expectError([&] { grid::listScenes(d / "missing"); }, Code::kNotFound, {"missing"});
   testing::writeTinyDataset(d.path(), 7, testing::tinyTasks());
   auto s = grid::listScenes(d.path());

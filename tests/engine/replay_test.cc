@@ -64,6 +64,6 @@ TEST_CASE("check-effects on the shared GRID scene: every transition matches") {
   CHECK(rep.tasks == 530);
   CHECK(rep.transitions == 1977);
   CHECK(rep.matched == rep.transitions);
-  MESSAGE("grid-mini: " << rep.matched << "/" << rep.transitions << " matched, "
-                        << rep.violations << " violations");
+  MESSAGE("grid-mini: " << rep.matched << "/" << rep.transitions << " matched, " << rep.violations
+                        << " violations");
 }

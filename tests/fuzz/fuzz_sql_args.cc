@@ -47,8 +47,7 @@ struct Db {
     auto scene = store->createScene("tiny", testing::tinyBlueprint());
     ep = store->createEpisode({.scene = scene, .instruction = "take the apple to the bedroom"},
                               testing::tinyWorld());
-    for (const char* s :
-         {"pick apple 5", "move table 8", "place_to table 8", "move drawer 9"})
+    for (const char* s : {"pick apple 5", "move table 8", "place_to table 8", "move drawer 9"})
       store->applySubtask(ep, engine::Subtask::parse(s));
     query::registerFunctions(store->connection().handle());
     query::setPlanStepHook([this](const query::PlanRequest& r) {

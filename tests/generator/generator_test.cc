@@ -9,12 +9,12 @@
 #include <sstream>
 
 #include "datagen/dataset_stats.h"
+#include "datagen/generator.h"
+#include "datagen/vocabulary.h"
 #include "engine/effects.h"
 #include "engine/error.h"
-#include "datagen/generator.h"
 #include "engine/grid_json.h"
 #include "engine/replay.h"
-#include "datagen/vocabulary.h"
 #include "tests/fixtures.h"
 #include "tests/test_util.h"
 
@@ -262,7 +262,8 @@ TEST_CASE("--start-near: tasks GRID starts near nothing start near an unnamed la
     CHECK(w0.robot.slot(engine::Slot::kRoom).label == w0.scene.getNode(*room).label);
     // The subtasks still replay under the grid profile.
     engine::World w = w0;
-    for (const auto& s : t.task.subtasks) CHECK_NOTHROW(engine::apply(w, s, engine::profile("grid")));
+    for (const auto& s : t.task.subtasks)
+      CHECK_NOTHROW(engine::apply(w, s, engine::profile("grid")));
   }
   CHECK(move_first > 100);
   datagen::TaskOptions bad;
@@ -294,9 +295,11 @@ TEST_CASE("--start-away: deliveries GRID starts near the object start near a lar
       if (n.uid == near.uid && !n.blank()) near_id = n.id;
     REQUIRE(near_id >= 0);
     for (const auto& s : t.task.subtasks) CHECK(s.object != near_id);
-    CHECK(w0.scene.containerOf(t.task.subtasks[1].object) != std::optional<engine::NodeId>(near_id));
+    CHECK(w0.scene.containerOf(t.task.subtasks[1].object) !=
+          std::optional<engine::NodeId>(near_id));
     engine::World w = w0;
-    for (const auto& s : t.task.subtasks) CHECK_NOTHROW(engine::apply(w, s, engine::profile("grid")));
+    for (const auto& s : t.task.subtasks)
+      CHECK_NOTHROW(engine::apply(w, s, engine::profile("grid")));
   }
   // P = 0 draws nothing: the same tasks as without the option.
   datagen::TaskOptions none;
@@ -393,10 +396,10 @@ TEST_CASE("--workplace: scenes from the workplace vocabulary, valid tasks on the
       if (n.type == "room") rooms.insert(n.label);
       if (n.type == "large_object" || n.type == "small_object") objects.insert(n.label);
     }
-    const bool work = std::includes(work_rooms.begin(), work_rooms.end(), rooms.begin(),
-                                    rooms.end());
-    const bool home = std::includes(home_rooms.begin(), home_rooms.end(), rooms.begin(),
-                                    rooms.end());
+    const bool work =
+        std::includes(work_rooms.begin(), work_rooms.end(), rooms.begin(), rooms.end());
+    const bool home =
+        std::includes(home_rooms.begin(), home_rooms.end(), rooms.begin(), rooms.end());
     CHECK(work != home);  // one domain per scene
     if (work) {
       ++work_scenes;
@@ -801,7 +804,8 @@ TEST_CASE("bad arguments give clear errors") {
   auto tiny = o;
   tiny.scene.objects = 5;
   tiny.scene.rooms = 0;
-  CHECK(errorText([&] { datagen::generateDataset(tiny); }).find("--objects 5") != std::string::npos);
+  CHECK(errorText([&] { datagen::generateDataset(tiny); }).find("--objects 5") !=
+        std::string::npos);
 
   auto badType = o;
   badType.tasks.task_types = {"move_pick_finish", "fly_to_moon"};

@@ -6,9 +6,9 @@
 #include <cctype>
 #include <set>
 
-#include "engine/effects.h"
 #include "datagen/generator.h"
 #include "datagen/realiser.h"
+#include "engine/effects.h"
 #include "engine/replay.h"
 #include "tests/fixtures.h"
 #include "tests/test_util.h"

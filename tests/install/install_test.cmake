@@ -36,6 +36,21 @@ foreach(h ${headers})
   endif()
 endforeach()
 
+# One way to tell: a module header not installed says "Internal to <module>/"
+# on its first line, and an installed one does not.
+foreach(m engine storage query planner datagen)
+  file(GLOB module_headers RELATIVE ${SOURCE_DIR} ${SOURCE_DIR}/${m}/*.h)
+  foreach(h ${module_headers})
+    file(STRINGS ${SOURCE_DIR}/${h} first LIMIT_COUNT 1)
+    string(FIND "${first}" "// Internal to ${m}/" marked)
+    if(EXISTS ${P}/include/sgdb/${h} AND marked EQUAL 0)
+      message(FATAL_ERROR "${h} is installed but says it is internal")
+    elseif(NOT EXISTS ${P}/include/sgdb/${h} AND NOT marked EQUAL 0)
+      message(FATAL_ERROR "${h} is not installed: its first line must say \"// Internal to ${m}/\"")
+    endif()
+  endforeach()
+endforeach()
+
 set(no_torch -DCMAKE_DISABLE_FIND_PACKAGE_Torch=ON -DCMAKE_PREFIX_PATH=${P}
     -DCMAKE_BUILD_TYPE=Release)
 # The store alone.

@@ -11,8 +11,8 @@
 
 #include <fmt/format.h>
 
-#include "engine/effects.h"
 #include "datagen/generator.h"
+#include "engine/effects.h"
 #include "engine/grid_json.h"
 #include "engine/replay.h"
 #include "planner/closed_loop.h"

@@ -118,7 +118,8 @@ TEST_CASE("featurize: skip_blank leaves GRID's blank node of a placed object out
   // pick apple 5, then place it on the bedroom table: GRID blanks node 5 and
   // adds the apple as a new node.
   engine::apply(w, engine::Subtask::parse("pick apple 5"), grid, {.check_preconditions = false});
-  engine::apply(w, engine::Subtask::parse("place_to table 8"), grid, {.check_preconditions = false});
+  engine::apply(w, engine::Subtask::parse("place_to table 8"), grid,
+                {.check_preconditions = false});
   REQUIRE(w.scene.getNode(5).blank());
   const auto n = static_cast<std::int64_t>(w.scene.nodes().size());
   const std::string text = "Put the red apple on the table in the bedroom.";
@@ -133,13 +134,13 @@ TEST_CASE("featurize: skip_blank leaves GRID's blank node of a placed object out
   CHECK(f.scene_adj.size(0) == n - 1);
   // The rows left are the same tokens, and the adjacency follows the ids.
   for (std::size_t r = 0; r < f.node_ids.size(); ++r) {
-    auto full_row = std::find(all.node_ids.begin(), all.node_ids.end(), f.node_ids[r]) -
-                    all.node_ids.begin();
+    auto full_row =
+        std::find(all.node_ids.begin(), all.node_ids.end(), f.node_ids[r]) - all.node_ids.begin();
     CHECK(torch::equal(f.scene[static_cast<std::int64_t>(r)], all.scene[full_row]));
   }
-  const std::int64_t blank_edges = std::count_if(
-      w.scene.edges().begin(), w.scene.edges().end(),
-      [](const engine::Edge& e) { return e.source == 5 || e.target == 5; });
+  const std::int64_t blank_edges =
+      std::count_if(w.scene.edges().begin(), w.scene.edges().end(),
+                    [](const engine::Edge& e) { return e.source == 5 || e.target == 5; });
   CHECK(f.scene_adj.sum().item<std::int64_t>() ==
         (n - 1) + 2 * (static_cast<std::int64_t>(w.scene.edges().size()) - blank_edges));
   CHECK(setTarget(f, engine::Subtask::parse("move table 8")));
@@ -171,8 +172,9 @@ TEST_CASE("nodeFields / slotFields split identity, place and status") {
   CHECK(nodeFields(g, g.getNode(6), false) ==
         FieldSentences{"yellow mug", "in white table in kitchen", "small object"});
   CHECK(nodeFields(g, g.getNode(3), false) ==
-        FieldSentences{"brown cabinet", "in kitchen",
-                       "large object can place to revolute open revolute close state revolute close"});
+        FieldSentences{
+            "brown cabinet", "in kitchen",
+            "large object can place to revolute open revolute close state revolute close"});
   engine::apply(w, engine::Subtask::parse("move table 8"), p);
   engine::apply(w, engine::Subtask::parse("place_to table 8"), p);
   const engine::Node& placed = w.scene.nodes().back();
@@ -350,8 +352,10 @@ TEST_CASE("loadGridSamples reads a GRID directory and the same tasks from an sgd
     CHECK(a.instruction == b.instruction);
     CHECK(a.task_type == b.task_type);
     CHECK(a.target == b.target);
-    CHECK(engine::grid::dumpSceneGraph(a.world.scene) == engine::grid::dumpSceneGraph(b.world.scene));
-    CHECK(engine::grid::dumpRobotGraph(a.world.robot) == engine::grid::dumpRobotGraph(b.world.robot));
+    CHECK(engine::grid::dumpSceneGraph(a.world.scene) ==
+          engine::grid::dumpSceneGraph(b.world.scene));
+    CHECK(engine::grid::dumpRobotGraph(a.world.robot) ==
+          engine::grid::dumpRobotGraph(b.world.robot));
   }
   CHECK(from_db.front().task_key != from_db.back().task_key);
   // Not a database: a typed error naming the file.

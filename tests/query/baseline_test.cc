@@ -40,14 +40,13 @@ TEST_CASE("sgdb baseline: prompts per stage, tolerant reply parsing, eval's metr
   CHECK(p0["id"] == "scene.1.task.0.stage.0");
   CHECK(p0["expected"] == "move apple 5");
   const std::string text = p0["prompt"];
-  for (const char* part : {"Output restriction", "ACTION NAME ID", "Scene graph nodes",
-                           "5: small_object, color red, label apple", "Scene graph edges",
-                           "Robot graph", "Example 1.", "Example 2.",
-                           "Instruction: Put the red apple on the table in the bedroom."})
+  for (const char* part :
+       {"Output restriction", "ACTION NAME ID", "Scene graph nodes",
+        "5: small_object, color red, label apple", "Scene graph edges", "Robot graph", "Example 1.",
+        "Example 2.", "Instruction: Put the red apple on the table in the bedroom."})
     CHECK_MESSAGE(text.find(part) != std::string::npos, part);
   // Stage 2 of task 0: the apple is held.
-  CHECK(prompts[2]["prompt"].get<std::string>().find("holding red apple,") !=
-        std::string::npos);
+  CHECK(prompts[2]["prompt"].get<std::string>().find("holding red apple,") != std::string::npos);
 
   // Replies: right with chatter, wrong object, wrong action, unparsable, one missing.
   std::ofstream rep(d / "r.jsonl");
@@ -56,7 +55,7 @@ TEST_CASE("sgdb baseline: prompts per stage, tolerant reply parsing, eval's metr
   };
   reply("scene.1.task.0.stage.0", "Sure! The next subtask is: move apple 5.");
   reply("scene.1.task.0.stage.1", "PICK apple 5");
-  reply("scene.1.task.0.stage.2", "move table 2");                  // wrong table
+  reply("scene.1.task.0.stage.2", "move table 2");  // wrong table
   reply("scene.1.task.0.stage.3", "place_to table 8");
   reply("scene.1.task.0.stage.4", "finish floor 0");
   reply("scene.1.task.1.stage.0", "move cabinet 3");

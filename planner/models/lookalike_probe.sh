@@ -6,9 +6,9 @@
 # node $NEAR (NEAR=none: near nothing).  The last lines count the whole plans that
 # are right, and, of the plans that put something on a white table, those that
 # chose the table the room names (the referring by room alone).
-#   [NEAR=N|none] examples/lookalike_probe.sh [SGDB_BINARY] [MODEL]
+#   [NEAR=N|none] planner/models/lookalike_probe.sh [SGDB_BINARY] [MODEL]
 set -euo pipefail
-cd "$(dirname "$0")/.."
+cd "$(dirname "$0")/../.."
 SGDB=${1:-build/cli/sgdb}
 NEAR=${NEAR:-26}
 ARGS=()  # plan's options: where the robot starts, which model
