@@ -8,6 +8,10 @@
 //                 featurisation included, caches warm): samples/s at --threads (1)
 //   closed_loop   a closed loop of 5 subtasks (predict, mask, apply, commit) on a
 //                 fresh episode of the benchmark scene: wall time per loop
+//   plan_search   a whole plan by search over snapshots (planner::search) for the
+//                 generated long-horizon task nearest 20 subtasks on a 70-object
+//                 scene: p50 wall time toward its goal and from the words alone,
+//                 2 torch threads, with the plan length and the states expanded
 //   train         training throughput (samples/s) of the shipped model's
 //                 configuration on a generated 70-object scene (2 epochs)
 //   scaling       scene size 30 / 70 / 150 / 300 / 500 objects (generated): snapshot of
@@ -27,6 +31,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cstdlib>
 #include <filesystem>
 #include <string>
 #include <vector>
@@ -35,11 +40,15 @@
 #include "datagen/generator.h"
 #include "engine/effects.h"
 #include "engine/error.h"
+#include "engine/goal.h"
+#include "engine/grid_json.h"
+#include "engine/replay.h"
 #include "engine/rng.h"
 #include "planner/closed_loop.h"
 #include "planner/data_dir.h"
 #include "planner/embedding_cache.h"
 #include "planner/planner.h"
+#include "planner/search.h"
 #include "planner/sqlite_embedding_store.h"
 #include "planner/text_encoder.h"
 #include "storage/store.h"
@@ -191,6 +200,69 @@ void benchClosedLoop(const Context& ctx, Reporter& out) {
       fmt::format("closed loop of up to 5 subtasks (predict + mask + apply + commit): p50 "
                   "{:.1f} ms per loop ({} steps)",
                   st.p50_us / 1e3, steps));
+}
+
+void benchPlanSearch(const Context& ctx, Reporter& out) {
+  auto p = loadPlanner(ctx, 2);
+  datagen::GeneratorOptions g;
+  g.out = ctx.tmp / "long-data";
+  g.scene.objects = 70;
+  g.tasks.long_horizon = true;
+  g.tasks_per_scene = 40;
+  g.seed = 20;
+  datagen::generateDataset(g, {});
+  namespace grid = engine::grid;
+  auto tasks = grid::readTasks(grid::tasksPath(g.out, 0));
+  auto nearest = std::min_element(tasks.begin(), tasks.end(), [](const auto& a, const auto& b) {
+    auto d = [](const engine::Task& t) {
+      return std::abs(static_cast<int>(t.subtasks.size()) - 21);
+    };
+    return d(a) < d(b);  // 20 subtasks and the finish
+  });
+  if (nearest == tasks.end()) throw engine::Error(engine::Code::kInternal, "no generated task");
+  const engine::Task& task = *nearest;
+  auto bp = grid::readSceneGraph(grid::blueprintPath(g.out, 0));
+  engine::assignBlueprintUids(bp);
+  engine::World w0;
+  w0.scene = grid::readSceneGraph(grid::stagePath(g.out, 0, task.id, 0, false));
+  w0.robot = grid::readRobotGraph(grid::stagePath(g.out, 0, task.id, 0, true));
+  engine::assignStageUids(w0, bp);
+  engine::World end = w0;
+  for (const auto& st : task.subtasks)
+    engine::apply(end, st, engine::profile("grid"), {.check_preconditions = false});
+  const engine::Goal goal = engine::goalBetween(w0, end);
+  const engine::GoalTest test(goal, w0);
+  auto time = [&](const engine::GoalTest* t) {
+    std::vector<double> us;
+    planner::SearchResult r;
+    for (int i = 0; i < 6; ++i) {
+      auto t0 = Clock::now();
+      r = planner::search(*p, w0, task.instruction, engine::profile("grid"), t);
+      if (i > 0) us.push_back(micros(t0, Clock::now()));  // the first run warms the caches
+    }
+    return std::make_pair(summarize(us), r);
+  };
+  auto [with_goal, rg] = time(&test);
+  auto [words, rw] = time(nullptr);
+  auto row = [](const Stats& st, const planner::SearchResult& r) {
+    return nlohmann::ordered_json{{"found", r.found},
+                                  {"plan_subtasks", r.plan.size()},
+                                  {"expansions", r.expansions},
+                                  {"latency", toJson(st)}};
+  };
+  out.report("plan_search",
+             {{"nodes", w0.scene.nodes().size()},
+              {"task_subtasks", task.subtasks.size()},
+              {"threads", 2},
+              {"toward_goal", row(with_goal, rg)},
+              {"from_words", row(words, rw)},
+              {"peak_rss_mib", peakRssMiB()}},
+             fmt::format("whole plan by search ({} nodes, a {}-subtask task, 2 threads): toward "
+                         "its goal p50 {:.0f} ms ({} subtasks, {} states); from the words p50 "
+                         "{:.0f} ms ({} subtasks, {} states)",
+                         w0.scene.nodes().size(), task.subtasks.size(), with_goal.p50_us / 1e3,
+                         rg.plan.size(), rg.expansions, words.p50_us / 1e3, rw.plan.size(),
+                         rw.expansions));
 }
 
 void benchTrain(const Context& ctx, Reporter& out) {
@@ -435,6 +507,7 @@ SGDB_BENCH(encode, sgdb::cli::bench::benchEncode)
 SGDB_BENCH(plan_step, sgdb::cli::bench::benchPlanStep)
 SGDB_BENCH(plan_batch, sgdb::cli::bench::benchPlanBatch)
 SGDB_BENCH(closed_loop, sgdb::cli::bench::benchClosedLoop)
+SGDB_BENCH(plan_search, sgdb::cli::bench::benchPlanSearch)
 SGDB_BENCH(train, sgdb::cli::bench::benchTrain)
 SGDB_BENCH(scaling, sgdb::cli::bench::benchScaling)
 SGDB_BENCH(plan_history, sgdb::cli::bench::benchPlanHistory)

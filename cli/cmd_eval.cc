@@ -21,6 +21,7 @@
 #include "cli/loop_flags.h"
 #include "planner/closed_loop.h"
 #include "planner/closed_loop_eval.h"
+#include "planner/goal_reader.h"
 #include "planner/planner.h"
 #include "planner/search.h"
 #include "planner/suite.h"
@@ -41,6 +42,8 @@ struct Options {
   std::vector<std::string> suites;  // --suite FILE...
   bool replay = false, search = false, give_goal = false;
   planner::SearchOptions search_opt;  // --search: --beam, --expand, --max-expansions
+  std::string goal_reader;            // --goal-reader
+  bool read_goals = false;            // --read-goals
 };
 
 // Closed loop: every task from its stage 0, planned and executed until finish,
@@ -59,9 +62,12 @@ void runClosedLoop(const Options& o) {
   r.datasets = o.datasets;
   r.max_tasks = o.max_tasks;
   r.loop = o.loop;
+  r.give_goal = o.give_goal;
+  planner::SearchOptions so = o.search_opt;
+  const auto reader = o.search ? useGoalReader(o.goal_reader, so) : nullptr;
   if (o.search)
     r.runner = [&](storage::Store& store, storage::EpisodeId ep, std::string_view text) {
-      return planner::runSearchLoop(store, ep, *p, text, o.search_opt);
+      return planner::runSearchLoop(store, ep, *p, text, so);
     };
   auto bar = std::make_shared<Progress>("closed loop", "tasks", o.quiet);
   r.progress = [bar](std::size_t done, std::size_t total) {
@@ -97,6 +103,23 @@ void runClosedLoop(const Options& o) {
   std::cout << toText(rep, p->info().path);
 }
 
+// How well the goal reader reads the datasets' goals (--read-goals).
+void runGoalReading(const Options& o) {
+  auto reader = planner::GoalReader::load(o.goal_reader == "none" ? "" : o.goal_reader);
+  std::ofstream fail_out;
+  if (!o.failures.empty()) fail_out.open(o.failures, std::ios::binary | std::ios::trunc);
+  const auto s = reader->evaluate(o.datasets, [&](const std::string& text, const std::string& got,
+                                                  const std::string& want) {
+    if (fail_out)
+      fail_out << nlohmann::json{{"instruction", text}, {"read", got}, {"reference", want}}.dump()
+               << "\n";
+  });
+  std::cout << fmt::format(
+      "goal reader {}: {} tasks, goals read exactly {:.1f}%; {} mentions, classed right "
+      "{:.1f}%\n",
+      reader->path(), s.tasks, 100 * s.val_goal_acc, s.mentions, 100 * s.val_acc);
+}
+
 // Hand-written suites: every task planned in the closed loop (or, with
 // --replay, its reference solution executed) and checked against its goal.
 void runSuite(const Options& o) {
@@ -120,7 +143,9 @@ void runSuite(const Options& o) {
   planner::SuiteMode mode;
   mode.replay = o.replay;
   mode.give_goal = o.give_goal;
-  if (o.search) mode.search = o.search_opt;
+  planner::SearchOptions so = o.search_opt;
+  const auto reader = o.search && !o.replay ? useGoalReader(o.goal_reader, so) : nullptr;
+  if (o.search) mode.search = so;
   auto rep = planner::runSuites(p.get(), suites, o.loop, mode, progress);
   if (!o.failures.empty()) {
     std::ofstream out(o.failures, std::ios::binary | std::ios::trunc);
@@ -140,6 +165,7 @@ void runSuite(const Options& o) {
 
 void run(const Options& o) {
   if (!o.suites.empty()) return runSuite(o);
+  if (o.read_goals) return runGoalReading(o);
   if (o.replay) throw engine::Error(engine::Code::kInvalidArgument, "--replay needs --suite");
   if (o.datasets.empty())
     throw engine::Error(engine::Code::kInvalidArgument, "give DATASET_DIR... or --suite FILE...");
@@ -181,11 +207,16 @@ void setup(CLI::App& app) {
   sub->add_flag("--search", o->search,
                 "with --suite or --closed-loop: plan by search over snapshots (planner/search.h) "
                 "instead of the greedy loop");
-  sub->add_flag("--give-goal", o->give_goal,
-                "with --suite: store each task's goal with its episode first, so the search plans "
-                "toward it (an oracle goal: an upper bound for a planner that reads the goal from "
-                "the words)");
+  sub->add_flag(
+      "--give-goal", o->give_goal,
+      "with --suite or --closed-loop --search: store each task's goal with its episode "
+      "first, so the search plans toward it (an oracle goal: an upper bound for a planner "
+      "that reads the goal from the words)");
   addSearchFlags(*sub, o->search_opt);
+  addGoalReaderFlag(*sub, o->goal_reader);
+  sub->add_flag("--read-goals", o->read_goals,
+                "score the goal reader instead: how often the goal it reads from each task's "
+                "words is the one its ground-truth subtasks reach (--failures: the misread ones)");
   sub->add_flag("--replay", o->replay,
                 "with --suite: execute each task's reference solution instead of planning (a "
                 "check of the suite; fails unless every solution reaches its goal)");

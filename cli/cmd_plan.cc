@@ -22,6 +22,7 @@
 #include "engine/goal.h"
 #include "engine/grid_json.h"
 #include "planner/closed_loop.h"
+#include "planner/goal_reader.h"
 #include "planner/planner.h"
 #include "planner/search.h"
 #include "planner/sqlite_embedding_store.h"
@@ -41,6 +42,7 @@ void setupPlan(CLI::App& app) {
     bool json = false, quiet = false, search = false;
     planner::LoopOptions loop;          // --max-steps, --no-mask, --allow-undo, ... (addLoopFlags)
     planner::SearchOptions search_opt;  // --search: --beam, --expand, --max-expansions
+    std::string goal_reader;            // --goal-reader
   };
   auto o = std::make_shared<O>();
   auto* sub = app.add_subcommand("plan", plannerCommandHelp("plan"));
@@ -62,8 +64,10 @@ void setupPlan(CLI::App& app) {
   sub->add_flag("--search", o->search,
                 "plan by search over snapshots (planner/search.h: beam search on the network's "
                 "probabilities, repeated states pruned, toward the episode's goal when it has one; "
-                "the greedy loop's rules are not used)");
+                "the greedy loop's rules are not used); without a goal, toward the goal read from "
+                "the words (--goal-reader)");
   addSearchFlags(*sub, o->search_opt);
+  addGoalReaderFlag(*sub, o->goal_reader);
   addLoopFlags(*sub, o->loop);
   sub->add_flag("--json", o->json, "print one JSON object");
   sub->add_flag("--quiet", o->quiet, "do not print each step");
@@ -162,9 +166,13 @@ void setupPlan(CLI::App& app) {
         }
       }
     }
-    auto r = o->search ? planner::runSearchLoop(*store, ep, *planner, o->instruction, o->search_opt,
-                                                3, lo.on_step)
+    planner::SearchOptions search = o->search_opt;
+    const auto reader = o->search ? useGoalReader(o->goal_reader, search) : nullptr;
+    auto r = o->search ? planner::runSearchLoop(*store, ep, *planner, o->instruction, search, 3,
+                                                lo.on_step)
                        : planner::runLoop(*store, ep, *planner, o->instruction, lo);
+    if (auto g = store->goal(ep); g && g->source == "read from the words" && !o->json)
+      fmt::print("goal read from the words: {}\n", g->goal.str(store->snapshot(ep, g->stage)));
     if (o->json) {
       std::cout << r.json() << "\n";  // with a goal: "goal": {"met", "unmet"}
     } else {

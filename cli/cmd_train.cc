@@ -13,6 +13,7 @@
 #include "cli/results_json.h"
 #include "engine/error.h"
 
+#include "planner/goal_reader.h"
 #include "planner/planner.h"
 
 namespace sgdb::cli {
@@ -23,7 +24,7 @@ struct Options {
   std::string out, config, resume, encoder, encoder_path, variant;
   std::int64_t epochs = -1, seed = -1;
   int threads = 0;
-  bool json = false, quiet = false;
+  bool json = false, quiet = false, goal_reader = false;
 };
 
 std::string commandLine(const Options& o) {
@@ -42,6 +43,18 @@ std::string commandLine(const Options& o) {
 }
 
 void run(const Options& o) {
+  if (o.goal_reader) {
+    planner::GoalReaderOptions go;
+    if (o.epochs > 0) go.epochs = static_cast<int>(o.epochs);
+    if (o.seed >= 0) go.seed = static_cast<std::uint64_t>(o.seed);
+    const auto s = planner::GoalReader::train(o.data, o.out, go, o.encoder_path);
+    std::cout << fmt::format(
+        "goal reader {}: {} tasks, {} mentions; mention accuracy train {:.1f}%, held-out "
+        "{:.1f}%; held-out goals read exactly {:.1f}% ({:.1f} s)\n",
+        s.out, s.tasks, s.mentions, 100 * s.train_acc, 100 * s.val_acc, 100 * s.val_goal_acc,
+        s.seconds);
+    return;
+  }
   planner::TrainRequest t;
   t.data = o.data;
   t.out = o.out;
@@ -76,6 +89,9 @@ void setup(CLI::App& app) {
   sub->add_option("--variant", o->variant,
                   "ablation variant: full, no-gat, no-enhancer, no-gat-no-enhancer");
   sub->add_option("--threads", o->threads, "torch threads (overrides the config)");
+  sub->add_flag("--goal-reader", o->goal_reader,
+                "train the goal reader (planner/goal_reader.h: the goal read from the words) "
+                "instead of the network; --encoder-path is then the GloVe cache");
   sub->add_flag("--json", o->json, "print a JSON summary on stdout at the end");
   sub->add_flag("--quiet", o->quiet, "no progress bar");
   sub->callback([o] { run(*o); });

@@ -1,10 +1,13 @@
 #include "cli/loop_flags.h"
 
+#include <filesystem>
 #include <string>
 
 #include <CLI/CLI.hpp>
 
 #include "planner/closed_loop.h"
+#include "planner/data_dir.h"
+#include "planner/goal_reader.h"
 #include "planner/search.h"
 
 namespace sgdb::cli {
@@ -24,6 +27,14 @@ void addSearchFlags(CLI::App& sub, planner::SearchOptions& so) {
                  "never touches (0: the network's finish alone ends a plan)")
       ->capture_default_str()
       ->check(CLI::Range(0.0, 100.0));
+  sub.add_option("--unmet-cost", so.unmet_cost,
+                 "search with a goal: nats per goal part not met yet (and per object moved "
+                 "that no goal asks for) in a state's rank")
+      ->capture_default_str()
+      ->check(CLI::Range(0.0, 100.0));
+  sub.add_option("--max-depth", so.max_depth, "search: subtasks per plan at most")
+      ->capture_default_str()
+      ->check(CLI::Range(1, 1000));
   // Ablations (docs/closed-loop.md).
   sub.add_flag_callback(
       "--no-dedup", [&so] { so.dedup = false; },
@@ -31,6 +42,24 @@ void addSearchFlags(CLI::App& sub, planner::SearchOptions& so) {
   sub.add_flag_callback(
       "--no-goal-test", [&so] { so.goal_test = false; },
       "search ablation: ignore the goal; the network's finish ends a plan");
+}
+
+void addGoalReaderFlag(CLI::App& sub, std::string& path) {
+  sub.add_option("--goal-reader", path,
+                 "search: the goal read from the words for an episode without one (a "
+                 "planner/goal_reader.h file; none: search without a goal; default: the shipped "
+                 "reader)");
+}
+
+std::unique_ptr<planner::GoalReader> useGoalReader(const std::string& path,
+                                                   planner::SearchOptions& so) {
+  so.goal_reader = nullptr;
+  if (path == "none") return nullptr;
+  if (path.empty() && !std::filesystem::exists(planner::dataFiles().models / "goal-reader.pt"))
+    return nullptr;
+  auto r = planner::GoalReader::load(path);
+  so.goal_reader = r.get();
+  return r;
 }
 
 void addLoopFlags(CLI::App& sub, planner::LoopOptions& lo, std::string_view help_prefix) {

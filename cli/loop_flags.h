@@ -8,6 +8,8 @@
 // REQUIRES: `lo` outlives the parse of `sub` (keep it in the command's options).
 #pragma once
 
+#include <memory>
+#include <string>
 #include <string_view>
 
 namespace CLI {
@@ -16,6 +18,7 @@ class App;
 namespace sgdb::planner {
 struct LoopOptions;
 struct SearchOptions;
+class GoalReader;
 }  // namespace sgdb::planner
 
 namespace sgdb::cli {
@@ -28,5 +31,13 @@ void addLoopFlags(CLI::App& sub, planner::LoopOptions& lo, std::string_view help
 // Adds to `sub` the search's budget (planner/search.h): --beam N, --expand N,
 // --max-expansions N, writing into `so`.  REQUIRES: `so` outlives the parse.
 void addSearchFlags(CLI::App& sub, planner::SearchOptions& so);
+
+// --goal-reader PATH|none (the goal read from the words, planner/goal_reader.h),
+// writing into `path`; "" = the shipped reader.
+void addGoalReaderFlag(CLI::App& sub, std::string& path);
+// The reader `path` names ("" = the shipped one, when installed; "none" =
+// none); sets so.goal_reader to it.  Keep the result alive while `so` is used.
+std::unique_ptr<planner::GoalReader> useGoalReader(const std::string& path,
+                                                   planner::SearchOptions& so);
 
 }  // namespace sgdb::cli

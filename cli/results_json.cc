@@ -105,6 +105,15 @@ json toJson(const planner::ClosedLoopReport& r, const std::string& model) {
   j["revisit_avoided_steps"] = r.revisit_avoided;
   j["masked_rate"] = r.steps ? static_cast<double>(r.masked) / static_cast<double>(r.steps) : 0.0;
   j["mean_task_ms"] = r.mean_task_ms;
+  j["p50_task_ms"] = r.p50_task_ms;
+  j["max_task_ms"] = r.max_task_ms;
+  j["searches"] = r.searches;
+  j["expansions"] = r.expansions;
+  j["expansions_per_task"] =
+      r.all.tasks ? static_cast<double>(r.expansions) / static_cast<double>(r.all.tasks) : 0.0;
+  auto& bg = j["by_goals"] = json::object();
+  for (const auto& [n, c] : r.by_goals)
+    bg[std::to_string(n)] = {{"tasks", c.tasks}, {"success_rate", c.successRate()}};
   auto& bl = j["by_length"] = json::object();
   for (const auto& [len, c] : r.by_length)
     bl[std::to_string(len)] = {{"tasks", c.tasks}, {"success_rate", c.successRate()}};
@@ -123,6 +132,15 @@ std::string toText(const planner::ClosedLoopReport& r, const std::string& model)
       "{} ({:.1f}%), {:.1f} ms per task\n",
       model, r.all.tasks, 100 * r.all.successRate(), r.finished, r.steps, r.masked,
       100 * masked_rate, r.mean_task_ms);
+  s += fmt::format("per task: p50 {:.1f} ms, max {:.1f} ms", r.p50_task_ms, r.max_task_ms);
+  if (r.searches)
+    s += fmt::format(
+        "; search: {} searches, {:.1f} states expanded per task", r.searches,
+        r.all.tasks ? static_cast<double>(r.expansions) / static_cast<double>(r.all.tasks) : 0.0);
+  s += "\nby goals (objects moved or left in hand):\n";
+  for (const auto& [k, c] : r.by_goals)
+    s += fmt::format("  {:>3} goals  {:>5} tasks  success {:5.1f}%\n", k, c.tasks,
+                     100 * c.successRate());
   s += "by task length:\n";
   for (const auto& [k, c] : r.by_length)
     s += fmt::format("  {:>3} subtasks  {:>5} tasks  success {:5.1f}%\n", k, c.tasks,

@@ -19,7 +19,8 @@ set(SGDB_PUBLIC_HEADERS_storage store.h grid_io.h schema.h sqlite.h)
 set(SGDB_PUBLIC_HEADERS_query functions.h extension.h sql_session.h serve.h render.h
     sql_policy.h shell.h)
 set(SGDB_PUBLIC_HEADERS_planner planner.h closed_loop.h search.h suite.h info.h glove.h
-    text_encoder.h data_dir.h results.h instruction.h state_key.h closed_loop_eval.h)
+    text_encoder.h data_dir.h results.h instruction.h state_key.h closed_loop_eval.h
+    goal_reader.h)
 set(SGDB_PUBLIC_HEADERS_datagen generator.h realiser.h dataset_stats.h vocabulary.h)
 
 # component -> the components it needs
@@ -52,6 +53,7 @@ endforeach()
 if(TARGET sgdb_planner)
   install(FILES ${PROJECT_SOURCE_DIR}/planner/models/grid-default.pt
                 ${PROJECT_SOURCE_DIR}/planner/models/grid-default.json
+                ${PROJECT_SOURCE_DIR}/planner/models/goal-reader.pt
           DESTINATION ${CMAKE_INSTALL_DATADIR}/sgdb/models COMPONENT planner)
   # The GloVe cache is made by setup (./setup.sh build); installed when present.
   install(FILES ${PROJECT_SOURCE_DIR}/data/glove-100d.sgv OPTIONAL

@@ -109,6 +109,10 @@ class GoalTest {
   const Goal& goal() const { return goal_; }
   // The uid fact i is about (its object), 0 when none.
   ObjectUid subject(std::size_t i) const { return facts_[i].uid; }
+  // The labels of fact i's object and (kIn) target in the reference world
+  // ("" when none).
+  const std::string& subjectLabel(std::size_t i) const { return facts_[i].label; }
+  const std::string& targetLabel(std::size_t i) const { return facts_[i].target_label; }
 
  private:
   struct Resolved {

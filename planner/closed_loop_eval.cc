@@ -1,12 +1,15 @@
 #include "planner/closed_loop_eval.h"
 
+#include <algorithm>
 #include <map>
 #include <utility>
+#include <vector>
 
 #include <fmt/format.h>
 
 #include "engine/effects.h"
 #include "engine/error.h"
+#include "engine/goal.h"
 #include "engine/grid_json.h"
 #include "engine/replay.h"
 #include "planner/state_key.h"
@@ -57,6 +60,7 @@ ClosedLoopReport runClosedLoopEvaluation(const Planner& planner, const ClosedLoo
 
   ClosedLoopReport rep;
   double total_ms = 0;
+  std::vector<double> task_ms;
   auto store = storage::Store::open(":memory:");
   std::map<std::pair<std::string, int>, storage::SceneId> scenes;
   std::size_t done = 0;
@@ -82,6 +86,11 @@ ClosedLoopReport runClosedLoopEvaluation(const Planner& planner, const ClosedLoo
     ne.instruction = it.task.instruction;
     ne.origin = "plan";
     auto ep = store->createEpisode(ne, w0);
+    const engine::Goal g = engine::goalBetween(w0, goal);
+    if (req.give_goal) store->setGoal(ep, g, 0, "closed-loop evaluation");
+    std::size_t goals = 0;
+    for (const auto& f : g.facts)
+      goals += f.kind == engine::FactKind::kIn || f.kind == engine::FactKind::kHolds;
     LoopResult r = req.runner ? req.runner(*store, ep, it.task.instruction)
                               : runLoop(*store, ep, planner, it.task.instruction, req.loop);
     std::string why;
@@ -110,6 +119,12 @@ ClosedLoopReport runClosedLoopEvaluation(const Planner& planner, const ClosedLoo
     rep.revisit_avoided += r.revisit_avoided;
     rep.steps += static_cast<std::int64_t>(r.steps.size());
     total_ms += r.total_ms;
+    task_ms.push_back(r.total_ms);
+    rep.searches += r.searches;
+    rep.expansions += r.expansions;
+    auto& gc = rep.by_goals[std::max<std::size_t>(goals, 1)];
+    gc.tasks++;
+    gc.success += ok;
     auto& l = rep.by_length[it.task.subtasks.size()];
     l.tasks++;
     l.success += ok;
@@ -120,6 +135,11 @@ ClosedLoopReport runClosedLoopEvaluation(const Planner& planner, const ClosedLoo
     if (req.progress) req.progress(done, items.size());
   }
   rep.mean_task_ms = items.empty() ? 0.0 : total_ms / static_cast<double>(items.size());
+  if (!task_ms.empty()) {
+    std::sort(task_ms.begin(), task_ms.end());
+    rep.p50_task_ms = task_ms[task_ms.size() / 2];
+    rep.max_task_ms = task_ms.back();
+  }
   return rep;
 }
 

@@ -43,6 +43,10 @@ struct ClosedLoopRequest {
   // Plans each task instead of runLoop(store, ep, planner, instruction, loop)
   // when set (sgdb eval --closed-loop --search: planner::runSearchLoop).
   std::function<LoopResult(storage::Store&, storage::EpisodeId, std::string_view)> runner;
+  // Store each task's goal (engine::goalBetween its stage 0 and the state its
+  // ground-truth subtasks reach) with its episode first, so a search plans
+  // toward it: an oracle goal, the upper bound for a goal read from the words.
+  bool give_goal = false;
 };
 
 struct ClosedLoopCount {
@@ -55,9 +59,14 @@ struct ClosedLoopReport {
   std::int64_t finished = 0, steps = 0;
   // Steps where a loop rule changed the network's first choice.
   std::int64_t masked = 0, undo_avoided = 0, moved_first = 0, noop_avoided = 0, revisit_avoided = 0;
-  double mean_task_ms = 0;
+  double mean_task_ms = 0, p50_task_ms = 0, max_task_ms = 0;
+  // With a search: searches run (1 + re-plans) and states expanded, in all.
+  std::int64_t searches = 0, expansions = 0;
   std::map<std::size_t, ClosedLoopCount> by_length;  // ground-truth subtasks
   std::map<std::string, ClosedLoopCount> by_type;    // task type
+  // By goals: the objects the ground-truth subtasks move or leave in hand
+  // (engine::goalBetween's in and holds facts; a go-to task counts 1).
+  std::map<std::size_t, ClosedLoopCount> by_goals;
 };
 
 // Closed-loop evaluation: each task of the datasets runs from its stage 0 in

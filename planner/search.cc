@@ -13,6 +13,8 @@
 #include <fmt/ranges.h>
 
 #include "engine/error.h"
+#include "planner/goal_reader.h"
+#include "planner/instruction.h"
 
 namespace sgdb::planner {
 namespace {
@@ -125,10 +127,35 @@ SearchResult search(const Planner& planner, const engine::World& start,
                                                                 : kNone;
   std::optional<Node> best_finished;  // without a goal: the best plan ended by finish
   const std::string text(instruction);
+  // With a goal, an instruction longer than the network reads is read a part
+  // at a time: each state is scored with the first part that names an object
+  // of a goal fact it does not meet yet (the whole text when none does).
+  std::vector<std::string> parts;
+  std::vector<std::vector<std::string>> part_named;
+  if (use_goal) {
+    parts = partsToPlan(splitInstruction(instruction, planner.info().max_words), start.scene);
+    if (parts.size() > 1)
+      for (const auto& pt : parts) part_named.push_back(namedObjects(pt, start.scene));
+  }
+  auto textFor = [&](const engine::World& w) -> const std::string& {
+    if (part_named.empty()) return text;
+    std::vector<const std::string*> open;
+    for (const auto& u : goal->unmet(w))
+      if (u.fact >= 0) {
+        open.push_back(&goal->subjectLabel(static_cast<std::size_t>(u.fact)));
+        open.push_back(&goal->targetLabel(static_cast<std::size_t>(u.fact)));
+      }
+    for (std::size_t i = 0; i < parts.size(); ++i)
+      for (const auto* l : open)
+        if (!l->empty() &&
+            std::find(part_named[i].begin(), part_named[i].end(), *l) != part_named[i].end())
+          return parts[i];
+    return text;
+  };
   for (int depth = 0; depth < opt.max_depth && !beam.empty(); ++depth) {
     res.depth = depth + 1;
     std::vector<std::pair<const engine::World*, std::string>> q;
-    for (const auto& n : beam) q.emplace_back(&n.world, text);
+    for (const auto& n : beam) q.emplace_back(&n.world, textFor(n.world));
     const auto preds = planner.predictBatch(q);
     std::vector<Node> next;
     for (std::size_t i = 0; i < beam.size(); ++i) {
@@ -223,7 +250,17 @@ LoopResult runSearchLoop(storage::Store& store, storage::EpisodeId ep, const Pla
   const engine::EffectProfile& profile = engine::profile(info.profile);
   std::optional<engine::GoalTest> test;
   std::vector<engine::ObjectUid> goal_uids;
-  if (auto g = store.goal(ep)) {
+  bool read_goal = false;  // the goal was read from the words (a fallback exists)
+  if (!store.goal(ep) && opt.goal_reader) {
+    const engine::Goal g = opt.goal_reader->read(instruction, store.current(ep));
+    if (!g.empty()) {
+      store.setGoal(ep, g, info.latest, "read from the words");
+      read_goal = true;
+    }
+  }
+  auto useGoal = [&] {
+    auto g = store.goal(ep);
+    if (!g) return;
     const engine::World ref = store.snapshot(ep, g->stage);
     test.emplace(g->goal, ref);
     auto uid = [&](engine::NodeId id) {
@@ -237,7 +274,8 @@ LoopResult runSearchLoop(storage::Store& store, storage::EpisodeId ep, const Pla
       if (f.kind == engine::FactKind::kIn)
         if (auto u = uid(f.target)) goal_uids.push_back(u);
     }
-  }
+  };
+  useGoal();
   engine::World w = store.current(ep);
   UntouchedObjects untouched(instruction, w.scene);
   r.final_stage = info.latest;
@@ -254,6 +292,16 @@ LoopResult runSearchLoop(storage::Store& store, storage::EpisodeId ep, const Pla
         search(planner, w, r.parts[part], profile, test ? &*test : nullptr, opt, goal_uids);
     ++r.searches;
     r.expansions += s.expansions;
+    if (!s.found && read_goal) {
+      // The goal read from the words may be wrong: plan from the words alone.
+      read_goal = false;
+      test.reset();
+      goal_uids.clear();
+      r.parts = partsToPlan(splitInstruction(instruction, planner.info().max_words), w.scene);
+      part = 0;
+      --attempt;
+      continue;
+    }
     if (!s.found) {
       r.reason = StopReason::kNoFeasible;
       r.detail = s.unmet.empty()

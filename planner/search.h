@@ -32,8 +32,10 @@
 
 namespace sgdb::planner {
 
+class GoalReader;
+
 struct SearchOptions {
-  int beam = 4;               // states kept per level
+  int beam = 8;               // states kept per level
   int expand = 6;             // executable subtasks tried per state (most probable first)
   int top_objects = 16;       // objects considered per action
   int max_depth = 40;         // subtasks at most (finish not counted)
@@ -47,7 +49,9 @@ struct SearchOptions {
   // With a goal: a state's rank adds this many nats per unmet goal part
   // (engine::GoalTest::unmetCount), and every executable subtask on a node the
   // goal names is a candidate besides the network's `expand` most probable.
-  double unmet_cost = 3.0;
+  // 30 was chosen on gen-long (seed 303) toward its own goals: 3 let states
+  // that move objects no goal names fill the beam (docs/closed-loop.md).
+  double unmet_cost = 30.0;
   // Without a goal: a plan costs this many nats more per object the
   // instruction names (planner::namedObjects) that none of its subtasks
   // touched, in its rank and at its finish, and every executable subtask on
@@ -56,6 +60,11 @@ struct SearchOptions {
   // model gen-house 45 % -> 71 %, gen-unseen-70 69.5 % -> 95.0 %): the network
   // can rank the right next step 20 nats down.
   double coverage_cost = 40.0;
+  // runSearchLoop on an episode without a stored goal: the goal read from the
+  // words by this reader (planner/goal_reader.h), stored with the episode
+  // (source "read from the words") and searched toward; where the search finds
+  // no plan to it, the plan is searched without a goal.  Null: no goal.
+  const GoalReader* goal_reader = nullptr;
 };
 
 struct SearchResult {
@@ -77,7 +86,8 @@ SearchResult search(const Planner& planner, const engine::World& start,
                     const std::vector<engine::ObjectUid>& goal_uids = {});
 
 // The closed loop with search: from the episode's latest stage, search a plan
-// (toward the episode's stored goal, Store::setGoal, when it has one), execute
+// (toward the episode's stored goal, Store::setGoal, when it has one; else
+// toward the goal opt.goal_reader reads from the words, when set), execute
 // it step by step with Store::applySubtask, and search again from the new
 // stage if a step is refused (at most `max_replans` times).  `finished` means
 // the plan reached finish; with a goal, goal_met says whether the goal holds

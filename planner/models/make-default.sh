@@ -5,6 +5,8 @@
 #   planner/models/make-default.sh            # train + evaluate (about 35 min on 2 cores)
 #   planner/models/make-default.sh --eval     # evaluate the committed model only
 #   planner/models/make-default.sh --data     # make the data sets only
+#   planner/models/make-default.sh --goal-reader  # train the goal reader only (seconds):
+#                                             # planner/models/goal-reader.pt
 #   planner/models/make-default.sh --ablation # the paper's ablation: the four variants trained
 #                                             # for ABLATION_EPOCHS (6) epochs each on the same
 #                                             # data, evaluated -> planner/models/ablation.md
@@ -28,6 +30,11 @@
 # with look-alikes (--workplace 1 --look-alikes 0.3), and ten-room houses without
 # colours (gen-house).  The hand-written suite (tests/data/ood) is scored by
 # --eval as well and is never trained on.
+# The goal reader (planner/goal_reader.h, the goal read from the words for
+# sgdb plan/eval --search) is a model of its own, trained on the 70-object and
+# workplace sets above, the houses, 8 x 60 tasks in people's wording (seed
+# 1001) and 36 x 40 long-horizon tasks (seeds 430-434); its data does not
+# change the network's.
 # Training: planner/models/grid-default.json (seed 0, 1 torch thread: the same
 # data and config give the same weights; two trainings side by side wrote
 # byte-identical model tensors, while the checkpoint's optimizer section, which
@@ -90,12 +97,25 @@ HOUSE_FLAGS=(--rooms 10 --no-colors 0.7 --repeat-rooms 0.4 --start-near 0.5 --st
 # (gen-train-house-90 is also the --unseen-from reference of the gen-house test set.)
 gen gen-train-house-90 90 8 60 410 "${HOUSE_FLAGS[@]}"
 # Long tasks (2-4 goals across 3+ rooms), a third of the scenes without colours.
+gen gen-train-long-70 70 4 30 430 --long-horizon --no-colors 0.3 --label-only 0.5 --typos 0.06 \
+  --relative-clauses 0.2
 if [ "$RECIPE" != default ]; then
-  TRAIN+=("$WORK/gen-train-house-90")
-  gen gen-train-long-70 70 4 30 430 --long-horizon --no-colors 0.3 --label-only 0.5 --typos 0.06 \
-    --relative-clauses 0.2
-  TRAIN+=("$WORK/gen-train-long-70")
+  TRAIN+=("$WORK/gen-train-house-90" "$WORK/gen-train-long-70")
 fi
+# The goal reader's own sets: people's wording, and more long tasks (with and
+# without colours, ten-room houses, workplaces).
+gen gen-train-talk-70 70 8 60 1001 --start-near 0.5 --start-away 0.5 --look-alikes 0.2 "${TALK_FLAGS[@]}"
+gen gen-train-long-b 70 8 40 431 --long-horizon --no-colors 0.3 --label-only 0.5 --typos 0.06 \
+  --relative-clauses 0.2 --from-source 0.25 --extra-room 0.1 --extra-container 0.1
+gen gen-train-long-c 90 8 40 432 --rooms 10 --long-horizon --no-colors 0.7 --repeat-rooms 0.4 \
+  --label-only 0.8
+gen gen-train-long-d 70 8 40 433 --long-horizon --start-near 0.5 --start-away 0.5 --look-alikes 0.2
+gen gen-train-long-e 50 8 40 434 --long-horizon --workplace 0.5 --label-only 0.3 --from-source 0.2
+READER_DATA=""
+for d in gen-train-70 gen-train-work-70 gen-train-house-90 gen-train-long-70 gen-train-talk-70 \
+  gen-train-long-b gen-train-long-c gen-train-long-d gen-train-long-e; do
+  READER_DATA="${READER_DATA:+$READER_DATA,}$WORK/$d"
+done
 TEST=()
 if [ -d "$GRID_MINI" ]; then
   "$SGDB" dataset-split "$GRID_MINI" --out-a "$WORK/gm-train" --out-b "$WORK/gm-test" \
@@ -130,6 +150,10 @@ train() {  # train OUT [extra...]
 
 if [ "$MODE" = "train" ]; then
   train "$MODEL" --json > "$WORK/grid-default.train.json"
+fi
+if [ "$MODE" = "train" ] || [ "$MODE" = "--goal-reader" ]; then
+  "$SGDB" train --goal-reader --data "$READER_DATA" --out "$MODELS/goal-reader.pt"
+  [ "$MODE" = "--goal-reader" ] && exit 0
 fi
 
 report() {  # report MODEL TITLE
@@ -171,6 +195,15 @@ fi
   echo "|---|---:|---:|---:|---:|"
   for t in "${TEST[@]}"; do
     "$SGDB" eval --closed-loop --quiet --model "$MODEL" "$t" \
+      --markdown-row "$(basename "$t")"
+  done
+  echo
+  echo "### closed loop by search toward the goal read from the words (sgdb eval --closed-loop --search)"
+  echo
+  echo "| data set | tasks | success | finished | masked steps |"
+  echo "|---|---:|---:|---:|---:|"
+  for t in "${TEST[@]}"; do
+    "$SGDB" eval --closed-loop --search --quiet --model "$MODEL" "$t" \
       --markdown-row "$(basename "$t")"
   done
   echo

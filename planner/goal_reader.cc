@@ -1,0 +1,631 @@
+#include "planner/goal_reader.h"
+
+#include <torch/torch.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <filesystem>
+#include <map>
+#include <numeric>
+#include <optional>
+#include <random>
+#include <set>
+
+#include <fmt/format.h>
+
+#include "engine/effects.h"
+#include "engine/error.h"
+#include "engine/grid_json.h"
+#include "engine/replay.h"
+#include "planner/data_dir.h"
+#include "planner/glove.h"
+#include "planner/instruction.h"
+#include "planner/text_encoder.h"
+
+namespace sgdb::planner {
+
+using engine::Code;
+using engine::Error;
+using engine::NodeId;
+using engine::World;
+
+namespace {
+
+// The classes of a mention.
+enum Role : std::int64_t { kOther = 0, kMoved, kDestination, kFetched, kGoto, kRoles };
+
+constexpr int kSpan = 8;     // words before and after a mention, at most
+constexpr int kVectors = 5;  // word vectors per mention (see features)
+constexpr int kExtras = 12;  // the features besides the word vectors
+constexpr const char* kFormat = "sgdb-goal-reader-1";
+
+// A mention of an object in a part's tokens [begin, end): its label, or the
+// held object spoken of without it ("the object", "it").
+struct Mention {
+  std::string label;
+  std::size_t begin = 0, end = 0;
+  bool pseudo = false;
+};
+
+struct Part {
+  std::vector<std::string> tokens;
+  std::vector<Mention> mentions;
+};
+
+bool isObjectType(const engine::Node& n) {
+  return !n.blank() && (n.type == engine::node_type::kSmall || n.type == engine::node_type::kLarge);
+}
+
+const engine::Node* heldNode(const World& w) {
+  const engine::Node& h = w.robot.slot(engine::Slot::kHeld);
+  return h.blank() ? nullptr : &h;
+}
+
+Part mentionsOf(std::string_view text, const World& w) {
+  Part p;
+  p.tokens = tokenize(text);
+  // Labels by their tokens, longest first ("kitchen table" before "table").
+  std::vector<std::pair<std::vector<std::string>, std::string>> labels;
+  std::set<std::string> seen;
+  auto add = [&](const std::string& label) {
+    if (!label.empty() && seen.insert(label).second) labels.emplace_back(tokenize(label), label);
+  };
+  for (const auto& n : w.scene.nodes())
+    if (isObjectType(n)) add(n.label);
+  const engine::Node* held = heldNode(w);
+  if (held) add(held->label);
+  std::stable_sort(labels.begin(), labels.end(),
+                   [](const auto& a, const auto& b) { return a.first.size() > b.first.size(); });
+  for (std::size_t i = 0; i < p.tokens.size();) {
+    bool hit = false;
+    for (const auto& [toks, label] : labels) {
+      if (toks.empty() || i + toks.size() > p.tokens.size()) continue;
+      if (!std::equal(toks.begin(), toks.end(), p.tokens.begin() + static_cast<std::ptrdiff_t>(i)))
+        continue;
+      p.mentions.push_back({label, i, i + toks.size(), false});
+      i += toks.size();
+      hit = true;
+      break;
+    }
+    if (!hit) ++i;
+  }
+  if (held && std::none_of(p.mentions.begin(), p.mentions.end(),
+                           [&](const Mention& m) { return m.label == held->label; })) {
+    // "the object", "the item", "the thing" first; else the first "it".
+    std::optional<std::size_t> at;
+    for (std::size_t i = 0; i < p.tokens.size() && !at; ++i) {
+      const auto& t = p.tokens[i];
+      if (t == "object" || t == "item" || t == "thing") at = i;
+    }
+    for (std::size_t i = 0; i < p.tokens.size() && !at; ++i)
+      if (p.tokens[i] == "it") at = i;
+    if (at) p.mentions.push_back({held->label, *at, *at + 1, true});
+    std::stable_sort(p.mentions.begin(), p.mentions.end(),
+                     [](const Mention& a, const Mention& b) { return a.begin < b.begin; });
+  }
+  return p;
+}
+
+// Whether `label` names a small object of `w` (or the held one).
+bool isSmall(const World& w, const std::string& label) {
+  if (const engine::Node* h = heldNode(w); h && h->label == label) return true;
+  for (const auto& n : w.scene.nodes())
+    if (isObjectType(n) && n.label == label) return n.type == engine::node_type::kSmall;
+  return false;
+}
+
+struct Example {
+  std::vector<float> x;
+  std::vector<std::int64_t> y;
+  std::string instruction;
+  World start;
+  engine::Goal reference;
+};
+
+}  // namespace
+
+struct GoalReader::Impl {
+  std::string path;
+  std::unique_ptr<GloveVectors> glove;
+  mutable torch::nn::Sequential net{nullptr};
+  int hidden = 64;
+
+  int dim() const { return kVectors * glove->dim() + kExtras; }
+
+  // Mean of the word vectors of tokens [a, b) (punctuation and unknown words
+  // left out) added into out[0, dim).
+  void meanInto(const std::vector<std::string>& toks, std::ptrdiff_t a, std::ptrdiff_t b,
+                float* out) const {
+    a = std::max<std::ptrdiff_t>(a, 0);
+    b = std::min<std::ptrdiff_t>(b, static_cast<std::ptrdiff_t>(toks.size()));
+    int n = 0;
+    const int d = glove->dim();
+    for (std::ptrdiff_t i = a; i < b; ++i) {
+      const auto& t = toks[static_cast<std::size_t>(i)];
+      if (isPunctuation(t)) continue;
+      const std::int64_t k = glove->find(t);
+      if (k < 0) continue;
+      const float* v = glove->vector(static_cast<std::size_t>(k));
+      for (int j = 0; j < d; ++j) out[j] += v[j];
+      ++n;
+    }
+    if (n > 1)
+      for (int j = 0; j < d; ++j) out[j] /= static_cast<float>(n);
+  }
+
+  // Per mention: the mean vector of the words before it back to the previous
+  // mention, of those after it up to the next (kSpan at most), the label's last word, the nearest
+  // word before it and after it that is not an article or a colour ("to" in "to the pink desk");
+  // then its kind (small, large, the held object unnamed, the held object's label), its place among
+  // the part's mentions, and whether a small or large object is mentioned before or after it.
+  void features(const Part& p, const World& w, std::vector<float>& out) const {
+    const int d = glove->dim();
+    const std::size_t n = p.mentions.size();
+    const engine::Node* held = heldNode(w);
+    std::set<std::string> skip{"the", "a", "an", "this", "that", "your", "my"};
+    for (const auto& node : w.scene.nodes())
+      if (!node.color.empty()) skip.insert(node.color);
+    auto nearest = [&](std::ptrdiff_t from, std::ptrdiff_t step) -> std::ptrdiff_t {
+      for (std::ptrdiff_t k = from; k >= 0 && k < static_cast<std::ptrdiff_t>(p.tokens.size());
+           k += step)
+        if (!skip.count(p.tokens[static_cast<std::size_t>(k)])) return k;
+      return -1;
+    };
+    std::vector<bool> small(n);
+    for (std::size_t i = 0; i < n; ++i)
+      small[i] = p.mentions[i].pseudo || isSmall(w, p.mentions[i].label);
+    for (std::size_t i = 0; i < n; ++i) {
+      const Mention& m = p.mentions[i];
+      const std::size_t at = out.size();
+      out.resize(at + static_cast<std::size_t>(dim()), 0.f);
+      float* f = out.data() + at;
+      const auto b = static_cast<std::ptrdiff_t>(m.begin), e = static_cast<std::ptrdiff_t>(m.end);
+      // The words from the previous mention to this one, and on to the next
+      // (at most kSpan each).
+      const auto prev_end = i > 0 ? static_cast<std::ptrdiff_t>(p.mentions[i - 1].end) : 0;
+      const auto next_begin = i + 1 < n ? static_cast<std::ptrdiff_t>(p.mentions[i + 1].begin)
+                                        : static_cast<std::ptrdiff_t>(p.tokens.size());
+      meanInto(p.tokens, std::max(prev_end, b - kSpan), b, f);
+      meanInto(p.tokens, e, std::min(next_begin, e + kSpan), f + d);
+      meanInto(p.tokens, e - 1, e, f + 2 * d);
+      if (auto k = nearest(b - 1, -1); k >= 0) meanInto(p.tokens, k, k + 1, f + 3 * d);
+      if (auto k = nearest(e, 1); k >= 0) meanInto(p.tokens, k, k + 1, f + 4 * d);
+      float* x = f + kVectors * d;
+      x[0] = small[i] ? 1.f : 0.f;
+      x[1] = small[i] ? 0.f : 1.f;
+      x[2] = m.pseudo ? 1.f : 0.f;
+      x[3] = held && held->label == m.label ? 1.f : 0.f;
+      x[4] = n > 1 ? static_cast<float>(i) / static_cast<float>(n - 1) : 0.f;
+      x[5] = i == 0 ? 1.f : 0.f;
+      x[6] = i + 1 == n ? 1.f : 0.f;
+      x[7] = static_cast<float>(n) / 8.f;
+      for (std::size_t j = 0; j < n; ++j) {
+        if (j == i) continue;
+        const int slot = 8 + (small[j] ? 0 : 2) + (j < i ? 0 : 1);
+        x[slot] = 1.f;
+      }
+    }
+  }
+
+  torch::Tensor probabilities(const std::vector<float>& feats, std::size_t rows) const {
+    torch::NoGradGuard ng;
+    auto x = torch::from_blob(const_cast<float*>(feats.data()),
+                              {static_cast<std::int64_t>(rows), dim()}, torch::kFloat32);
+    return torch::softmax(net->forward(x), 1).contiguous();
+  }
+
+  // Every task of the datasets, its mentions featurised and classed.
+  std::vector<Example> examples(const std::vector<std::string>& datasets) const;
+
+  void build() {
+    net = torch::nn::Sequential(torch::nn::Linear(dim(), hidden), torch::nn::ReLU(),
+                                torch::nn::Linear(hidden, static_cast<std::int64_t>(kRoles)));
+  }
+};
+
+namespace {
+
+// The node a mention names in `w`: kHeldNode for the held object, else the
+// node with its label; among several, the one whose colour is said just
+// before the label, then the one whose room is named just before or after it
+// or whose container after it, and not `avoid` (where a moved object already
+// is) unless the words say so.
+std::optional<NodeId> ground(const Mention& m, const Part& p, const World& w,
+                             std::optional<NodeId> avoid = std::nullopt) {
+  const engine::Node* held = heldNode(w);
+  if (m.pseudo) return engine::kHeldNode;
+  std::vector<const engine::Node*> cand;
+  for (const auto& n : w.scene.nodes())
+    if (isObjectType(n) && n.label == m.label) cand.push_back(&n);
+  if (held && held->label == m.label) {
+    bool colour_matches_other = false;
+    for (const auto* c : cand)
+      for (std::size_t k = m.begin >= 2 ? m.begin - 2 : 0; k < m.begin; ++k)
+        colour_matches_other |= !c->color.empty() && p.tokens[k] == c->color;
+    if (!colour_matches_other) return engine::kHeldNode;
+  }
+  if (cand.empty()) return std::nullopt;
+  if (cand.size() == 1) return cand.front()->id;
+  auto said = [&](std::string_view word, std::size_t a, std::size_t b) {
+    const auto toks = tokenize(word);
+    if (toks.empty()) return false;
+    for (std::size_t i = a; i + toks.size() <= std::min(b, p.tokens.size()); ++i)
+      if (std::equal(toks.begin(), toks.end(), p.tokens.begin() + static_cast<std::ptrdiff_t>(i)))
+        return true;
+    return false;
+  };
+  const engine::Node* best = nullptr;
+  int best_score = -1;
+  for (const auto* c : cand) {
+    int score = 0;
+    if (!c->color.empty() && said(c->color, m.begin >= 2 ? m.begin - 2 : 0, m.begin)) score += 4;
+    if (auto r = w.scene.roomOf(c->id))
+      if (const auto* rn = w.scene.findNode(*r);
+          rn && (said(rn->label, m.end, m.end + 6) ||
+                 said(rn->label, m.begin >= 3 ? m.begin - 3 : 0, m.begin)))
+        score += 2;
+    if (auto k = w.scene.containerOf(c->id))
+      if (const auto* kn = w.scene.findNode(*k);
+          kn && kn->type != engine::node_type::kRoom && said(kn->label, m.end, m.end + 6))
+        score += 1;
+    if (avoid && c->id == *avoid) score -= 3;  // a destination is not where the object is
+    if (score > best_score) best = c, best_score = score;
+  }
+  return best->id;
+}
+
+// The object node of `start` that has uid `uid`: kHeldNode for the held one.
+std::optional<NodeId> startNode(const World& start, engine::ObjectUid uid) {
+  if (!uid) return std::nullopt;
+  if (const engine::Node* h = heldNode(start); h && h->uid == uid) return engine::kHeldNode;
+  for (const auto& n : start.scene.nodes())
+    if (!n.blank() && n.uid == uid) return n.id;
+  return std::nullopt;
+}
+
+// Adds fact f, dropping an earlier in or holds fact on the same object (a
+// later part's word wins).
+void putFact(engine::Goal& g, const engine::GoalFact& f) {
+  if (f.kind == engine::FactKind::kIn || f.kind == engine::FactKind::kHolds)
+    std::erase_if(g.facts, [&](const engine::GoalFact& o) {
+      return (o.kind == engine::FactKind::kIn || o.kind == engine::FactKind::kHolds) &&
+             o.object == f.object;
+    });
+  if (f.kind == engine::FactKind::kNear)
+    std::erase_if(g.facts,
+                  [](const engine::GoalFact& o) { return o.kind == engine::FactKind::kNear; });
+  g.facts.push_back(f);
+}
+
+// The labels the reference goal's facts speak of, as the trainer needs them:
+// (object, target) per place_to, the fetched object, the final move's target.
+struct Reference {
+  std::vector<std::pair<std::string, std::string>> placed;
+  std::string fetched, go_to;
+};
+
+Reference referenceLabels(const World& start, const std::vector<engine::Subtask>& subtasks) {
+  Reference r;
+  World w = start;
+  const engine::Subtask* last = nullptr;
+  for (const auto& s : subtasks) {
+    if (s.action == engine::Action::kFinish) continue;
+    if (s.action == engine::Action::kPlaceTo)
+      if (const engine::Node* h = heldNode(w)) r.placed.emplace_back(h->label, s.label);
+    engine::apply(w, s, engine::profile("grid"), {.check_preconditions = false});
+    last = &s;
+  }
+  if (const engine::Node* h = heldNode(w);
+      h && !(heldNode(start) && heldNode(start)->uid == h->uid))
+    r.fetched = h->label;
+  if (last && last->action == engine::Action::kMove) r.go_to = last->label;
+  return r;
+}
+
+bool sameFacts(const engine::Goal& a, const engine::Goal& b) {
+  auto key = [](const engine::Goal& g) {
+    std::set<std::tuple<int, NodeId, NodeId>> s;
+    for (const auto& f : g.facts)
+      if (f.kind == engine::FactKind::kIn || f.kind == engine::FactKind::kHolds)
+        s.emplace(static_cast<int>(f.kind), f.object, f.target);
+    return s;
+  };
+  return key(a) == key(b);
+}
+
+std::unique_ptr<GloveVectors> openGlove(const std::string& glove) {
+  return GloveVectors::open(glove.empty() ? dataFiles().glove.string() : glove);
+}
+
+}  // namespace
+
+engine::Goal referenceGoal(const World& start, const std::vector<engine::Subtask>& subtasks) {
+  engine::Goal g;
+  World w = start;
+  const engine::Subtask* last = nullptr;
+  auto uidAt = [](const World& at, NodeId id) -> engine::ObjectUid {
+    const engine::Node* n = at.scene.findNode(id);
+    return n ? n->uid : 0;
+  };
+  for (const auto& s : subtasks) {
+    if (s.action == engine::Action::kFinish) continue;
+    if (s.action == engine::Action::kPlaceTo)
+      if (const engine::Node* h = heldNode(w)) {
+        auto obj = startNode(start, h->uid), tgt = startNode(start, uidAt(w, s.object));
+        if (obj && tgt && *tgt != engine::kHeldNode)
+          putFact(g, {engine::FactKind::kIn, *obj, *tgt, "", -1});
+      }
+    engine::apply(w, s, engine::profile("grid"), {.check_preconditions = false});
+    last = &s;
+  }
+  const engine::Node* h0 = heldNode(start);
+  if (const engine::Node* h = heldNode(w); h && !(h0 && h0->uid == h->uid))
+    if (auto obj = startNode(start, h->uid); obj && *obj != engine::kHeldNode)
+      putFact(g, {engine::FactKind::kHolds, *obj, 0, "", -1});
+  if (last && last->action == engine::Action::kMove)
+    if (auto t = startNode(start, uidAt(w, last->object)); t && *t != engine::kHeldNode)
+      putFact(g, {engine::FactKind::kNear, *t, 0, "", -1});
+  return g;
+}
+
+std::vector<Example> GoalReader::Impl::examples(const std::vector<std::string>& datasets) const {
+  namespace grid = engine::grid;
+  std::vector<Example> out;
+  for (const auto& d : datasets) {
+    for (int sc : grid::listScenes(d)) {
+      auto bp = grid::readSceneGraph(grid::blueprintPath(d, sc));
+      engine::assignBlueprintUids(bp);
+      for (const auto& t : grid::readTasks(grid::tasksPath(d, sc))) {
+        Example ex;
+        ex.start.scene = grid::readSceneGraph(grid::stagePath(d, sc, t.id, 0, false));
+        ex.start.robot = grid::readRobotGraph(grid::stagePath(d, sc, t.id, 0, true));
+        engine::assignStageUids(ex.start, bp);
+        ex.instruction = t.instruction;
+        ex.reference = referenceGoal(ex.start, t.subtasks);
+        const Reference ref = referenceLabels(ex.start, t.subtasks);
+        // The reference pairs in the order of the words: the moved object's
+        // first mention after the previous pair, then its destination's after it.
+        const Part p = mentionsOf(t.instruction, ex.start);
+        const std::size_t n = p.mentions.size();
+        std::vector<Role> roles(n, kOther);
+        std::size_t from = 0;
+        for (const auto& [o, tg] : ref.placed) {
+          auto first = [&](const std::string& label) {
+            std::size_t i = from;
+            while (i < n && (p.mentions[i].label != label || roles[i] != kOther)) ++i;
+            return i;
+          };
+          const std::size_t i = first(o), j = first(tg);
+          if (i >= n || j >= n || i == j) continue;  // not both named after the previous pair
+          roles[i] = kMoved;
+          roles[j] = kDestination;
+          from = std::max(i, j) + 1;
+        }
+        auto lastOf = [&](const std::string& label, Role role) {
+          for (std::size_t i = n; i-- > from;)
+            if (p.mentions[i].label == label && roles[i] == kOther) {
+              roles[i] = role;
+              return;
+            }
+        };
+        if (!ref.fetched.empty()) lastOf(ref.fetched, kFetched);
+        if (!ref.go_to.empty()) lastOf(ref.go_to, kGoto);
+        ex.y.assign(roles.begin(), roles.end());
+        features(p, ex.start, ex.x);
+        out.push_back(std::move(ex));
+      }
+    }
+  }
+  return out;
+}
+
+GoalReader::GoalReader() : impl_(std::make_unique<Impl>()) {}
+GoalReader::~GoalReader() = default;
+const std::string& GoalReader::path() const { return impl_->path; }
+
+std::unique_ptr<GoalReader> GoalReader::load(const std::string& path, const std::string& glove) {
+  const std::string p = path.empty() ? (dataFiles().models / "goal-reader.pt").string() : path;
+  if (!std::filesystem::exists(p))
+    throw Error(Code::kNotFound,
+                fmt::format("goal reader {} not found (sgdb train --goal-reader makes one)", p));
+  std::unique_ptr<GoalReader> r(new GoalReader());
+  auto& im = *r->impl_;
+  im.path = p;
+  im.glove = openGlove(glove);
+  try {
+    torch::serialize::InputArchive ar;
+    ar.load_from(p);
+    c10::IValue format, glove_id, hidden;
+    ar.read("meta.format", format);
+    ar.read("meta.glove", glove_id);
+    ar.read("meta.hidden", hidden);
+    if (!format.isString() || format.toStringRef() != kFormat)
+      throw Error(Code::kModel, fmt::format("{} is not an sgdb goal reader", p));
+    if (glove_id.toStringRef() != im.glove->id())
+      throw Error(Code::kModel, fmt::format("{}: trained with word vectors {}, but {} was loaded",
+                                            p, glove_id.toStringRef(), im.glove->id()));
+    im.hidden = static_cast<int>(hidden.toInt());
+    im.build();
+    torch::serialize::InputArchive params;
+    ar.read("net", params);
+    im.net->load(params);
+  } catch (const c10::Error& e) {
+    throw Error(Code::kModel,
+                fmt::format("{} is not a readable goal reader: {}", p, e.what_without_backtrace()));
+  }
+  im.net->eval();
+  return r;
+}
+
+GoalReaderSummary GoalReader::train(const std::vector<std::string>& datasets,
+                                    const std::string& out, const GoalReaderOptions& o,
+                                    const std::string& glove) {
+  const auto t0 = std::chrono::steady_clock::now();
+  torch::manual_seed(o.seed);
+  GoalReader r;
+  auto& im = *r.impl_;
+  im.glove = openGlove(glove);
+  im.hidden = o.hidden;
+  im.build();
+  std::vector<Example> ex = im.examples(datasets);
+  if (ex.empty()) throw Error(Code::kInvalidArgument, "goal reader: the datasets hold no task");
+  std::vector<std::size_t> order(ex.size());
+  std::iota(order.begin(), order.end(), 0);
+  std::mt19937_64 rng(o.seed);
+  std::shuffle(order.begin(), order.end(), rng);
+  const auto n_val = static_cast<std::size_t>(o.val_fraction * static_cast<double>(ex.size()));
+  std::vector<std::size_t> val(order.begin(), order.begin() + static_cast<std::ptrdiff_t>(n_val));
+  std::vector<std::size_t> tr(order.begin() + static_cast<std::ptrdiff_t>(n_val), order.end());
+  auto stack = [&](const std::vector<std::size_t>& ids) {
+    std::vector<float> x;
+    std::vector<std::int64_t> y;
+    for (auto i : ids) {
+      x.insert(x.end(), ex[i].x.begin(), ex[i].x.end());
+      y.insert(y.end(), ex[i].y.begin(), ex[i].y.end());
+    }
+    const auto rows = static_cast<std::int64_t>(y.size());
+    return std::make_pair(torch::from_blob(x.data(), {rows, im.dim()}, torch::kFloat32).clone(),
+                          torch::from_blob(y.data(), {rows}, torch::kInt64).clone());
+  };
+  auto [xt, yt] = stack(tr);
+  auto [xv, yv] = stack(val);
+  torch::optim::Adam opt(im.net->parameters(), torch::optim::AdamOptions(o.lr));
+  const std::int64_t n = xt.size(0), batch = 256;
+  for (int ep = 0; ep < o.epochs; ++ep) {
+    im.net->train();
+    auto perm = torch::randperm(n, torch::kInt64);
+    for (std::int64_t b = 0; b < n; b += batch) {
+      auto idx = perm.slice(0, b, std::min(n, b + batch));
+      opt.zero_grad();
+      auto loss = torch::nn::functional::cross_entropy(im.net->forward(xt.index_select(0, idx)),
+                                                       yt.index_select(0, idx));
+      loss.backward();
+      opt.step();
+    }
+  }
+  im.net->eval();
+  auto acc = [&](const torch::Tensor& x, const torch::Tensor& y) {
+    if (y.numel() == 0) return 0.0;
+    torch::NoGradGuard ng;
+    return im.net->forward(x).argmax(1).eq(y).to(torch::kFloat64).mean().item<double>();
+  };
+  GoalReaderSummary s;
+  s.out = out;
+  s.tasks = static_cast<std::int64_t>(ex.size());
+  s.mentions = n + xv.size(0);
+  s.train_acc = acc(xt, yt);
+  s.val_acc = acc(xv, yv);
+  std::size_t same = 0;
+  for (auto i : val) same += sameFacts(r.read(ex[i].instruction, ex[i].start), ex[i].reference);
+  s.val_goal_acc = val.empty() ? 0.0 : static_cast<double>(same) / static_cast<double>(val.size());
+  torch::serialize::OutputArchive ar, params;
+  im.net->save(params);
+  ar.write("net", params);
+  ar.write("meta.format", c10::IValue(std::string(kFormat)));
+  ar.write("meta.glove", c10::IValue(im.glove->id()));
+  ar.write("meta.hidden", c10::IValue(static_cast<std::int64_t>(im.hidden)));
+  ar.save_to(out);
+  s.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return s;
+}
+
+GoalReaderSummary GoalReader::evaluate(
+    const std::vector<std::string>& datasets,
+    const std::function<void(const std::string&, const std::string&, const std::string&)>& mismatch)
+    const {
+  const auto t0 = std::chrono::steady_clock::now();
+  const auto ex = impl_->examples(datasets);
+  GoalReaderSummary s;
+  s.tasks = static_cast<std::int64_t>(ex.size());
+  std::int64_t right = 0, same = 0;
+  for (const auto& e : ex) {
+    const auto rows = e.y.size();
+    s.mentions += static_cast<std::int64_t>(rows);
+    if (rows) {
+      const auto pr = impl_->probabilities(e.x, rows).argmax(1);
+      for (std::size_t i = 0; i < rows; ++i)
+        right += pr[static_cast<std::int64_t>(i)].item<std::int64_t>() == e.y[i];
+    }
+    const engine::Goal g = read(e.instruction, e.start);
+    if (sameFacts(g, e.reference)) {
+      ++same;
+    } else if (mismatch) {
+      mismatch(e.instruction, g.str(e.start), e.reference.str(e.start));
+    }
+  }
+  s.val_acc = s.mentions ? static_cast<double>(right) / static_cast<double>(s.mentions) : 0.0;
+  s.val_goal_acc = s.tasks ? static_cast<double>(same) / static_cast<double>(s.tasks) : 0.0;
+  s.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return s;
+}
+
+engine::Goal GoalReader::read(std::string_view instruction, const World& w) const {
+  const auto& im = *impl_;
+  engine::Goal g;
+  const Part p = mentionsOf(instruction, w);
+  if (p.mentions.empty()) return g;
+  std::vector<float> x;
+  im.features(p, w, x);
+  const auto prob = im.probabilities(x, p.mentions.size());
+  auto pr = [&](std::size_t i, Role r) {
+    return prob[static_cast<std::int64_t>(i)][r].item<double>();
+  };
+  // Each mention takes its most probable role.  A moved
+  // object's destination is the likeliest destination among the mentions
+  // after it, up to the next moved object ("take the cup to the desk"); where
+  // there is none, among those before it, back to the previous moved object
+  // ("go to the desk and put the cup there").
+  const std::size_t n = p.mentions.size();
+  std::vector<Role> role(n, kOther);
+  std::vector<std::optional<NodeId>> node(n);
+  std::vector<std::size_t> moved;
+  for (std::size_t i = 0; i < n; ++i) {
+    double best = pr(i, kOther);
+    for (Role r : {kMoved, kDestination, kFetched, kGoto})
+      if (pr(i, r) > best) role[i] = r, best = pr(i, r);
+    node[i] = ground(p.mentions[i], p, w);
+    if (role[i] == kMoved && node[i]) moved.push_back(i);
+  }
+  std::vector<bool> used(n, false);
+  auto bestDestination = [&](std::size_t a, std::size_t b) -> std::optional<std::size_t> {
+    std::optional<std::size_t> d;
+    for (std::size_t j = a; j < b; ++j)
+      if (!used[j] && role[j] == kDestination && node[j] && *node[j] != engine::kHeldNode &&
+          (!d || pr(j, kDestination) > pr(*d, kDestination)))
+        d = j;
+    return d;
+  };
+  // Facts in the order of the words (GoalFact::part numbers them).
+  std::vector<std::pair<std::size_t, engine::GoalFact>> facts;
+  for (std::size_t k = 0; k < moved.size(); ++k) {
+    const std::size_t i = moved[k];
+    const std::size_t next = k + 1 < moved.size() ? moved[k + 1] : n;
+    const std::size_t prev = k > 0 ? moved[k - 1] + 1 : 0;
+    auto d = bestDestination(i + 1, next);
+    if (!d) d = bestDestination(prev, i);
+    if (!d) continue;
+    std::optional<NodeId> where;
+    if (*node[i] != engine::kHeldNode) where = w.scene.containerOf(*node[i]);
+    const auto target = ground(p.mentions[*d], p, w, where);
+    if (!target || *target == *node[i]) continue;
+    used[*d] = true;
+    facts.push_back({i, {engine::FactKind::kIn, *node[i], *target, "", -1}});
+  }
+  for (std::size_t i = 0; i < n; ++i)
+    if (node[i] && *node[i] != engine::kHeldNode && !used[i]) {
+      if (role[i] == kFetched)
+        facts.push_back({i, {engine::FactKind::kHolds, *node[i], 0, "", -1}});
+      if (role[i] == kGoto) facts.push_back({i, {engine::FactKind::kNear, *node[i], 0, "", -1}});
+    }
+  std::stable_sort(facts.begin(), facts.end(),
+                   [](const auto& a, const auto& b) { return a.first < b.first; });
+  int goal_no = 0;
+  for (auto& [at, f] : facts) {
+    f.part = goal_no++;
+    putFact(g, f);
+  }
+  return g;
+}
+
+}  // namespace sgdb::planner

@@ -1,0 +1,172 @@
+// planner/goal_reader.h: the goal read from the words.  The reference goal
+// is checked against the generator's ground truth; the reader is trained here
+// on small generated sets (with the real GloVe cache; skipped without it) and
+// scored on a set of another seed.
+#include <doctest/doctest.h>
+
+#include <fstream>
+
+#include "datagen/generator.h"
+#include "engine/effects.h"
+#include "engine/error.h"
+#include "engine/grid_json.h"
+#include "engine/replay.h"
+#include "planner/glove.h"
+#include "planner/goal_reader.h"
+#include "planner/planner.h"
+#include "planner/search.h"
+#include "storage/store.h"
+#include "tests/test_util.h"
+
+namespace sgdb::planner {
+namespace {
+
+namespace fs = std::filesystem;
+using testing::TempDir;
+
+fs::path generate(const TempDir& d, const std::string& name, std::uint64_t seed, bool long_horizon,
+                  int tasks) {
+  datagen::GeneratorOptions g;
+  g.out = d / name;
+  g.scene.objects = 50;
+  g.scenes = 2;
+  g.tasks_per_scene = tasks;
+  g.seed = seed;
+  g.tasks.long_horizon = long_horizon;
+  datagen::generateDataset(g, {});
+  return g.out;
+}
+
+// Each task of a dataset: its stage 0 (uids assigned) and subtasks.
+template <typename F>
+void forEachTask(const fs::path& dir, F&& f) {
+  namespace grid = engine::grid;
+  for (int sc : grid::listScenes(dir)) {
+    auto bp = grid::readSceneGraph(grid::blueprintPath(dir, sc));
+    engine::assignBlueprintUids(bp);
+    for (const auto& t : grid::readTasks(grid::tasksPath(dir, sc))) {
+      engine::World w0;
+      w0.scene = grid::readSceneGraph(grid::stagePath(dir, sc, t.id, 0, false));
+      w0.robot = grid::readRobotGraph(grid::stagePath(dir, sc, t.id, 0, true));
+      engine::assignStageUids(w0, bp);
+      f(w0, t);
+    }
+  }
+}
+
+TEST_CASE("referenceGoal: the generator's ground truth reaches it, and it names what moves") {
+  TempDir d;
+  for (bool long_horizon : {false, true}) {
+    const auto dir = generate(d, long_horizon ? "long" : "short", 7, long_horizon, 20);
+    int tasks = 0, with_in = 0;
+    forEachTask(dir, [&](const engine::World& w0, const engine::Task& t) {
+      const engine::Goal g = referenceGoal(w0, t.subtasks);
+      engine::World end = w0;
+      for (const auto& s : t.subtasks)
+        engine::apply(end, s, engine::profile("grid"), {.check_preconditions = false});
+      const engine::GoalTest test(g, w0);
+      CHECK_MESSAGE(test.satisfied(end), t.instruction << ": " << g.str(w0));
+      if (t.subtasks.size() > 2) CHECK_FALSE(test.satisfied(w0));
+      ++tasks;
+      for (const auto& f : g.facts) with_in += f.kind == engine::FactKind::kIn;
+    });
+    CHECK(tasks == 40);
+    CHECK(with_in > (long_horizon ? 60 : 10));
+  }
+}
+
+TEST_CASE("GoalReader: trained on one seed, reads the goals of another; saved and loaded") {
+  const std::string glove = defaultGlovePath();
+  if (!fs::is_regular_file(glove)) {
+    MESSAGE("skipped: no GloVe cache at " << glove << " (run ./setup.sh or sgdb glove-convert)");
+    return;
+  }
+  TempDir d;
+  const auto a = generate(d, "train-short", 11, false, 100);
+  const auto b = generate(d, "train-long", 12, true, 40);
+  const auto test = generate(d, "test", 13, false, 40);
+  const auto test_long = generate(d, "test-long", 14, true, 20);
+  const fs::path out = d / "reader.pt";
+  const GoalReaderSummary s = GoalReader::train({a.string(), b.string()}, out.string(), {}, glove);
+  CHECK(s.tasks == 280);
+  CHECK(s.mentions > s.tasks);
+  CHECK(s.train_acc > 0.9);
+  auto reader = GoalReader::load(out.string(), glove);
+  CHECK(reader->path() == out.string());
+  const GoalReaderSummary e = reader->evaluate({test.string()});
+  CHECK(e.tasks == 80);
+  CHECK(e.val_goal_acc > 0.8);  // goals read exactly on unseen scenes
+  CHECK(reader->evaluate({test_long.string()}).val_goal_acc > 0.5);
+
+  // A sentence of its own, on a scene of the test set.
+  bool checked = false;
+  std::string sentence;
+  forEachTask(test, [&](const engine::World& w0, const engine::Task&) {
+    if (checked) return;
+    const engine::Node *small = nullptr, *large = nullptr;
+    for (const auto& n : w0.scene.nodes()) {
+      auto unique = [&](const engine::Node& x) {
+        int k = 0;
+        for (const auto& m : w0.scene.nodes()) k += !m.blank() && m.label == x.label;
+        return k == 1;
+      };
+      if (!small && n.type == engine::node_type::kSmall && !n.blank() && unique(n)) small = &n;
+      if (!large && n.type == engine::node_type::kLarge && unique(n) &&
+          w0.scene.containerOf(small ? small->id : 0) != n.id)
+        large = &n;
+    }
+    REQUIRE(small);
+    REQUIRE(large);
+    sentence = "Please bring the " + small->label + " to the " + large->label + ".";
+    const engine::Goal g = reader->read(sentence, w0);
+    REQUIRE(g.facts.size() == 1);
+    CHECK(g.facts[0].kind == engine::FactKind::kIn);
+    CHECK(g.facts[0].object == small->id);
+    CHECK(g.facts[0].target == large->id);
+    CHECK(g.others_unchanged);
+    checked = true;
+  });
+  CHECK(checked);
+
+  // The search loop stores the goal it read with the episode.
+  auto planner = Planner::load({});
+  auto store = storage::Store::open(":memory:");
+  const auto bp = engine::grid::readSceneGraph(engine::grid::blueprintPath(test, 0));
+  const auto scene = store->createScene("test", bp);
+  engine::NodeId near = 0;
+  for (const auto& n : store->blueprint(scene).nodes())
+    if (n.type == engine::node_type::kLarge) near = n.id;
+  const engine::World w0 = engine::startWorld(store->blueprint(scene), near);
+  const auto ep = store->createEpisode({.scene = scene}, w0);
+  SearchOptions so;
+  so.goal_reader = reader.get();
+  so.max_expansions = 50;
+  runSearchLoop(*store, ep, *planner, sentence, so);
+  auto stored = store->goal(ep);
+  REQUIRE(stored);
+  CHECK(stored->source == "read from the words");
+  CHECK_FALSE(stored->goal.empty());
+}
+
+TEST_CASE("GoalReader: missing and foreign files give typed errors") {
+  TempDir d;
+  try {
+    GoalReader::load((d / "none.pt").string(), (d / "none.sgv").string());
+    FAIL("expected an error");
+  } catch (const engine::Error& e) {
+    CHECK(e.code() == engine::Code::kNotFound);
+    CHECK(std::string(e.what()).find("none.pt") != std::string::npos);
+  }
+  const std::string glove = defaultGlovePath();
+  if (!fs::is_regular_file(glove)) return;
+  std::ofstream(d / "junk.pt") << "not a reader";
+  try {
+    GoalReader::load((d / "junk.pt").string(), glove);
+    FAIL("expected an error");
+  } catch (const engine::Error& e) {
+    CHECK(e.code() == engine::Code::kModel);
+  }
+}
+
+}  // namespace
+}  // namespace sgdb::planner
