@@ -10,8 +10,9 @@
 //                 fresh episode of the benchmark scene: wall time per loop
 //   plan_search   a whole plan by search over snapshots (planner::search) for the
 //                 generated long-horizon task nearest 20 subtasks on a 70-object
-//                 scene: p50 wall time toward its goal and from the words alone,
-//                 2 torch threads, with the plan length and the states expanded
+//                 scene: p50 wall time toward the goal read from the words (the
+//                 default), toward its given goal and without a goal, 2 torch
+//                 threads, with the plan length and the states expanded
 //   train         training throughput (samples/s) of the shipped model's
 //                 configuration on a generated 70-object scene (2 epochs)
 //   scaling       scene size 30 / 70 / 150 / 300 / 500 objects (generated): snapshot of
@@ -33,6 +34,7 @@
 #include <chrono>
 #include <cstdlib>
 #include <filesystem>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -47,6 +49,7 @@
 #include "planner/closed_loop.h"
 #include "planner/data_dir.h"
 #include "planner/embedding_cache.h"
+#include "planner/goal_reader.h"
 #include "planner/planner.h"
 #include "planner/search.h"
 #include "planner/sqlite_embedding_store.h"
@@ -232,18 +235,23 @@ void benchPlanSearch(const Context& ctx, Reporter& out) {
     engine::apply(end, st, engine::profile("grid"), {.check_preconditions = false});
   const engine::Goal goal = engine::goalBetween(w0, end);
   const engine::GoalTest test(goal, w0);
-  auto time = [&](const engine::GoalTest* t) {
+  // `reader`: the goal read from the words first (timed with the search).
+  auto time = [&](const engine::GoalTest* t, const planner::GoalReader* reader) {
     std::vector<double> us;
     planner::SearchResult r;
     for (int i = 0; i < 6; ++i) {
       auto t0 = Clock::now();
-      r = planner::search(*p, w0, task.instruction, engine::profile("grid"), t);
+      std::optional<engine::GoalTest> read;
+      if (reader) read.emplace(reader->read(task.instruction, w0), w0);
+      r = planner::search(*p, w0, task.instruction, engine::profile("grid"), read ? &*read : t);
       if (i > 0) us.push_back(micros(t0, Clock::now()));  // the first run warms the caches
     }
     return std::make_pair(summarize(us), r);
   };
-  auto [with_goal, rg] = time(&test);
-  auto [words, rw] = time(nullptr);
+  auto [with_goal, rg] = time(&test, nullptr);
+  const auto reader = planner::GoalReader::load();
+  auto [read, rr] = time(nullptr, reader.get());
+  auto [words, rw] = time(nullptr, nullptr);
   auto row = [](const Stats& st, const planner::SearchResult& r) {
     return nlohmann::ordered_json{{"found", r.found},
                                   {"plan_subtasks", r.plan.size()},
@@ -254,15 +262,17 @@ void benchPlanSearch(const Context& ctx, Reporter& out) {
              {{"nodes", w0.scene.nodes().size()},
               {"task_subtasks", task.subtasks.size()},
               {"threads", 2},
-              {"toward_goal", row(with_goal, rg)},
-              {"from_words", row(words, rw)},
+              {"toward_given_goal", row(with_goal, rg)},
+              {"toward_read_goal", row(read, rr)},
+              {"without_goal", row(words, rw)},
               {"peak_rss_mib", peakRssMiB()}},
-             fmt::format("whole plan by search ({} nodes, a {}-subtask task, 2 threads): toward "
-                         "its goal p50 {:.0f} ms ({} subtasks, {} states); from the words p50 "
-                         "{:.0f} ms ({} subtasks, {} states)",
-                         w0.scene.nodes().size(), task.subtasks.size(), with_goal.p50_us / 1e3,
-                         rg.plan.size(), rg.expansions, words.p50_us / 1e3, rw.plan.size(),
-                         rw.expansions));
+             fmt::format("whole plan by search ({} nodes, a {}-subtask task, 2 threads), p50: "
+                         "toward the goal read from the words {:.0f} ms ({} subtasks, {} "
+                         "states); toward its given goal {:.0f} ms ({}, {}); without a goal "
+                         "{:.0f} ms ({}, {})",
+                         w0.scene.nodes().size(), task.subtasks.size(), read.p50_us / 1e3,
+                         rr.plan.size(), rr.expansions, with_goal.p50_us / 1e3, rg.plan.size(),
+                         rg.expansions, words.p50_us / 1e3, rw.plan.size(), rw.expansions));
 }
 
 void benchTrain(const Context& ctx, Reporter& out) {

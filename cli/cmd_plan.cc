@@ -13,6 +13,7 @@
 #include <fmt/format.h>
 #include <fmt/ranges.h>
 #include <CLI/CLI.hpp>
+#include <nlohmann/json.hpp>
 
 #include "cli/loop_flags.h"
 #include "cli/planner_module.h"
@@ -171,11 +172,21 @@ void setupPlan(CLI::App& app) {
     auto r = o->search ? planner::runSearchLoop(*store, ep, *planner, o->instruction, search, 3,
                                                 lo.on_step)
                        : planner::runLoop(*store, ep, *planner, o->instruction, lo);
-    if (auto g = store->goal(ep); g && g->source == "read from the words" && !o->json)
-      fmt::print("goal read from the words: {}\n", g->goal.str(store->snapshot(ep, g->stage)));
+    const auto stored = store->goal(ep);
+    const bool read = stored && stored->source == "read from the words";
     if (o->json) {
-      std::cout << r.json() << "\n";  // with a goal: "goal": {"met", "unmet"}
+      // With a goal: "goal": {"met", "unmet"}; with one read from the words, also
+      // "goal_read": its facts (engine::Goal::toJson, labels beside the ids).
+      auto j = nlohmann::ordered_json::parse(r.json());
+      if (read) {
+        const auto ref = store->snapshot(ep, stored->stage);
+        j["goal_read"] = nlohmann::ordered_json::parse(stored->goal.toJson(&ref));
+      }
+      std::cout << j.dump() << "\n";
     } else {
+      if (read)
+        fmt::print("goal read from the words: {}\n",
+                   stored->goal.str(store->snapshot(ep, stored->stage)));
       std::string masking;
       if (r.masked) {
         masking = fmt::format("; masking changed {} choice(s)", r.masked);

@@ -110,7 +110,7 @@ TEST_CASE("sgdb plan --search without a goal acts on every object the instructio
     return json::parse(r.output);
   };
   // The default coverage cost: no named object left untouched, the plan ends in finish.
-  auto j = plan("");
+  auto j = plan("--goal-reader none");
   CHECK(j["finished"] == true);
   CHECK(j["untouched"].empty());
   bool teacup = false, table = false;
@@ -124,6 +124,35 @@ TEST_CASE("sgdb plan --search without a goal acts on every object the instructio
   auto bad = runCommand(std::string(SGDB_CLI) + " plan --scene-graph " + shellQuote(scene) +
                         " --search --coverage-cost -1 'Take the teacup' 2>&1");
   CHECK(bad.status == 2);
+}
+
+TEST_CASE("sgdb plan --search reads the goal from the words, stores it and reaches it") {
+  if (!havePlanner()) return;
+  const std::string scene =
+      std::string(SGDB_SOURCE_DIR) + "/examples/data/home/scene.1.scene_graph.json";
+  for (const char* text : {"Take the teacup to the kitchen table",
+                           "Please help me take the teacup from the dining table to the kitchen "
+                           "table"}) {
+    auto r = runCommand(std::string(SGDB_CLI) + " plan --scene-graph " + shellQuote(scene) +
+                        " --near 20 --json --search " + shellQuote(text) + " 2>&1");
+    INFO(r.output);
+    REQUIRE(r.status == 0);
+    const json j = json::parse(r.output);
+    REQUIRE(j.contains("goal_read"));
+    REQUIRE(j["goal_read"]["facts"].size() == 1);
+    const auto& f = j["goal_read"]["facts"][0];
+    CHECK(f["fact"] == "in");
+    CHECK(f["object"] == 3);   // the teacup
+    CHECK(f["target"] == 10);  // the kitchen table, not the dining table it comes from
+    CHECK(j["goal"]["met"] == true);
+    CHECK(j["finished"] == true);
+  }
+  // No reader: no goal read, none stored.
+  auto r = runCommand(std::string(SGDB_CLI) + " plan --scene-graph " + shellQuote(scene) +
+                      " --near 20 --json --search --goal-reader none " +
+                      shellQuote("Take the teacup to the kitchen table") + " 2>&1");
+  INFO(r.output);
+  CHECK_FALSE(json::parse(r.output).contains("goal_read"));
 }
 
 TEST_CASE("sgdb eval --closed-loop --search: the search plans every task") {
@@ -142,8 +171,28 @@ TEST_CASE("sgdb eval --closed-loop --search: the search plans every task") {
     CHECK(j["tasks"] == 6);
     CHECK(j["finished"].get<int>() >= 1);
     // The search executes only what it planned: the safe-decoding mask never acts.
-    if (std::string(flags).find("--search") != std::string::npos) CHECK(j["masked_steps"] == 0);
+    const bool search = std::string(flags).find("--search") != std::string::npos;
+    if (search) CHECK(j["masked_steps"] == 0);
+    // Results by goal count; the search's work per task.
+    std::int64_t by_goals = 0;
+    for (const auto& [k, c] : j["by_goals"].items()) by_goals += c["tasks"].get<std::int64_t>();
+    CHECK(by_goals == 6);
+    CHECK((j["expansions"].get<std::int64_t>() > 0) == search);
+    CHECK(j["searches"].get<std::int64_t>() >= (search ? 6 : 0));
+    CHECK(j["p50_task_ms"].get<double>() > 0);
   }
+  // Toward each task's own goal (the oracle) the search reaches at least as many as greedy.
+  auto oracle =
+      runCommand(std::string(SGDB_CLI) +
+                 " eval --closed-loop --quiet --json --search --give-goal " + dir + " 2>&1");
+  INFO(oracle.output);
+  REQUIRE(oracle.status == 0);
+  CHECK(json::parse(oracle.output)["success"].get<int>() >= 5);
+  // The goal reader's own score on the same tasks.
+  auto read = runCommand(std::string(SGDB_CLI) + " eval --read-goals " + dir + " 2>&1");
+  INFO(read.output);
+  REQUIRE(read.status == 0);
+  CHECK(read.output.find("6 tasks, goals read exactly") != std::string::npos);
 }
 
 }  // namespace
