@@ -6,6 +6,7 @@
 #include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
 
+#include "cli/progress.h"
 #include "cli/registry.h"
 #include "engine/effects.h"
 #include "engine/replay.h"
@@ -21,7 +22,11 @@ struct Options {
 };
 
 void run(const Options& o) {
-  auto rep = engine::checkEffects(o.dataset, engine::profile(o.profile));
+  Progress bar("check-effects", "tasks", o.json);
+  auto rep = engine::checkEffects(
+      o.dataset, engine::profile(o.profile), [&bar](std::size_t done, std::size_t total) {
+        bar(static_cast<std::int64_t>(done), static_cast<std::int64_t>(total));
+      });
   if (o.json) {
     nlohmann::ordered_json j;
     j["transitions"] = rep.transitions;

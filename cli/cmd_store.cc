@@ -116,6 +116,10 @@ void setupExport(CLI::App& app) {
     eo.scene = o->scene;
     eo.episode = o->episode;
     eo.stage = o->stage;
+    auto bar = std::make_shared<Progress>("export", "tasks");
+    eo.progress = [bar](std::size_t done, std::size_t total) {
+      (*bar)(static_cast<std::int64_t>(done), static_cast<std::int64_t>(total));
+    };
     auto rep = storage::exportGrid(*store, o->out, eo);
     fmt::print("wrote {} files ({:.1f} MB) to {}\n", rep.files, rep.bytes / 1e6, o->out);
   });

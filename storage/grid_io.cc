@@ -276,16 +276,24 @@ ExportReport exportGrid(const Store& store, const fs::path& out, const ExportOpt
     return w.rep;
   }
   if (opt.stage) throw Error(Code::kInvalidArgument, "--stage needs --episode");
+  // The scenes to write and their tasks, first: the progress counts tasks.
+  std::vector<std::pair<SceneInfo, std::vector<TaskInfo>>> todo;
+  std::size_t total = 0, done = 0;
   for (const auto& sc : store.scenes()) {
     if (opt.scene && sc.id != *opt.scene) continue;
+    todo.emplace_back(sc, store.tasks(sc.id));
+    total += todo.back().second.size();
+  }
+  for (auto& [sc, infos] : todo) {
     int n = sc.grid_number ? *sc.grid_number : static_cast<int>(sc.id);
     makeDirs(grid::graphsDir(out, n));
     w.write(grid::blueprintPath(out, n), grid::dumpSceneGraph(store.blueprint(sc.id)));
     std::vector<engine::Task> tasks;
-    for (auto& ti : store.tasks(sc.id)) {
+    for (auto& ti : infos) {
       auto eps = store.episodesOfTask(ti.id);
       if (!eps.empty()) writeEpisode(store, w, out, n, ti.task.id, eps.front(), std::nullopt);
       tasks.push_back(std::move(ti.task));
+      if (opt.progress) opt.progress(++done, total);
     }
     w.write(grid::tasksPath(out, n), grid::dumpTasks(tasks));
   }

@@ -53,6 +53,8 @@ struct ExportOptions {
   std::optional<SceneId> scene;      // only this scene (default: all)
   std::optional<EpisodeId> episode;  // only this episode (its scene, one task)
   std::optional<StageIndex> stage;   // with episode: only this stage
+  // Called with (tasks written, tasks to write) after each task when set.
+  std::function<void(std::size_t, std::size_t)> progress;
 };
 
 struct ExportReport {
