@@ -55,6 +55,7 @@ const PlannerServices& plannerServices() { return *sgdb_cli_planner_services(); 
 
 namespace {
 
+#ifdef SGDB_HAVE_PLANNER
 // Where the module may be, in the order tried.
 std::vector<fs::path> candidates() {
   std::vector<fs::path> out;
@@ -67,6 +68,7 @@ std::vector<fs::path> candidates() {
   }
   return out;
 }
+#endif
 
 struct Loaded {
   const PlannerServices* services = nullptr;

@@ -38,7 +38,11 @@ endforeach()
 
 # One way to tell: a module header not installed says "Internal to <module>/"
 # on its first line, and an installed one does not.
+# (Only the modules this build installs: without the planner, none of planner/.)
 foreach(m engine storage query planner datagen)
+  if(NOT IS_DIRECTORY ${P}/include/sgdb/${m})
+    continue()
+  endif()
   file(GLOB module_headers RELATIVE ${SOURCE_DIR} ${SOURCE_DIR}/${m}/*.h)
   foreach(h ${module_headers})
     file(STRINGS ${SOURCE_DIR}/${h} first LIMIT_COUNT 1)

@@ -64,8 +64,8 @@ const char* const kAllowed[] = {
     "SELECT * FROM scene_at(1, 0)",
     "SELECT * FROM history(1, 5)",
     "SELECT * FROM v_tasks",
-    "WITH RECURSIVE c(x) AS (SELECT 1 UNION ALL SELECT x + 1 FROM c WHERE x < 10) SELECT sum(x) "
-    "FROM c",
+    ("WITH RECURSIVE c(x) AS (SELECT 1 UNION ALL SELECT x + 1 FROM c WHERE x < 10) SELECT sum(x) "
+     "FROM c"),
     "PRAGMA table_info(stage)",
     "PRAGMA index_list(stage)",
     "PRAGMA user_version",
