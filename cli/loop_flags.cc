@@ -6,7 +6,6 @@
 #include <CLI/CLI.hpp>
 
 #include "planner/closed_loop.h"
-#include "planner/data_dir.h"
 #include "planner/goal_reader.h"
 #include "planner/search.h"
 
@@ -55,8 +54,7 @@ std::unique_ptr<planner::GoalReader> useGoalReader(const std::string& path,
                                                    planner::SearchOptions& so) {
   so.goal_reader = nullptr;
   if (path == "none") return nullptr;
-  if (path.empty() && !std::filesystem::exists(planner::dataFiles().models / "goal-reader.pt"))
-    return nullptr;
+  if (path.empty() && !std::filesystem::exists(planner::GoalReader::defaultPath())) return nullptr;
   auto r = planner::GoalReader::load(path);
   so.goal_reader = r.get();
   return r;

@@ -298,29 +298,61 @@ void putFact(engine::Goal& g, const engine::GoalFact& f) {
   g.facts.push_back(f);
 }
 
-// The labels the reference goal's facts speak of, as the trainer needs them:
-// (object, target) per place_to, the fetched object, the final move's target.
+// What a task's ground-truth subtasks do from `start`, walked once: the held
+// object and the target of every place_to, the object held at the end (not
+// the one held from the start), the target of a final move; as uids and
+// labels.  referenceGoal makes facts of it, the trainer labels mentions by it.
 struct Reference {
-  std::vector<std::pair<std::string, std::string>> placed;
-  std::string fetched, go_to;
+  struct Placed {
+    engine::ObjectUid object = 0, target = 0;
+    std::string label, target_label;
+  };
+  std::vector<Placed> placed;
+  engine::ObjectUid fetched = 0, go_to = 0;
+  std::string fetched_label, go_to_label;
 };
 
-Reference referenceLabels(const World& start, const std::vector<engine::Subtask>& subtasks) {
+Reference walkSubtasks(const World& start, const std::vector<engine::Subtask>& subtasks) {
   Reference r;
   World w = start;
   const engine::Subtask* last = nullptr;
+  auto uidAt = [](const World& at, NodeId id) -> engine::ObjectUid {
+    const engine::Node* n = at.scene.findNode(id);
+    return n ? n->uid : 0;
+  };
   for (const auto& s : subtasks) {
     if (s.action == engine::Action::kFinish) continue;
     if (s.action == engine::Action::kPlaceTo)
-      if (const engine::Node* h = heldNode(w)) r.placed.emplace_back(h->label, s.label);
+      if (const engine::Node* h = heldNode(w))
+        r.placed.push_back({h->uid, uidAt(w, s.object), h->label, s.label});
     engine::apply(w, s, engine::profile("grid"), {.check_preconditions = false});
     last = &s;
   }
-  if (const engine::Node* h = heldNode(w);
-      h && !(heldNode(start) && heldNode(start)->uid == h->uid))
-    r.fetched = h->label;
-  if (last && last->action == engine::Action::kMove) r.go_to = last->label;
+  const engine::Node* h0 = heldNode(start);
+  if (const engine::Node* h = heldNode(w); h && !(h0 && h0->uid == h->uid)) {
+    r.fetched = h->uid;
+    r.fetched_label = h->label;
+  }
+  if (last && last->action == engine::Action::kMove) {
+    r.go_to = uidAt(w, last->object);
+    r.go_to_label = last->label;
+  }
   return r;
+}
+
+// The reader's goal for `ref`: facts over `start`'s node ids.
+engine::Goal goalOf(const World& start, const Reference& ref) {
+  engine::Goal g;
+  for (const auto& p : ref.placed) {
+    auto obj = startNode(start, p.object), tgt = startNode(start, p.target);
+    if (obj && tgt && *tgt != engine::kHeldNode)
+      putFact(g, {engine::FactKind::kIn, *obj, *tgt, "", -1});
+  }
+  if (auto obj = startNode(start, ref.fetched); obj && *obj != engine::kHeldNode)
+    putFact(g, {engine::FactKind::kHolds, *obj, 0, "", -1});
+  if (auto t = startNode(start, ref.go_to); t && *t != engine::kHeldNode)
+    putFact(g, {engine::FactKind::kNear, *t, 0, "", -1});
+  return g;
 }
 
 bool sameFacts(const engine::Goal& a, const engine::Goal& b) {
@@ -341,32 +373,7 @@ std::unique_ptr<GloveVectors> openGlove(const std::string& glove) {
 }  // namespace
 
 engine::Goal referenceGoal(const World& start, const std::vector<engine::Subtask>& subtasks) {
-  engine::Goal g;
-  World w = start;
-  const engine::Subtask* last = nullptr;
-  auto uidAt = [](const World& at, NodeId id) -> engine::ObjectUid {
-    const engine::Node* n = at.scene.findNode(id);
-    return n ? n->uid : 0;
-  };
-  for (const auto& s : subtasks) {
-    if (s.action == engine::Action::kFinish) continue;
-    if (s.action == engine::Action::kPlaceTo)
-      if (const engine::Node* h = heldNode(w)) {
-        auto obj = startNode(start, h->uid), tgt = startNode(start, uidAt(w, s.object));
-        if (obj && tgt && *tgt != engine::kHeldNode)
-          putFact(g, {engine::FactKind::kIn, *obj, *tgt, "", -1});
-      }
-    engine::apply(w, s, engine::profile("grid"), {.check_preconditions = false});
-    last = &s;
-  }
-  const engine::Node* h0 = heldNode(start);
-  if (const engine::Node* h = heldNode(w); h && !(h0 && h0->uid == h->uid))
-    if (auto obj = startNode(start, h->uid); obj && *obj != engine::kHeldNode)
-      putFact(g, {engine::FactKind::kHolds, *obj, 0, "", -1});
-  if (last && last->action == engine::Action::kMove)
-    if (auto t = startNode(start, uidAt(w, last->object)); t && *t != engine::kHeldNode)
-      putFact(g, {engine::FactKind::kNear, *t, 0, "", -1});
-  return g;
+  return goalOf(start, walkSubtasks(start, subtasks));
 }
 
 std::vector<Example> GoalReader::Impl::examples(const std::vector<std::string>& datasets) const {
@@ -382,15 +389,17 @@ std::vector<Example> GoalReader::Impl::examples(const std::vector<std::string>& 
         ex.start.robot = grid::readRobotGraph(grid::stagePath(d, sc, t.id, 0, true));
         engine::assignStageUids(ex.start, bp);
         ex.instruction = t.instruction;
-        ex.reference = referenceGoal(ex.start, t.subtasks);
-        const Reference ref = referenceLabels(ex.start, t.subtasks);
+        const Reference ref = walkSubtasks(ex.start, t.subtasks);
+        ex.reference = goalOf(ex.start, ref);
         // The reference pairs in the order of the words: the moved object's
         // first mention after the previous pair, then its destination's after it.
         const Part p = mentionsOf(t.instruction, ex.start);
         const std::size_t n = p.mentions.size();
         std::vector<Role> roles(n, kOther);
         std::size_t from = 0;
-        for (const auto& [o, tg] : ref.placed) {
+        for (const auto& placed : ref.placed) {
+          const std::string& o = placed.label;
+          const std::string& tg = placed.target_label;
           auto first = [&](const std::string& label) {
             std::size_t i = from;
             while (i < n && (p.mentions[i].label != label || roles[i] != kOther)) ++i;
@@ -409,8 +418,8 @@ std::vector<Example> GoalReader::Impl::examples(const std::vector<std::string>& 
               return;
             }
         };
-        if (!ref.fetched.empty()) lastOf(ref.fetched, kFetched);
-        if (!ref.go_to.empty()) lastOf(ref.go_to, kGoto);
+        if (!ref.fetched_label.empty()) lastOf(ref.fetched_label, kFetched);
+        if (!ref.go_to_label.empty()) lastOf(ref.go_to_label, kGoto);
         ex.y.assign(roles.begin(), roles.end());
         features(p, ex.start, ex.x);
         out.push_back(std::move(ex));
@@ -424,8 +433,10 @@ GoalReader::GoalReader() : impl_(std::make_unique<Impl>()) {}
 GoalReader::~GoalReader() = default;
 const std::string& GoalReader::path() const { return impl_->path; }
 
+std::string GoalReader::defaultPath() { return (dataFiles().models / "goal-reader.pt").string(); }
+
 std::unique_ptr<GoalReader> GoalReader::load(const std::string& path, const std::string& glove) {
-  const std::string p = path.empty() ? (dataFiles().models / "goal-reader.pt").string() : path;
+  const std::string p = path.empty() ? defaultPath() : path;
   if (!std::filesystem::exists(p))
     throw Error(Code::kNotFound,
                 fmt::format("goal reader {} not found (sgdb train --goal-reader makes one)", p));

@@ -58,6 +58,8 @@ class GoalReader {
   // such file), kModel (not a goal reader, or trained with other vectors).
   static std::unique_ptr<GoalReader> load(const std::string& path = "",
                                           const std::string& glove = "");
+  // models/goal-reader.pt of planner::dataFiles(): the shipped reader.
+  static std::string defaultPath();
   // Trains on the tasks of GRID-layout datasets and writes the reader to
   // `out`.  Throws engine::Error(kInvalidArgument) when the data has no task.
   static GoalReaderSummary train(const std::vector<std::string>& datasets, const std::string& out,

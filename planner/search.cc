@@ -258,9 +258,7 @@ LoopResult runSearchLoop(storage::Store& store, storage::EpisodeId ep, const Pla
       read_goal = true;
     }
   }
-  auto useGoal = [&] {
-    auto g = store.goal(ep);
-    if (!g) return;
+  if (auto g = store.goal(ep)) {
     const engine::World ref = store.snapshot(ep, g->stage);
     test.emplace(g->goal, ref);
     auto uid = [&](engine::NodeId id) {
@@ -274,8 +272,7 @@ LoopResult runSearchLoop(storage::Store& store, storage::EpisodeId ep, const Pla
       if (f.kind == engine::FactKind::kIn)
         if (auto u = uid(f.target)) goal_uids.push_back(u);
     }
-  };
-  useGoal();
+  }
   engine::World w = store.current(ep);
   UntouchedObjects untouched(instruction, w.scene);
   r.final_stage = info.latest;
