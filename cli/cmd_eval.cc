@@ -64,6 +64,7 @@ void runClosedLoop(const Options& o) {
   r.loop = o.loop;
   r.give_goal = o.give_goal;
   planner::SearchOptions so = o.search_opt;
+  so.max_steps = o.loop.max_steps;
   const auto reader = o.search ? useGoalReader(o.goal_reader, so) : nullptr;
   if (o.search)
     r.runner = [&](storage::Store& store, storage::EpisodeId ep, std::string_view text) {
@@ -105,7 +106,11 @@ void runClosedLoop(const Options& o) {
 
 // How well the goal reader reads the datasets' goals (--read-goals).
 void runGoalReading(const Options& o) {
-  auto reader = planner::GoalReader::load(o.goal_reader == "none" ? "" : o.goal_reader);
+  if (o.goal_reader == "none")
+    throw engine::Error(engine::Code::kInvalidArgument,
+                        "--read-goals scores a goal reader: give --goal-reader PATH, or leave it "
+                        "out for the shipped one (not 'none')");
+  auto reader = planner::GoalReader::load(o.goal_reader);
   std::ofstream fail_out;
   if (!o.failures.empty()) fail_out.open(o.failures, std::ios::binary | std::ios::trunc);
   const auto s = reader->evaluate(o.datasets, [&](const std::string& text, const std::string& got,
@@ -144,6 +149,7 @@ void runSuite(const Options& o) {
   mode.replay = o.replay;
   mode.give_goal = o.give_goal;
   planner::SearchOptions so = o.search_opt;
+  so.max_steps = o.loop.max_steps;
   const auto reader = o.search && !o.replay ? useGoalReader(o.goal_reader, so) : nullptr;
   if (o.search) mode.search = so;
   auto rep = planner::runSuites(p.get(), suites, o.loop, mode, progress);

@@ -40,7 +40,7 @@ void setupPlan(CLI::App& app) {
   struct O {
     std::string db, scene, scene_graph, robot, instruction, model, profile = "grid", goal;
     std::optional<std::int64_t> episode, near, holding;
-    bool json = false, quiet = false, search = false;
+    bool json = false, quiet = false, search = false, greedy = false;
     planner::LoopOptions loop;          // --max-steps, --no-mask, --allow-undo, ... (addLoopFlags)
     planner::SearchOptions search_opt;  // --search: --beam, --expand, --max-expansions
     std::string goal_reader;            // --goal-reader
@@ -62,11 +62,17 @@ void setupPlan(CLI::App& app) {
                   "the goal as JSON, or @FILE (engine/goal.h facts over the node ids of the stage "
                   "planning starts from): stored with the episode (SQL: goal_of(episode)); the "
                   "result says whether it was met");
-  sub->add_flag("--search", o->search,
-                "plan by search over snapshots (planner/search.h: beam search on the network's "
-                "probabilities, repeated states pruned, toward the episode's goal when it has one; "
-                "the greedy loop's rules are not used); without a goal, toward the goal read from "
-                "the words (--goal-reader)");
+  auto* search_flag = sub->add_flag(
+      "--search", o->search,
+      "the default: plan by search over snapshots (planner/search.h: beam search on the "
+      "network's probabilities, repeated states pruned, toward the episode's goal when it has "
+      "one, else toward the goal read from the words (--goal-reader); the greedy loop's rules are "
+      "not used)");
+  sub->add_flag("--greedy", o->greedy,
+                "plan with the greedy loop instead: one network step at a time, held on course by "
+                "the loop rules (--allow-undo, --allow-revisit, --allow-noop, --place-anywhere "
+                "switch them off; they act on this loop only)")
+      ->excludes(search_flag);
   addSearchFlags(*sub, o->search_opt);
   addGoalReaderFlag(*sub, o->goal_reader);
   addLoopFlags(*sub, o->loop);
@@ -168,10 +174,12 @@ void setupPlan(CLI::App& app) {
       }
     }
     planner::SearchOptions search = o->search_opt;
-    const auto reader = o->search ? useGoalReader(o->goal_reader, search) : nullptr;
-    auto r = o->search ? planner::runSearchLoop(*store, ep, *planner, o->instruction, search, 3,
-                                                lo.on_step)
-                       : planner::runLoop(*store, ep, *planner, o->instruction, lo);
+    search.max_steps = lo.max_steps;
+    const bool use_search = !o->greedy;
+    const auto reader = use_search ? useGoalReader(o->goal_reader, search) : nullptr;
+    auto r = use_search ? planner::runSearchLoop(*store, ep, *planner, o->instruction, search, 3,
+                                                 lo.on_step)
+                        : planner::runLoop(*store, ep, *planner, o->instruction, lo);
     const auto stored = store->goal(ep);
     const bool read = stored && stored->source == "read from the words";
     if (o->json) {

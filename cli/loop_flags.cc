@@ -21,6 +21,11 @@ void addSearchFlags(CLI::App& sub, planner::SearchOptions& so) {
   sub.add_option("--max-expansions", so.max_expansions, "search: the budget in states")
       ->capture_default_str()
       ->check(CLI::Range(1, 1000000));
+  sub.add_option("--rank-margin", so.rank_margin,
+                 "search: nats behind a level's best state past which a state is dropped (0: "
+                 "the beam alone)")
+      ->capture_default_str()
+      ->check(CLI::Range(0.0, 1000.0));
   sub.add_option("--coverage-cost", so.coverage_cost,
                  "search without a goal: nats per object the instruction names that the plan "
                  "never touches (0: the network's finish alone ends a plan)")

@@ -1,6 +1,7 @@
 // The planner module's services (cli/planner_module.h): the plan ops of
 // `sgdb serve` and plan_step in SQL.  Built into libsgdb_cli_planner.so with
 // the planner commands, or into the program itself in a static build.
+#include <filesystem>
 #include <memory>
 #include <mutex>
 #include <string>
@@ -12,7 +13,9 @@
 #include "engine/effects.h"
 #include "engine/error.h"
 #include "planner/closed_loop.h"
+#include "planner/goal_reader.h"
 #include "planner/planner.h"
+#include "planner/search.h"
 #include "storage/store.h"
 
 namespace sgdb::cli {
@@ -38,22 +41,47 @@ class SharedPlanner {
     }
     return *p_;
   }
+  // The shipped goal reader (planner/goal_reader.h), loaded on first use;
+  // null where none is installed (the search then plans without a goal).
+  const planner::GoalReader* reader() {
+    std::lock_guard<std::mutex> lock(mu_);
+    if (!reader_loaded_) {
+      reader_loaded_ = true;
+      if (std::filesystem::exists(planner::GoalReader::defaultPath()))
+        reader_ = planner::GoalReader::load();
+    }
+    return reader_.get();
+  }
 
  private:
   std::string model_;
   std::size_t max_nodes_;
   std::mutex mu_;
   std::unique_ptr<planner::Planner> p_;
+  bool reader_loaded_ = false;
+  std::unique_ptr<planner::GoalReader> reader_;
 };
 
-// serve's plan ops: the loop (plan) or one step of the loop's safe decoding
-// (plan_step), its undo memory taken from the episode's recorded history.
+// serve's plan ops: the search loop or the greedy loop (plan), or one step of the loop's safe
+// decoding (plan_step), its undo memory taken from the episode's recorded history.
 query::PlanHandler serveHandler(const std::string& model, std::size_t max_nodes) {
   auto shared = std::make_shared<SharedPlanner>(model, max_nodes);
   return [shared](storage::Store& store, const query::PlanCall& call) -> std::string {
     const auto& info = call.info;
     const std::string& text = call.instruction;
     const auto& p = shared->get();
+    if (call.loop && call.search) {
+      planner::SearchOptions so;
+      so.max_steps = call.max_steps;
+      so.goal_reader = shared->reader();
+      auto out = json::parse(planner::runSearchLoop(store, call.episode, p, text, so).json());
+      // The goal read from the words, when the search read one (labels beside the ids).
+      if (const auto g = store.goal(call.episode); g && g->source == "read from the words") {
+        const engine::World ref = store.snapshot(call.episode, g->stage);
+        out["goal_read"] = json::parse(g->goal.toJson(&ref));
+      }
+      return out.dump();
+    }
     if (call.loop) {
       planner::LoopOptions lo;
       lo.max_steps = call.max_steps;

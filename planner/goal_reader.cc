@@ -615,7 +615,14 @@ engine::Goal GoalReader::read(std::string_view instruction, const World& w) cons
     const std::size_t prev = k > 0 ? moved[k - 1] + 1 : 0;
     auto d = bestDestination(i + 1, next);
     if (!d) d = bestDestination(prev, i);
-    if (!d) continue;
+    if (!d) {
+      // Moved with nowhere to go: the words' likeliest other reading of it
+      // ("get the plum out of the cupboard" ends holding it).
+      role[i] = kOther;
+      for (Role r : {kFetched, kGoto})
+        if (pr(i, r) > pr(i, role[i])) role[i] = r;
+      continue;
+    }
     std::optional<NodeId> where;
     if (*node[i] != engine::kHeldNode) where = w.scene.containerOf(*node[i]);
     const auto target = ground(p.mentions[*d], p, w, where);

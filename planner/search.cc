@@ -205,6 +205,12 @@ SearchResult search(const Planner& planner, const engine::World& start,
     }
     std::stable_sort(next.begin(), next.end(),
                      [](const Node& a, const Node& b) { return a.rank < b.rank; });
+    if (opt.rank_margin > 0 && !next.empty()) {
+      const double cut = next.front().rank + opt.rank_margin;
+      next.erase(
+          std::find_if(next.begin(), next.end(), [&](const Node& n) { return n.rank > cut; }),
+          next.end());
+    }
     if (opt.dedup) {
       // Only the states the beam keeps count as seen: a state cut here may be
       // reached again by another path later.
@@ -307,12 +313,18 @@ LoopResult runSearchLoop(storage::Store& store, storage::EpisodeId ep, const Pla
                                    s.expansions, fmt::join(s.unmet, "; "));
       break;
     }
-    bool refused = false, next_part = false;
+    bool refused = false, next_part = false, limited = false;
     for (std::size_t i = 0; i < s.plan.size(); ++i) {
       const engine::Subtask& st = s.plan[i];
       if (st.action == engine::Action::kFinish && part + 1 < r.parts.size()) {
         ++part;  // this part is done: plan the next one from here (not a re-plan)
         next_part = true;
+        break;
+      }
+      if (static_cast<int>(r.steps.size()) >= opt.max_steps) {
+        r.reason = StopReason::kStepLimit;
+        r.detail = fmt::format("no finish after {} subtasks", opt.max_steps);
+        limited = true;
         break;
       }
       LoopStep ls;
@@ -324,6 +336,8 @@ LoopResult runSearchLoop(storage::Store& store, storage::EpisodeId ep, const Pla
       try {
         auto ar = store.applySubtask(ep, st);
         untouched.executed(w, st);
+        if (ls.confidence < opt.doubtful_below)
+          r.doubtful.push_back(static_cast<int>(r.steps.size()));
         r.steps.push_back(ls);
         if (on_step) on_step(r.steps.back());
         if (ar.finished) {
@@ -341,6 +355,7 @@ LoopResult runSearchLoop(storage::Store& store, storage::EpisodeId ep, const Pla
         break;
       }
     }
+    if (limited) break;
     if (next_part) {
       --attempt;
       continue;

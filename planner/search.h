@@ -40,8 +40,22 @@ struct SearchOptions {
   int top_objects = 16;       // objects considered per action
   int max_depth = 40;         // subtasks at most (finish not counted)
   int max_expansions = 4000;  // states expanded at most (the budget)
-  bool dedup = true;          // prune a world state seen before (ablation: false)
-  bool goal_test = true;      // with a goal, stop on it (ablation: false = the network's finish)
+  // A level keeps only states ranked within this many nats of its best (and
+  // `beam` at most): with a goal, a state a goal part (unmet_cost) behind the
+  // best is kept only while its plan is at most 5 nats less probable.  0: the
+  // beam alone.  35 was chosen on gen-long (seed 303) and gen-house: the same
+  // success as 0 (97.5 %, 98-99 %) with 70 states per gen-long task instead of
+  // 86; 25 expands fewer (56) but loses 3 points on gen-house
+  // (docs/closed-loop.md).
+  double rank_margin = 35.0;
+  // runSearchLoop: subtasks executed at most (finish included), as the greedy
+  // loop's LoopOptions::max_steps; past it the loop stops ("step limit").
+  int max_steps = 40;
+  // runSearchLoop: a step whose network probability is below this is listed
+  // in LoopResult::doubtful (the search took a step the network doubted).
+  double doubtful_below = 0.5;
+  bool dedup = true;      // prune a world state seen before (ablation: false)
+  bool goal_test = true;  // with a goal, stop on it (ablation: false = the network's finish)
   // The greedy loop's room rule as a cost: a place_to onto an object outside
   // the robot's room (GRID's rules allow it; a robot puts things down where it
   // is) costs this many nats more.

@@ -7,10 +7,15 @@
 #include <pybind11/numpy.h>
 
 #include <cmath>
+#include <filesystem>
+#include <map>
+#include <mutex>
 
 #include "engine/effects.h"
 #include "planner/closed_loop.h"
+#include "planner/goal_reader.h"
 #include "planner/planner.h"
+#include "planner/search.h"
 #include "python/bindings.h"
 
 namespace sgdb::python {
@@ -63,6 +68,68 @@ LoopOptions loopOptions(const py::dict& kw) {
   }
   if (o.max_steps < 1) throw Error(Code::kInvalidArgument, "plan: max_steps must be at least 1");
   return o;
+}
+
+// Search options from keyword arguments (the names of SearchOptions'
+// fields; goal_reader: a reader's path, "none", or absent for the shipped one).
+struct SearchCall {
+  planner::SearchOptions opt;
+  std::string goal_reader;
+};
+SearchCall searchOptions(const py::dict& kw) {
+  SearchCall c;
+  planner::SearchOptions& o = c.opt;
+  for (auto [k, v] : kw) {
+    const auto key = py::str(k).cast<std::string>();
+    if (key == "max_steps")
+      o.max_steps = v.cast<int>();
+    else if (key == "beam")
+      o.beam = v.cast<int>();
+    else if (key == "expand")
+      o.expand = v.cast<int>();
+    else if (key == "top_objects")
+      o.top_objects = v.cast<int>();
+    else if (key == "max_depth")
+      o.max_depth = v.cast<int>();
+    else if (key == "max_expansions")
+      o.max_expansions = v.cast<int>();
+    else if (key == "dedup")
+      o.dedup = v.cast<bool>();
+    else if (key == "unmet_cost")
+      o.unmet_cost = v.cast<double>();
+    else if (key == "coverage_cost")
+      o.coverage_cost = v.cast<double>();
+    else if (key == "goal_reader")
+      c.goal_reader = v.cast<std::string>();
+    else
+      throw Error(Code::kInvalidArgument,
+                  fmt::format("plan: unknown search option '{}' (max_steps, beam, expand, "
+                              "top_objects, max_depth, max_expansions, dedup, unmet_cost, "
+                              "coverage_cost, goal_reader; the loop rules need greedy=True)",
+                              key));
+  }
+  for (auto [name, value] : {std::pair{"max_steps", o.max_steps},
+                             {"beam", o.beam},
+                             {"expand", o.expand},
+                             {"top_objects", o.top_objects},
+                             {"max_depth", o.max_depth},
+                             {"max_expansions", o.max_expansions}})
+    if (value < 1)
+      throw Error(Code::kInvalidArgument, fmt::format("plan: {} must be at least 1", name));
+  if (c.goal_reader.empty() && std::filesystem::exists(planner::GoalReader::defaultPath()))
+    c.goal_reader = planner::GoalReader::defaultPath();
+  return c;
+}
+
+// Goal readers by path, loaded once (a reader is read-only, safe to share).
+const planner::GoalReader* goalReader(const std::string& path) {
+  static std::mutex mu;
+  static std::map<std::string, std::unique_ptr<planner::GoalReader>> readers;
+  if (path.empty() || path == "none") return nullptr;
+  std::lock_guard<std::mutex> lock(mu);
+  auto& r = readers[path];
+  if (!r) r = planner::GoalReader::load(path);
+  return r.get();
 }
 
 struct StepResult {
@@ -174,6 +241,13 @@ PYBIND11_MODULE(_planner, m) {
       .def_readonly("doubtful", &planner::LoopResult::doubtful,
                     "indices of the steps whose network's first choice had a low probability")
       .def_readonly("total_ms", &planner::LoopResult::total_ms)
+      .def_readonly("searches", &planner::LoopResult::searches,
+                    "searches run (1 + re-plans); 0 for the greedy loop")
+      .def_readonly("expansions", &planner::LoopResult::expansions, "states the searches expanded")
+      .def_readonly("goal_met", &planner::LoopResult::goal_met,
+                    "whether the episode's goal holds at the end (None: no goal)")
+      .def_readonly("goal_unmet", &planner::LoopResult::goal_unmet,
+                    "the goal's parts that do not hold at the end")
       .def("to_json", &planner::LoopResult::json, "The same JSON as `sgdb plan --json`.")
       .def("__repr__", [](const planner::LoopResult& r) {
         return fmt::format("LoopResult({} steps, stop={})", r.steps.size(),
@@ -280,6 +354,25 @@ PYBIND11_MODULE(_planner, m) {
             return withStore(*e.store, [&](storage::Store& st) {
               const std::string text = instruction ? *instruction : st.episode(e.id).instruction;
               return planner::runLoop(st, e.id, p, text, o);
+            });
+          },
+          py::arg("episode"), py::arg("instruction") = py::none(), py::arg("on_step") = nullptr,
+          py::arg("options") = py::dict())
+      .def(
+          "_plan_search",
+          [](const Planner& p, PyEpisode& e, const std::optional<std::string>& instruction,
+             const std::function<void(const planner::LoopStep&)>& on_step, const py::dict& kw) {
+            SearchCall c = searchOptions(kw);
+            c.opt.goal_reader = goalReader(c.goal_reader);
+            std::function<void(const planner::LoopStep&)> cb;
+            if (on_step)
+              cb = [&on_step](const planner::LoopStep& s) {
+                py::gil_scoped_acquire gil;
+                on_step(s);
+              };
+            return withStore(*e.store, [&](storage::Store& st) {
+              const std::string text = instruction ? *instruction : st.episode(e.id).instruction;
+              return planner::runSearchLoop(st, e.id, p, text, c.opt, 3, cb);
             });
           },
           py::arg("episode"), py::arg("instruction") = py::none(), py::arg("on_step") = nullptr,

@@ -297,6 +297,11 @@ struct ServeSession::Impl {
         throw Error(Code::kInvalidArgument,
                     fmt::format("'max_steps' must be 1..10000, not {}", steps));
       call.max_steps = static_cast<int>(steps);
+      if (r.contains("greedy") && !r["greedy"].is_null()) {
+        if (!r["greedy"].is_boolean())
+          throw Error(Code::kInvalidArgument, "'greedy' must be true or false");
+        call.search = !r["greedy"].get<bool>();
+      }
     }
     if (!plan_) throw Error(Code::kInvalidArgument, "this sgdb was built without the planner");
     // "goal" (plan only): stored with the episode first (checked against the

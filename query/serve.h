@@ -32,6 +32,9 @@ struct PlanCall {
   std::string instruction;    // the request's, else the episode's own
   bool loop = false;
   int max_steps = 40;  // plan only
+  // plan only: by search over snapshots (planner/search.h; the default), or
+  // with the greedy loop and its rules ("greedy": true in the request).
+  bool search = true;
 };
 
 // Answers a PlanCall with the response's fields as a JSON object text.

@@ -617,6 +617,17 @@ class _LoopOptions(TypedDict, total=False):
     split_long: bool
     doubtful_below: float
 
+class _PlanOptions(_LoopOptions, total=False):
+    # the search's (the default; the loop rules above need greedy=True)
+    beam: int
+    expand: int
+    max_depth: int
+    max_expansions: int
+    dedup: bool
+    unmet_cost: float
+    coverage_cost: float
+    goal_reader: str | os.PathLike[str]
+
 class Prediction:
     """One planning step: the decoded subtask and the network's distributions
     (NumPy arrays of log-probabilities)."""
@@ -696,6 +707,18 @@ class LoopResult:
     def doubtful(self) -> list[int]:
         """Indices of the steps whose network's first choice had a low probability."""
     @property
+    def searches(self) -> int:
+        """Searches run (1 + re-plans); 0 for the greedy loop."""
+    @property
+    def expansions(self) -> int:
+        """States the searches expanded."""
+    @property
+    def goal_met(self) -> bool | None:
+        """Whether the episode's goal holds at the end (None: no goal)."""
+    @property
+    def goal_unmet(self) -> list[str]:
+        """The goal's parts that do not hold at the end."""
+    @property
     def undo_avoided(self) -> int: ...
     @property
     def moved_first(self) -> int: ...
@@ -761,7 +784,8 @@ class Planner:
         instruction: str | None = None,
         *,
         on_step: Callable[[LoopStep], object] | None = None,
-        **loop_options: Unpack[_LoopOptions],
+        greedy: bool = False,
+        **options: Unpack[_PlanOptions],
     ) -> LoopResult: ...
     @overload
     def plan(
@@ -771,7 +795,8 @@ class Planner:
         instruction: str | None = None,
         *,
         on_step: Callable[[LoopStep], object] | None = None,
-        **loop_options: Unpack[_LoopOptions],
+        greedy: bool = False,
+        **options: Unpack[_PlanOptions],
     ) -> LoopResult: ...
     @overload
     def plan_step(

@@ -82,21 +82,32 @@ class Planner:
         return self._impl.featurize(world, instruction)
 
     def plan(self, store_or_episode, episode=None, instruction=None, *, on_step=None,
-             **loop_options) -> LoopResult:
-        """Runs the closed loop on an episode from its newest stage: predict,
-        execute with the updater, record the stage, until finish.
+             greedy=False, **options) -> LoopResult:
+        """Plans the episode from its newest stage and executes the plan with
+        the updater, recording each stage, until finish.
 
             planner.plan(episode)                       # the episode's own instruction
             planner.plan(episode, "Put the mug in the sink")
             planner.plan(store, 3, "Put the mug in the sink")
+            planner.plan(episode, greedy=True)          # the greedy loop
 
-        Loop options (defaults as `sgdb plan`): max_steps=40, mask_infeasible,
+        By default (as `sgdb plan`) by search over snapshots: toward the
+        episode's goal, else toward the goal read from the words (stored with
+        the episode; see goal_of in SQL).  `finished` then means the goal holds
+        (result.goal_met, result.goal_unmet).  Search options: max_steps=40,
+        beam=8, expand=6, top_objects=16, max_depth=40, max_expansions=4000,
+        dedup, unmet_cost=30, coverage_cost=40, goal_reader (a path, or
+        "none").  greedy=True: the greedy loop, one network step at a time with
+        the loop rules; its options: max_steps=40, mask_infeasible,
         top_objects=16, detect_loops, avoid_undo, place_in_room, avoid_noop,
         avoid_revisit, split_long.  on_step(LoopStep) is called after each step.
-        `finished` in the result means "the network said finish".
         """
         ep, text = _episode(store_or_episode, episode, instruction)
-        return self._impl._plan(ep, text, on_step, loop_options)
+        if greedy:
+            return self._impl._plan(ep, text, on_step, options)
+        if "goal_reader" in options and options["goal_reader"] is not None:
+            options["goal_reader"] = os.fspath(options["goal_reader"])
+        return self._impl._plan_search(ep, text, on_step, options)
 
     def plan_step(self, store_or_episode, episode=None, instruction=None, *, apply=False,
                   **loop_options) -> StepResult:

@@ -79,8 +79,36 @@ def test_plan_reaches_the_kitchen_table(planner, home):
     assert j["finished"] is True and j["subtasks"] == subs
     with pytest.raises(sgdb.InvalidArgumentError, match="already finished"):
         planner.plan(ep)
-    with pytest.raises(sgdb.InvalidArgumentError, match="unknown loop option"):
+    with pytest.raises(sgdb.InvalidArgumentError, match="unknown search option"):
         planner.plan(store.new_episode("home", near=20), TEACUP, max_stepz=3)
+    with pytest.raises(sgdb.InvalidArgumentError, match="unknown loop option"):
+        planner.plan(store.new_episode("home", near=20), TEACUP, greedy=True, max_stepz=3)
+    with pytest.raises(sgdb.InvalidArgumentError, match="beam must be at least 1"):
+        planner.plan(store.new_episode("home", near=20), TEACUP, beam=0)
+
+
+def test_plan_searches_toward_the_goal_it_read(planner, home):
+    """The default plan is a search toward the goal read from the words: the
+    goal is stored with the episode (goal_of in SQL) and finished means it holds."""
+    store, ep = home
+    r = planner.plan(ep, "Take the teacup to the kitchen table")
+    assert r.searches >= 1 and r.expansions > 0
+    assert r.goal_met is True and r.goal_unmet == []
+    assert r.masked == 0 and r.undo_avoided == 0  # the search uses no loop rule
+    rows = store.sql("SELECT fact, label, target_label FROM goal_of(?)", (ep.id,))
+    assert ("in", "teacup", "kitchen table") in [tuple(x) for x in rows], rows
+    # Without a reader and without a goal, the search plans from the words alone.
+    ep2 = store.new_episode("home", near=20)
+    r2 = planner.plan(ep2, "Take the teacup to the kitchen table", goal_reader="none")
+    assert r2.goal_met is None and r2.searches >= 1
+    assert store.sql("SELECT count(*) FROM goal_of(?)", (ep2.id,)) == [(0,)]
+
+
+def test_plan_greedy_is_the_loop_with_rules(planner, home):
+    store, ep = home
+    r = planner.plan(ep, TEACUP, greedy=True)
+    assert r.searches == 0 and r.expansions == 0
+    assert r.finished and r.goal_met is None
 
 
 def test_plan_step_for_a_robot(planner, home):

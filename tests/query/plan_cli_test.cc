@@ -1,5 +1,6 @@
-// `sgdb plan` and `sgdb eval --closed-loop`: the loop's flags (cli/loop_flags.h),
-// shared by both commands, reach the loop.
+// `sgdb plan` and `sgdb eval --closed-loop`: the search (plan's default) and
+// the greedy loop; the loop's flags (cli/loop_flags.h), shared by both
+// commands, reach the loop.
 #include <doctest/doctest.h>
 
 #include <nlohmann/json.hpp>
@@ -81,15 +82,22 @@ TEST_CASE("sgdb plan / eval: the same loop flags, and each one reaches the loop"
   CHECK(zero.status != 0);
   CHECK(zero.output.find("--max-steps") != std::string::npos);
 
-  // With a rule switched off, it never changes a step; without the mask, nothing is masked.
-  auto off = planHome("--allow-undo --allow-revisit --allow-noop --place-anywhere");
+  // The greedy loop stops at the limit too.
+  two = planHome("--greedy --max-steps 2", &status);
+  CHECK(status == 1);
+  CHECK(two["subtasks"].size() == 2);
+  CHECK(two["stop"] == "step limit");
+
+  // The rules are the greedy loop's (the search uses none): with a rule
+  // switched off, it never changes a step; without the mask, nothing is masked.
+  auto off = planHome("--greedy --allow-undo --allow-revisit --allow-noop --place-anywhere");
   CHECK(off["undo_avoided"] == 0);
   CHECK(off["revisit_avoided"] == 0);
   CHECK(off["noop_avoided"] == 0);
   CHECK(off["moved_first"] == 0);
-  CHECK(planHome("--no-mask")["masked"] == 0);
-  // The default loop, on the same task, counts its rules (and answers with every count).
-  auto on = planHome("");
+  CHECK(planHome("--greedy --no-mask")["masked"] == 0);
+  // The greedy loop, on the same task, counts its rules (and answers with every count).
+  auto on = planHome("--greedy");
   for (const char* k :
        {"masked", "undo_avoided", "revisit_avoided", "noop_avoided", "moved_first"}) {
     INFO(k);
@@ -233,6 +241,36 @@ TEST_CASE(
 
 namespace sgdb::testing {
 namespace {
+
+TEST_CASE("sgdb plan: the search is the default, --greedy the loop with its rules") {
+  if (!havePlanner()) {
+    MESSAGE("skipped: this sgdb was built without the planner");
+    return;
+  }
+  // The same task, the same answer with and without --search: a search
+  // toward the goal read from the words, reached, with no rule acting.
+  for (const char* flags : {"", "--search",
+                            "--allow-undo --allow-revisit --allow-noop "
+                            "--place-anywhere"}) {
+    INFO(flags);
+    int status = -1;
+    auto j = planHome(flags, &status);
+    CHECK(status == 0);
+    CHECK(j["searches"].get<int>() >= 1);
+    CHECK(j.contains("goal_read"));
+    CHECK(j["goal"]["met"] == true);
+    CHECK(j["masked"] == 0);
+  }
+  // --greedy: the network one step at a time, no search, no goal read.
+  auto g = planHome("--greedy");
+  CHECK_FALSE(g.contains("searches"));
+  CHECK_FALSE(g.contains("goal_read"));
+  CHECK(g["subtasks"].back() == "finish floor 0");
+  // Both at once is refused.
+  auto both = runCommand(planHomeCommand("--greedy --search"));
+  CHECK(both.status == 2);
+  CHECK(both.output.find("--greedy") != std::string::npos);
+}
 
 TEST_CASE("sgdb plan --search: toward the goal it reaches it; out of budget it stops and says so") {
   if (!havePlanner()) {

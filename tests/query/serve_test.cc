@@ -228,7 +228,11 @@ TEST_CASE("ServeSession: requests it must refuse, and the plan handler") {
   CHECK(p["subtask"] == "finish floor 0");
   CHECK(seen.loop);
   CHECK(seen.max_steps == 3);
+  CHECK(seen.search);  // by search unless the request asks for the greedy loop
   CHECK(seen.instruction.empty());
+  CHECK(ask(s, {{"op", "plan"}, {"episode", 1}, {"greedy", true}})["ok"] == true);
+  CHECK_FALSE(seen.search);
+  CHECK(code(s, {{"op", "plan"}, {"episode", 1}, {"greedy", "yes"}}) == "invalid argument");
   CHECK_FALSE(p.contains("goal"));  // the episode has none
   // A goal with the plan: stored (goal_of), and the answer says it is not met
   // (this handler plans nothing).
