@@ -165,6 +165,11 @@ void setupGenerate(CLI::App& app) {
                   "\"Washstand.\")")
       ->check(CLI::Range(0.0, 1.0))
       ->capture_default_str();
+  sub->add_option("--people-frames", a->o.tasks.realiser.people,
+                  "share of the one-goal container instructions said goal first, the closing "
+                  "after (\"put the mug in the drawer and close it\")")
+      ->check(CLI::Range(0.0, 1.0))
+      ->capture_default_str();
   sub->add_option("--extra-room", a->o.tasks.realiser.extra_room,
                   "chance of naming an object's room although its label (and colour) is unique")
       ->check(CLI::Range(0.0, 1.0))

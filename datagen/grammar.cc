@@ -420,6 +420,29 @@ const RawFrom kTerseTemplates[] = {
      {"@O out of @C {to|onto} @T; {close|shut} @C."}},
 };
 
+// Verb phrases as people say them for the container kinds: the goal first and
+// the closing after ("put the mug in the drawer and close it", "bring the
+// milk from the fridge to the table; shut the fridge"), where the generator's
+// own templates walk the subtasks in order ("go to the drawer, open it, ...").
+// Used with RealiserOptions::people.
+const char* const kPeoplePlace[] = {
+    "{put|place|stash|drop|leave|store} @H {in|into|inside} @C and {close|shut} it{| afterwards| "
+    "again}",
+    "{put|place|stash} @H {in|into} @C, then {close|shut} @C",
+    "{put|place} @H away in @C and {close|shut} it{| behind you}"};
+const char* const kPeoplePick[] = {
+    "{get|take|grab|fetch} @O {out of|from} @C and {close|shut} it{| again| afterwards}",
+    "{get|grab|fetch|take} @O from @C, then {close|shut} @C{| again}",
+    "{fetch|get|grab} @O from @C and {keep|hold on to} it; {close|shut} @C{| afterwards}"};
+const char* const kPeoplePickPlace[] = {
+    "{put|move|bring|take} @O from @C {to|onto|on} @T{,| and} {close|shut} @C{| afterwards}",
+    "{take|get|grab} @O out of @C, {close|shut} it{| again}, and {put|leave|set} it ~T @T",
+    "{bring|take|carry|move} @O from @C to @T; {close|shut} @C{| behind you| afterwards}",
+    "{fetch|get|grab} @O from @C, {close|shut} @C, then {leave|put|set} @O ~T @T"};
+const char* const kPeoplePlaceMove[] = {
+    "{put|place|stash} @H {in|into} @C, {close|shut} it, and then #goto @D",
+    "{put|place} @H {in|into} @C and {close|shut} it; {then |}#goto @D{| afterwards}"};
+
 Grammar::Kind parseKind(const RawKind& r) {
   Grammar::Kind k;
   k.p_full = r.p_full;
@@ -442,7 +465,15 @@ const Grammar& grammar() {
       if (container) {
         bool pick = kind.find("_pick_") != std::string::npos;
         bool then_move = kind.find("Close_move") != std::string::npos;
-        g.kinds.emplace(kind, parseKind(containerKind(pick, then_move)));
+        Grammar::Kind k = parseKind(containerKind(pick, then_move));
+        auto add = [&k](const auto& table) {
+          for (const char* t : table) k.people.push_back(parse(t));
+        };
+        if (pick)
+          then_move ? add(kPeoplePickPlace) : add(kPeoplePick);
+        else
+          then_move ? add(kPeoplePlaceMove) : add(kPeoplePlace);
+        g.kinds.emplace(kind, std::move(k));
       } else {
         g.kinds.emplace(kind, parseKind(r));
       }

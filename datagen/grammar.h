@@ -19,8 +19,9 @@ struct Grammar {
   struct Kind {
     double p_full = 0;
     std::vector<GNode> vp, ger, full;
-    std::vector<GNode> from;   // verb phrases naming role S (kFromTemplates)
-    std::vector<GNode> terse;  // whole terse instructions (kTerseTemplates)
+    std::vector<GNode> from;    // verb phrases naming role S (kFromTemplates)
+    std::vector<GNode> terse;   // whole terse instructions (kTerseTemplates)
+    std::vector<GNode> people;  // verb phrases goal first (kPeopleTemplates)
   };
   std::unordered_map<std::string, Kind> kinds;  // by task kind
   std::vector<std::string> kind_names;          // the task kinds, in the tables' order

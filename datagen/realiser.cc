@@ -404,7 +404,8 @@ std::optional<Realisation> Realiser::realise(const std::vector<Clause>& clauses,
       }
     }
     std::unordered_set<char> need;
-    for (const auto* v : {&b.kind->vp, &b.kind->ger, &b.kind->full, &b.kind->terse})
+    for (const auto* v :
+         {&b.kind->vp, &b.kind->ger, &b.kind->full, &b.kind->terse, &b.kind->people})
       for (const auto& n : *v) collectRoles(n, need, g.macros);
     if (b.from)
       for (const auto& n : b.kind->from) collectRoles(n, need, g.macros);
@@ -451,6 +452,12 @@ std::optional<Realisation> Realiser::realise(const std::vector<Clause>& clauses,
     Expander e = expanderFor(b);
     if (opt_.terse > 0 && !b.from && !k.terse.empty() && rng.chance(opt_.terse)) {
       return done(e(k.terse[rng.below(k.terse.size())]));
+    }
+    if (opt_.people > 0 && !b.from && !k.people.empty() && rng.chance(opt_.people)) {
+      std::string vp = e(k.people[rng.below(k.people.size())]);
+      e.hole = &vp;
+      const auto& frames = rng.chance(0.75) ? g.imperative : g.question;
+      return done(e(frames[rng.below(frames.size())]));
     }
     double u = rng.unit();
     const bool has_ger = !k.ger.empty();

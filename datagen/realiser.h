@@ -115,6 +115,11 @@ struct RealiserOptions {
   // the sofa.", "Washstand.", "Butter into the fridge, then close it.").  0
   // (default) draws nothing extra.
   double terse = 0;
+  // P(a one-clause instruction of a container kind says the goal first and
+  // the closing after, as people do: "put the mug in the drawer and close
+  // it", "bring the milk from the fridge to the table; shut the fridge").  0
+  // (default) draws nothing extra.
+  double people = 0;
 };
 
 class Realiser {

@@ -72,6 +72,7 @@ void validateTaskOptions(const TaskOptions& o) {
   requireShare("--typos", o.realiser.typo);
   requireShare("--relative-clauses", o.realiser.relative);
   requireShare("--terse", o.realiser.terse);
+  requireShare("--people-frames", o.realiser.people);
   requireShare("--extra-room", o.realiser.extra_room);
   requireShare("--extra-container", o.realiser.extra_container);
   requireShare("--start-near", o.start_near);

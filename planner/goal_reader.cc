@@ -35,10 +35,10 @@ namespace {
 // The classes of a mention.
 enum Role : std::int64_t { kOther = 0, kMoved, kDestination, kFetched, kGoto, kRoles };
 
-constexpr int kSpan = 8;     // words before and after a mention, at most
-constexpr int kVectors = 5;  // word vectors per mention (see features)
-constexpr int kExtras = 12;  // the features besides the word vectors
-constexpr const char* kFormat = "sgdb-goal-reader-1";
+constexpr int kSpan = 8;                               // words before and after a mention, at most
+constexpr int kVectors = 5;                            // word vectors per mention (see features)
+constexpr int kExtras = 12;                            // the features besides the word vectors
+constexpr const char* kFormat = "sgdb-goal-reader-2";  // 2: rooms are mentions
 
 // A mention of an object in a part's tokens [begin, end): its label, or the
 // held object spoken of without it ("the object", "it").
@@ -46,6 +46,7 @@ struct Mention {
   std::string label;
   std::size_t begin = 0, end = 0;
   bool pseudo = false;
+  bool room = false;  // a room's label ("head into the kitchen")
 };
 
 struct Part {
@@ -62,36 +63,43 @@ const engine::Node* heldNode(const World& w) {
   return h.blank() ? nullptr : &h;
 }
 
-Part mentionsOf(std::string_view text, const World& w) {
+// `known`: whether a token is a word of the vocabulary (findLabels: a known
+// word is never read as a label with a slip).
+Part mentionsOf(std::string_view text, const World& w,
+                const std::function<bool(const std::string&)>& known) {
   Part p;
   p.tokens = tokenize(text);
-  // Labels by their tokens, longest first ("kitchen table" before "table").
-  std::vector<std::pair<std::vector<std::string>, std::string>> labels;
+  std::vector<std::vector<std::string>> label_tokens;
+  std::vector<std::string> labels;
+  std::vector<bool> is_room;
   std::set<std::string> seen;
-  auto add = [&](const std::string& label) {
-    if (!label.empty() && seen.insert(label).second) labels.emplace_back(tokenize(label), label);
+  auto add = [&](const std::string& label, bool room) {
+    if (label.empty() || !seen.insert(label).second) return;
+    label_tokens.push_back(tokenize(label));
+    labels.push_back(label);
+    is_room.push_back(room);
   };
   for (const auto& n : w.scene.nodes())
-    if (isObjectType(n)) add(n.label);
+    if (isObjectType(n)) add(n.label, false);
   const engine::Node* held = heldNode(w);
-  if (held) add(held->label);
-  std::stable_sort(labels.begin(), labels.end(),
-                   [](const auto& a, const auto& b) { return a.first.size() > b.first.size(); });
-  for (std::size_t i = 0; i < p.tokens.size();) {
-    bool hit = false;
-    for (const auto& [toks, label] : labels) {
-      if (toks.empty() || i + toks.size() > p.tokens.size()) continue;
-      if (!std::equal(toks.begin(), toks.end(), p.tokens.begin() + static_cast<std::ptrdiff_t>(i)))
-        continue;
-      p.mentions.push_back({label, i, i + toks.size(), false});
-      i += toks.size();
-      hit = true;
-      break;
-    }
-    if (!hit) ++i;
+  if (held) add(held->label, false);
+  for (const auto& n : w.scene.nodes())  // an object's label wins over a room's
+    if (!n.blank() && n.type == engine::node_type::kRoom) add(n.label, true);
+  const auto found = findLabels(p.tokens, label_tokens, known);
+  std::set<std::string> colours;
+  for (const auto& n : w.scene.nodes())
+    if (!n.color.empty()) colours.insert(n.color);
+  for (std::size_t i = 0; i < found.size(); ++i) {
+    const auto& m = found[i];
+    // A label that is also a colour, said just before another label, is the
+    // colour ("the orange hairbrush").
+    if (m.end - m.begin == 1 && colours.count(p.tokens[m.begin]) && i + 1 < found.size() &&
+        found[i + 1].begin == m.end)
+      continue;
+    p.mentions.push_back({labels[m.label], m.begin, m.end, false, is_room[m.label]});
   }
   if (held && std::none_of(p.mentions.begin(), p.mentions.end(),
-                           [&](const Mention& m) { return m.label == held->label; })) {
+                           [&](const Mention& m) { return !m.room && m.label == held->label; })) {
     // "the object", "the item", "the thing" first; else the first "it".
     std::optional<std::size_t> at;
     for (std::size_t i = 0; i < p.tokens.size() && !at; ++i) {
@@ -132,6 +140,10 @@ struct GoalReader::Impl {
   int hidden = 64;
 
   int dim() const { return kVectors * glove->dim() + kExtras; }
+  // Whether a token is a word of the GloVe vocabulary.
+  std::function<bool(const std::string&)> known() const {
+    return [g = glove.get()](const std::string& t) { return g->find(t) >= 0; };
+  }
 
   // Mean of the word vectors of tokens [a, b) (punctuation and unknown words
   // left out) added into out[0, dim).
@@ -174,35 +186,47 @@ struct GoalReader::Impl {
     };
     std::vector<bool> small(n);
     for (std::size_t i = 0; i < n; ++i)
-      small[i] = p.mentions[i].pseudo || isSmall(w, p.mentions[i].label);
+      small[i] = p.mentions[i].pseudo || (!p.mentions[i].room && isSmall(w, p.mentions[i].label));
+    // Rooms are mentions of their own but leave the objects' features as they
+    // were without them: an object's neighbours, place and count are among the
+    // object mentions; a room's place is among those too.
+    std::vector<std::size_t> objs;
+    for (std::size_t i = 0; i < n; ++i)
+      if (!p.mentions[i].room) objs.push_back(i);
+    const std::size_t no = objs.size();
     for (std::size_t i = 0; i < n; ++i) {
       const Mention& m = p.mentions[i];
       const std::size_t at = out.size();
       out.resize(at + static_cast<std::size_t>(dim()), 0.f);
       float* f = out.data() + at;
       const auto b = static_cast<std::ptrdiff_t>(m.begin), e = static_cast<std::ptrdiff_t>(m.end);
-      // The words from the previous mention to this one, and on to the next
-      // (at most kSpan each).
-      const auto prev_end = i > 0 ? static_cast<std::ptrdiff_t>(p.mentions[i - 1].end) : 0;
-      const auto next_begin = i + 1 < n ? static_cast<std::ptrdiff_t>(p.mentions[i + 1].begin)
-                                        : static_cast<std::ptrdiff_t>(p.tokens.size());
+      // k: the object mentions before this one.
+      std::size_t k = 0;
+      while (k < no && p.mentions[objs[k]].begin < m.begin) ++k;
+      const std::size_t next_obj = k < no && objs[k] == i ? k + 1 : k;
+      // The words from the previous object mention to this one, and on to the
+      // next (at most kSpan each).
+      const auto prev_end = k > 0 ? static_cast<std::ptrdiff_t>(p.mentions[objs[k - 1]].end) : 0;
+      const auto next_begin = next_obj < no
+                                  ? static_cast<std::ptrdiff_t>(p.mentions[objs[next_obj]].begin)
+                                  : static_cast<std::ptrdiff_t>(p.tokens.size());
       meanInto(p.tokens, std::max(prev_end, b - kSpan), b, f);
       meanInto(p.tokens, e, std::min(next_begin, e + kSpan), f + d);
       meanInto(p.tokens, e - 1, e, f + 2 * d);
-      if (auto k = nearest(b - 1, -1); k >= 0) meanInto(p.tokens, k, k + 1, f + 3 * d);
-      if (auto k = nearest(e, 1); k >= 0) meanInto(p.tokens, k, k + 1, f + 4 * d);
+      if (auto t = nearest(b - 1, -1); t >= 0) meanInto(p.tokens, t, t + 1, f + 3 * d);
+      if (auto t = nearest(e, 1); t >= 0) meanInto(p.tokens, t, t + 1, f + 4 * d);
       float* x = f + kVectors * d;
       x[0] = small[i] ? 1.f : 0.f;
-      x[1] = small[i] ? 0.f : 1.f;
+      x[1] = small[i] || m.room ? 0.f : 1.f;  // neither: a room
       x[2] = m.pseudo ? 1.f : 0.f;
-      x[3] = held && held->label == m.label ? 1.f : 0.f;
-      x[4] = n > 1 ? static_cast<float>(i) / static_cast<float>(n - 1) : 0.f;
-      x[5] = i == 0 ? 1.f : 0.f;
-      x[6] = i + 1 == n ? 1.f : 0.f;
-      x[7] = static_cast<float>(n) / 8.f;
-      for (std::size_t j = 0; j < n; ++j) {
+      x[3] = !m.room && held && held->label == m.label ? 1.f : 0.f;
+      x[4] = no > 1 ? std::min(1.f, static_cast<float>(k) / static_cast<float>(no - 1)) : 0.f;
+      x[5] = k == 0 ? 1.f : 0.f;
+      x[6] = next_obj >= no ? 1.f : 0.f;
+      x[7] = static_cast<float>(no) / 8.f;
+      for (std::size_t j : objs) {
         if (j == i) continue;
-        const int slot = 8 + (small[j] ? 0 : 2) + (j < i ? 0 : 1);
+        const int slot = 8 + (small[j] ? 0 : 2) + (p.mentions[j].begin < m.begin ? 0 : 1);
         x[slot] = 1.f;
       }
     }
@@ -235,6 +259,20 @@ std::optional<NodeId> ground(const Mention& m, const Part& p, const World& w,
                              std::optional<NodeId> avoid = std::nullopt) {
   const engine::Node* held = heldNode(w);
   if (m.pseudo) return engine::kHeldNode;
+  if (m.room) {
+    // A room; of several with the label, the first that holds an object the
+    // words name ("the bathroom with the shower stall").
+    std::optional<NodeId> first;
+    for (const auto& n : w.scene.nodes()) {
+      if (n.blank() || n.type != engine::node_type::kRoom || n.label != m.label) continue;
+      if (!first) first = n.id;
+      for (const auto& o : p.mentions)
+        if (!o.room && !o.pseudo)
+          for (const auto& x : w.scene.nodes())
+            if (isObjectType(x) && x.label == o.label && w.scene.roomOf(x.id) == n.id) return n.id;
+    }
+    return first;
+  }
   std::vector<const engine::Node*> cand;
   for (const auto& n : w.scene.nodes())
     if (isObjectType(n) && n.label == m.label) cand.push_back(&n);
@@ -292,9 +330,11 @@ void putFact(engine::Goal& g, const engine::GoalFact& f) {
       return (o.kind == engine::FactKind::kIn || o.kind == engine::FactKind::kHolds) &&
              o.object == f.object;
     });
-  if (f.kind == engine::FactKind::kNear)
-    std::erase_if(g.facts,
-                  [](const engine::GoalFact& o) { return o.kind == engine::FactKind::kNear; });
+  // The robot ends in one place: a later go-to replaces an earlier one.
+  auto place = [](const engine::GoalFact& o) {
+    return o.kind == engine::FactKind::kNear || o.kind == engine::FactKind::kRoom;
+  };
+  if (place(f)) std::erase_if(g.facts, place);
   g.facts.push_back(f);
 }
 
@@ -310,6 +350,7 @@ struct Reference {
   std::vector<Placed> placed;
   engine::ObjectUid fetched = 0, go_to = 0;
   std::string fetched_label, go_to_label;
+  std::string go_to_room_label;  // the room of the final move's target
 };
 
 Reference walkSubtasks(const World& start, const std::vector<engine::Subtask>& subtasks) {
@@ -336,6 +377,8 @@ Reference walkSubtasks(const World& start, const std::vector<engine::Subtask>& s
   if (last && last->action == engine::Action::kMove) {
     r.go_to = uidAt(w, last->object);
     r.go_to_label = last->label;
+    if (auto room = w.scene.roomOf(last->object))
+      if (const engine::Node* rn = w.scene.findNode(*room)) r.go_to_room_label = rn->label;
   }
   return r;
 }
@@ -393,7 +436,7 @@ std::vector<Example> GoalReader::Impl::examples(const std::vector<std::string>& 
         ex.reference = goalOf(ex.start, ref);
         // The reference pairs in the order of the words: the moved object's
         // first mention after the previous pair, then its destination's after it.
-        const Part p = mentionsOf(t.instruction, ex.start);
+        const Part p = mentionsOf(t.instruction, ex.start, known());
         const std::size_t n = p.mentions.size();
         std::vector<Role> roles(n, kOther);
         std::size_t from = 0;
@@ -402,7 +445,9 @@ std::vector<Example> GoalReader::Impl::examples(const std::vector<std::string>& 
           const std::string& tg = placed.target_label;
           auto first = [&](const std::string& label) {
             std::size_t i = from;
-            while (i < n && (p.mentions[i].label != label || roles[i] != kOther)) ++i;
+            while (i < n &&
+                   (p.mentions[i].room || p.mentions[i].label != label || roles[i] != kOther))
+              ++i;
             return i;
           };
           const std::size_t i = first(o), j = first(tg);
@@ -411,15 +456,20 @@ std::vector<Example> GoalReader::Impl::examples(const std::vector<std::string>& 
           roles[j] = kDestination;
           from = std::max(i, j) + 1;
         }
-        auto lastOf = [&](const std::string& label, Role role) {
+        auto lastOf = [&](const std::string& label, Role role, bool room) {
           for (std::size_t i = n; i-- > from;)
-            if (p.mentions[i].label == label && roles[i] == kOther) {
+            if (p.mentions[i].label == label && p.mentions[i].room == room && roles[i] == kOther) {
               roles[i] = role;
-              return;
+              return true;
             }
+          return false;
         };
-        if (!ref.fetched_label.empty()) lastOf(ref.fetched_label, kFetched);
-        if (!ref.go_to_label.empty()) lastOf(ref.go_to_label, kGoto);
+        if (!ref.fetched_label.empty()) lastOf(ref.fetched_label, kFetched, false);
+        // A go-to names its target, or only the target's room ("head into the
+        // kitchen").
+        if (!ref.go_to_label.empty() && !lastOf(ref.go_to_label, kGoto, false) &&
+            !ref.go_to_room_label.empty())
+          lastOf(ref.go_to_room_label, kGoto, true);
         ex.y.assign(roles.begin(), roles.end());
         features(p, ex.start, ex.x);
         out.push_back(std::move(ex));
@@ -574,7 +624,7 @@ GoalReaderSummary GoalReader::evaluate(
 engine::Goal GoalReader::read(std::string_view instruction, const World& w) const {
   const auto& im = *impl_;
   engine::Goal g;
-  const Part p = mentionsOf(instruction, w);
+  const Part p = mentionsOf(instruction, w, im.known());
   if (p.mentions.empty()) return g;
   std::vector<float> x;
   im.features(p, w, x);
@@ -596,14 +646,15 @@ engine::Goal GoalReader::read(std::string_view instruction, const World& w) cons
     for (Role r : {kMoved, kDestination, kFetched, kGoto})
       if (pr(i, r) > best) role[i] = r, best = pr(i, r);
     node[i] = ground(p.mentions[i], p, w);
+    if (p.mentions[i].room && role[i] != kGoto) role[i] = kOther;  // a room is only gone to
     if (role[i] == kMoved && node[i]) moved.push_back(i);
   }
   std::vector<bool> used(n, false);
   auto bestDestination = [&](std::size_t a, std::size_t b) -> std::optional<std::size_t> {
     std::optional<std::size_t> d;
     for (std::size_t j = a; j < b; ++j)
-      if (!used[j] && role[j] == kDestination && node[j] && *node[j] != engine::kHeldNode &&
-          (!d || pr(j, kDestination) > pr(*d, kDestination)))
+      if (!used[j] && role[j] == kDestination && !p.mentions[j].room && node[j] &&
+          *node[j] != engine::kHeldNode && (!d || pr(j, kDestination) > pr(*d, kDestination)))
         d = j;
     return d;
   };
@@ -615,6 +666,20 @@ engine::Goal GoalReader::read(std::string_view instruction, const World& w) cons
     const std::size_t prev = k > 0 ? moved[k - 1] + 1 : 0;
     auto d = bestDestination(i + 1, next);
     if (!d) d = bestDestination(prev, i);
+    if (!d && k + 1 < moved.size() && p.mentions[next].begin <= p.mentions[i].end + 3) {
+      // One verb over two objects said together ("move the plum and the pear
+      // to the desk"): the next moved object's destination, shared.
+      const std::size_t after = k + 2 < moved.size() ? moved[k + 2] : n;
+      if (auto shared = bestDestination(next + 1, after)) {
+        std::optional<NodeId> where;
+        if (*node[i] != engine::kHeldNode) where = w.scene.containerOf(*node[i]);
+        const auto target = ground(p.mentions[*shared], p, w, where);
+        if (target && *target != *node[i]) {
+          facts.push_back({i, {engine::FactKind::kIn, *node[i], *target, "", -1}});
+          continue;
+        }
+      }
+    }
     if (!d) {
       // Moved with nowhere to go: the words' likeliest other reading of it
       // ("get the plum out of the cupboard" ends holding it).
@@ -634,7 +699,10 @@ engine::Goal GoalReader::read(std::string_view instruction, const World& w) cons
     if (node[i] && *node[i] != engine::kHeldNode && !used[i]) {
       if (role[i] == kFetched)
         facts.push_back({i, {engine::FactKind::kHolds, *node[i], 0, "", -1}});
-      if (role[i] == kGoto) facts.push_back({i, {engine::FactKind::kNear, *node[i], 0, "", -1}});
+      if (role[i] == kGoto)
+        facts.push_back({i,
+                         {p.mentions[i].room ? engine::FactKind::kRoom : engine::FactKind::kNear,
+                          *node[i], 0, "", -1}});
     }
   std::stable_sort(facts.begin(), facts.end(),
                    [](const auto& a, const auto& b) { return a.first < b.first; });

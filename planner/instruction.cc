@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cctype>
+#include <map>
 
 #include "planner/text_encoder.h"
 
@@ -176,6 +177,81 @@ std::vector<std::string> partsToPlan(const std::vector<std::string>& parts,
       prev.back() = ',';
     prev += ' ' + p;
   }
+  return out;
+}
+
+bool oneSlip(const std::string& a, const std::string& b) {
+  if (a == b) return false;
+  const std::size_t n = a.size(), m = b.size();
+  if (n == m) {
+    std::size_t i = 0;
+    while (a[i] == b[i]) ++i;
+    if (a.compare(i + 1, std::string::npos, b, i + 1, std::string::npos) == 0) return true;
+    return i + 1 < n && a[i] == b[i + 1] && a[i + 1] == b[i] &&
+           a.compare(i + 2, std::string::npos, b, i + 2, std::string::npos) == 0;
+  }
+  if (n + 1 != m && m + 1 != n) return false;
+  const std::string& s = n < m ? a : b;  // the shorter
+  const std::string& l = n < m ? b : a;
+  std::size_t i = 0;
+  while (i < s.size() && s[i] == l[i]) ++i;
+  return s.compare(i, std::string::npos, l, i + 1, std::string::npos) == 0;
+}
+
+std::vector<LabelMention> findLabels(const std::vector<std::string>& tokens,
+                                     const std::vector<std::vector<std::string>>& labels,
+                                     const std::function<bool(const std::string&)>& known) {
+  // Longest label first.
+  std::vector<std::size_t> order(labels.size());
+  for (std::size_t i = 0; i < order.size(); ++i) order[i] = i;
+  std::stable_sort(order.begin(), order.end(), [&](std::size_t x, std::size_t y) {
+    return labels[x].size() > labels[y].size();
+  });
+  // A last word that stands for one label alone.
+  std::map<std::string, std::vector<std::size_t>> heads;
+  std::set<std::string> whole;
+  for (std::size_t i = 0; i < labels.size(); ++i) {
+    if (labels[i].empty()) continue;
+    heads[labels[i].back()].push_back(i);
+    if (labels[i].size() == 1) whole.insert(labels[i].front());
+  }
+  auto wordMatches = [&](const std::string& t, const std::string& w, bool fuzzy) {
+    if (t == w) return true;
+    return fuzzy && w.size() >= 4 && oneSlip(t, w) && !(known && known(t));
+  };
+  std::vector<LabelMention> out;
+  for (int fuzzy = 0; fuzzy < 2; ++fuzzy) {
+    std::vector<bool> taken(tokens.size(), false);
+    for (const auto& m : out)
+      for (std::size_t k = m.begin; k < m.end; ++k) taken[k] = true;
+    for (std::size_t i = 0; i < tokens.size();) {
+      bool hit = false;
+      for (std::size_t li : order) {
+        const auto& toks = labels[li];
+        if (toks.empty() || i + toks.size() > tokens.size()) continue;
+        bool ok = true;
+        for (std::size_t k = 0; k < toks.size() && ok; ++k)
+          ok = !taken[i + k] && wordMatches(tokens[i + k], toks[k], fuzzy == 1);
+        if (!ok) continue;
+        out.push_back({li, i, i + toks.size()});
+        for (std::size_t k = i; k < i + toks.size(); ++k) taken[k] = true;
+        i += toks.size();
+        hit = true;
+        break;
+      }
+      if (hit) continue;
+      if (fuzzy == 1 && !taken[i] && !whole.count(tokens[i])) {
+        const auto h = heads.find(tokens[i]);
+        if (h != heads.end() && h->second.size() == 1 && labels[h->second.front()].size() > 1) {
+          out.push_back({h->second.front(), i, i + 1});
+          taken[i] = true;
+        }
+      }
+      ++i;
+    }
+  }
+  std::sort(out.begin(), out.end(),
+            [](const LabelMention& x, const LabelMention& y) { return x.begin < y.begin; });
   return out;
 }
 

@@ -2,6 +2,8 @@
 // the network can read, and the objects it names (what a plan must touch).
 #pragma once
 
+#include <cstddef>
+#include <functional>
 #include <set>
 #include <string>
 #include <string_view>
@@ -27,6 +29,27 @@ bool namesAnObject(std::string_view text, const engine::SceneGraph& scene);
 // label's words not counted again ("table" in "the kitchen table" is the
 // kitchen table).  Each label once, in order of first mention.
 std::vector<std::string> namedObjects(std::string_view text, const engine::SceneGraph& scene);
+
+// Where `labels` (object labels, already tokenized: text_encoder's tokenize)
+// are mentioned in `tokens`, left to right, a longer label first where
+// several start at a token ("kitchen table" before "table").  A label is
+// mentioned by its words as whole tokens, or, as people write them:
+//   * with one typing slip in a word of 4+ letters (a letter dropped, added,
+//     changed, or two neighbours swapped: "towl", "lmap", "dubble bed") where
+//     the token is no word of `known` ("place" is never "plate");
+//   * by its last word alone ("the counter" for "kitchen counter") where that
+//     word is the last word of no other label and no label itself.
+// `label` indexes `labels`; tokens [begin, end).
+struct LabelMention {
+  std::size_t label = 0, begin = 0, end = 0;
+};
+std::vector<LabelMention> findLabels(const std::vector<std::string>& tokens,
+                                     const std::vector<std::vector<std::string>>& labels,
+                                     const std::function<bool(const std::string&)>& known);
+
+// Whether `a` and `b` differ by one typing slip: a letter dropped or added,
+// changed, or two neighbouring letters swapped.
+bool oneSlip(const std::string& a, const std::string& b);
 
 // LoopResult::untouched for any planner: the objects the instruction names
 // (namedObjects) that no executed subtask touched (named the object, or an

@@ -274,6 +274,14 @@ LoopResult runSearchLoop(storage::Store& store, storage::EpisodeId ep, const Pla
     };
     for (const auto& f : g->goal.facts) {
       if (f.kind == engine::FactKind::kHandEmpty) continue;
+      if (f.kind == engine::FactKind::kRoom) {
+        // A room is reached by a move to what is in it: its large objects are candidates.
+        for (const auto& n : ref.scene.nodes())
+          if (!n.blank() && n.uid && n.type == engine::node_type::kLarge &&
+              ref.scene.roomOf(n.id) == f.object)
+            goal_uids.push_back(n.uid);
+        continue;
+      }
       if (auto u = uid(f.object)) goal_uids.push_back(u);
       if (f.kind == engine::FactKind::kIn)
         if (auto u = uid(f.target)) goal_uids.push_back(u);

@@ -207,6 +207,8 @@ SuiteReport runSuites(const Planner* planner, const std::vector<Suite>& suites,
         r.stop = std::string(stopReasonName(lr.reason));
         r.untouched = lr.untouched;
         r.doubtful = !lr.doubtful.empty();
+        if (const auto g = store->goal(ep); g && g->source == "read from the words")
+          r.goal_read = g->goal.str(store->snapshot(ep, g->stage));
       }
       const engine::World fin = store->current(ep);
       for (const auto& u : test->unmet(fin)) r.unmet.push_back(u.text);
@@ -259,6 +261,7 @@ std::string SuiteReport::json() const {
                   {"unmet", r.unmet},
                   {"untouched", r.untouched},
                   {"doubtful", r.doubtful},
+                  {"goal_read", r.goal_read},
                   {"ms", r.ms}});
   return j.dump();
 }

@@ -67,6 +67,7 @@ struct SuiteTaskResult {
   // whether some step's network choice was doubtful.  "Flagged" = either.
   std::vector<std::string> untouched;
   bool doubtful = false;
+  std::string goal_read;  // by search: the goal read from the words (engine::Goal::str), if any
   bool flagged() const { return !untouched.empty() || doubtful; }
   double ms = 0;
 };

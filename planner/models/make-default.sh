@@ -33,7 +33,8 @@
 # The goal reader (planner/goal_reader.h, the goal read from the words for
 # sgdb plan/eval --search) is a model of its own, trained on the 70-object and
 # workplace sets above, the houses, 8 x 60 tasks in people's wording (seed
-# 1001) and 36 x 40 long-horizon tasks (seeds 430-434); its data does not
+# 1001), 36 x 40 long-horizon tasks (seeds 430-434) and 16 x 40 tasks whose
+# container goals are said goal first (seeds 1002-1003); its data does not
 # change the network's.
 # Training: planner/models/grid-default.json (seed 0, 1 torch thread: the same
 # data and config give the same weights; two trainings side by side wrote
@@ -111,9 +112,15 @@ gen gen-train-long-c 90 8 40 432 --rooms 10 --long-horizon --no-colors 0.7 --rep
   --label-only 0.8
 gen gen-train-long-d 70 8 40 433 --long-horizon --start-near 0.5 --start-away 0.5 --look-alikes 0.2
 gen gen-train-long-e 50 8 40 434 --long-horizon --workplace 0.5 --label-only 0.3 --from-source 0.2
+# People say a container task goal first, the closing after ("put the mug in
+# the drawer and close it"; --people-frames): homes and ten-room houses.
+gen gen-train-people-70 70 8 40 1002 --start-near 0.5 --start-away 0.5 --look-alikes 0.2 \
+  "${TALK_FLAGS[@]}" --people-frames 0.6
+gen gen-train-people-house-90 90 8 40 1003 "${HOUSE_FLAGS[@]}" --people-frames 0.6
 READER_DATA=""
 for d in gen-train-70 gen-train-work-70 gen-train-house-90 gen-train-long-70 gen-train-talk-70 \
-  gen-train-long-b gen-train-long-c gen-train-long-d gen-train-long-e; do
+  gen-train-long-b gen-train-long-c gen-train-long-d gen-train-long-e gen-train-people-70 \
+  gen-train-people-house-90; do
   READER_DATA="${READER_DATA:+$READER_DATA,}$WORK/$d"
 done
 TEST=()

@@ -475,6 +475,43 @@ TEST_CASE("typos: one slip in one word, the task and the rest of the wording unc
   CHECK(slipped < 90);
 }
 
+TEST_CASE("people's frames: the container goal first, the closing after, the task unchanged") {
+  // With people = 1 every one-goal container task is said goal first ("put the
+  // mug in the drawer and close it"): no "open", a close word after the
+  // container's label.  The tasks are those of the default wording, drawn from
+  // equal streams (the frame is drawn after the task).
+  auto scene = testing::generatedScene(50, 9);
+  datagen::TaskOptions plain_o, people_o;
+  people_o.realiser.people = 1;
+  int container = 0;
+  std::set<std::string> texts;
+  for (std::uint64_t seed = 0; seed < 120; ++seed) {
+    datagen::TaskGenerator plain(scene, plain_o, seed), people(scene, people_o, seed);
+    const auto a = plain.next(0);
+    const auto b = people.next(0);
+    REQUIRE(a.task.type == b.task.type);
+    REQUIRE(a.task.subtasks == b.task.subtasks);
+    if (b.task.type.find("Open") == std::string::npos) {
+      CHECK(a.task.instruction == b.task.instruction);  // other kinds: worded as before
+      continue;
+    }
+    ++container;
+    const std::string text = lower(b.task.instruction);
+    INFO(b.task.instruction);
+    checkWellFormed(b.task.instruction);
+    CHECK(text.find(" open ") == std::string::npos);  // no "open it" ("can opener" may be a label)
+    CHECK(text.rfind("open ", 0) != 0);
+    const auto close = std::min(text.find("close"), text.find("shut"));
+    REQUIRE(close != std::string::npos);
+    // The container (the subtask after move) is named before the closing.
+    const auto& c = b.task.subtasks[1];
+    CHECK(text.find(lower(c.label)) < close);
+    texts.insert(b.task.instruction);
+  }
+  CHECK(container >= 20);
+  CHECK(texts.size() > static_cast<std::size_t>(container) * 8 / 10);
+}
+
 TEST_CASE("many phrasings per task type") {
   auto scene = testing::generatedScene(60, 5);
   datagen::TaskOptions to;

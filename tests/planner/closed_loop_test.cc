@@ -16,6 +16,8 @@
 #include "engine/grid_json.h"
 #include "engine/replay.h"
 #include "planner/closed_loop.h"
+#include "planner/instruction.h"
+#include "planner/text_encoder.h"
 #include "storage/store.h"
 #include "tests/fixtures.h"
 #include "tests/test_util.h"
@@ -483,4 +485,52 @@ TEST_CASE(
   CHECK(sgdb::planner::namedObjects("MUG! to the Table.", g) == V{"mug", "table"});
   CHECK(sgdb::planner::namedObjects("two mugs on a tablecloth", g).empty());
   CHECK(sgdb::planner::namedObjects("go to the kitchen", g).empty());
+}
+
+TEST_CASE("oneSlip: one letter dropped, added, changed, or two neighbours swapped") {
+  using sgdb::planner::oneSlip;
+  CHECK(oneSlip("towl", "towel"));    // dropped
+  CHECK(oneSlip("towell", "towel"));  // added
+  CHECK(oneSlip("towal", "towel"));   // changed
+  CHECK(oneSlip("lmap", "lamp"));     // swapped
+  CHECK(oneSlip("lamp", "lmap"));
+  CHECK_FALSE(oneSlip("lamp", "lamp"));
+  CHECK_FALSE(oneSlip("lpma", "lamp"));  // two slips
+  CHECK_FALSE(oneSlip("to", "towel"));
+  CHECK_FALSE(oneSlip("dubble", "double"));  // two: a change and a swap
+}
+
+TEST_CASE(
+    "findLabels: whole words, longest first; one slip, or the last word alone, as people "
+    "write them") {
+  using sgdb::planner::findLabels;
+  using sgdb::planner::tokenize;
+  const std::vector<std::vector<std::string>> labels{
+      tokenize("kitchen counter"), tokenize("table"),      tokenize("kitchen table"),
+      tokenize("plate"),           tokenize("double bed"), tokenize("cutlery drawer"),
+      tokenize("desk drawer")};
+  const std::set<std::string> vocabulary{"place", "the", "on", "to", "counter", "put"};
+  const auto known = [&](const std::string& w) { return vocabulary.count(w) > 0; };
+  auto found = [&](const char* text) {
+    std::vector<std::string> out;
+    const auto toks = tokenize(text);
+    for (const auto& m : findLabels(toks, labels, known)) {
+      std::string s;
+      for (std::size_t i = m.begin; i < m.end; ++i) s += (s.empty() ? "" : " ") + toks[i];
+      out.push_back(std::to_string(m.label) + ":" + s);
+    }
+    return out;
+  };
+  using V = std::vector<std::string>;
+  CHECK(found("Put the plate on the kitchen table") == V{"3:plate", "2:kitchen table"});
+  CHECK(found("the table, then the kitchen table") == V{"1:table", "2:kitchen table"});
+  // One slip in a word of 4+ letters that is no known word.
+  CHECK(found("Carry the quilt to the doble bed") == V{"4:doble bed"});
+  CHECK(found("put the plaet on the tabel") == V{"3:plaet", "1:tabel"});
+  CHECK(found("place it on the table") == V{"1:table"});  // "place" is a word, not "plate"
+  // The last word alone where it stands for one label: "counter", not "drawer" (two labels).
+  CHECK(found("set it on the counter") == V{"0:counter"});
+  CHECK(found("close the drawer") == V{});
+  // An exact mention is never taken by a slip or a last word.
+  CHECK(found("the kitchen counter and the counter") == V{"0:kitchen counter", "0:counter"});
 }

@@ -170,3 +170,35 @@ TEST_CASE("GoalReader: missing and foreign files give typed errors") {
 
 }  // namespace
 }  // namespace sgdb::planner
+
+namespace sgdb::planner {
+namespace {
+
+TEST_CASE("the shipped GoalReader on people's wording: rooms, slips, a last word, two objects") {
+  if (!fs::is_regular_file(GoalReader::defaultPath()) || !fs::is_regular_file(defaultGlovePath())) {
+    MESSAGE("skipped: no shipped goal reader or GloVe cache (run ./setup.sh)");
+    return;
+  }
+  auto reader = GoalReader::load();
+  engine::World w;
+  w.scene = engine::grid::readSceneGraph(std::string(SGDB_SOURCE_DIR) +
+                                         "/examples/data/home/scene.1.scene_graph.json");
+  auto facts = [&](const char* text) {
+    INFO(text);
+    const engine::Goal g = reader->read(text, w);
+    return g.str(w);
+  };
+  // A room go-to: the room fact (the kitchen is node 9).
+  CHECK(facts("Head into the kitchen.") == "room(kitchen 9)");
+  // One typing slip in a label ("teacupp" is no word): still the teacup.
+  CHECK(facts("Take the teacupp to the kitchen table.") == "in(teacup 3, kitchen table 10)");
+  // One verb over two objects: both go to the sofa.
+  CHECK(facts("Move the fork and the banana to the sofa.") ==
+        "in(fork 4, sofa 20); in(banana 5, sofa 20)");
+  // "from X" is where the object is, not where it goes.
+  CHECK(facts("Please take the teacup from the dining table to the kitchen table") ==
+        "in(teacup 3, kitchen table 10)");
+}
+
+}  // namespace
+}  // namespace sgdb::planner
