@@ -426,8 +426,8 @@ const RawFrom kTerseTemplates[] = {
 // own templates walk the subtasks in order ("go to the drawer, open it, ...").
 // Used with RealiserOptions::people.
 const char* const kPeoplePlace[] = {
-    "{put|place|stash|drop|leave|store} @H {in|into|inside} @C and {close|shut} it{| afterwards| "
-    "again}",
+    ("{put|place|stash|drop|leave|store} @H {in|into|inside} @C and {close|shut} it{| afterwards| "
+     "again}"),
     "{put|place|stash} @H {in|into} @C, then {close|shut} @C",
     "{put|place} @H away in @C and {close|shut} it{| behind you}"};
 const char* const kPeoplePick[] = {

@@ -126,6 +126,40 @@ TEST_CASE(
   }
 }
 
+TEST_CASE("sgdb serve --stdio plan: by search toward the goal read from the words, or greedy") {
+  TempDir d;
+  const std::string db = homeDb(d);
+  auto v = serveStdio(
+      d, db,
+      {R"({"id": 1, "op": "open_episode", "scene": "home", "near": 20, "instruction": )"
+       R"("Take the teacup to the kitchen table"})",
+       R"({"id": 2, "op": "plan", "episode": 1})",
+       R"({"id": 3, "op": "sql", "query": "SELECT fact, label, target_label, source FROM goal_of(1) WHERE fact = 'in'"})",
+       R"({"id": 4, "op": "open_episode", "scene": "home", "near": 20, "instruction": )"
+       R"("Take the teacup to the kitchen table"})",
+       R"({"id": 5, "op": "plan", "episode": 2, "greedy": true})"});
+  REQUIRE(v.size() == 5);
+  if (v[1]["ok"] == false && v[1]["error"]["message"].get<std::string>().find(
+                                 "without the planner") != std::string::npos) {
+    MESSAGE("skipped: this sgdb was built without the planner");
+    return;
+  }
+  INFO(v[1].dump());
+  REQUIRE(v[1]["ok"] == true);
+  CHECK(v[1]["searches"].get<int>() >= 1);
+  CHECK(v[1]["finished"] == true);
+  CHECK(v[1]["goal"]["met"] == true);
+  REQUIRE(v[1].contains("goal_read"));
+  CHECK(v[1]["goal_read"]["facts"][0]["target"] == 10);  // the kitchen table
+  CHECK(v[2]["rows"] ==
+        json::parse(R"([["in", "teacup", "kitchen table", "read from the words"]])"));
+  // The greedy loop: no search, no goal read.
+  INFO(v[4].dump());
+  REQUIRE(v[4]["ok"] == true);
+  CHECK_FALSE(v[4].contains("searches"));
+  CHECK_FALSE(v[4].contains("goal_read"));
+}
+
 int connectTo(int port) {
   int fd = ::socket(AF_INET, SOCK_STREAM, 0);
   sockaddr_in a{};
