@@ -181,7 +181,7 @@ void setupPlan(CLI::App& app) {
                                                  lo.on_step)
                         : planner::runLoop(*store, ep, *planner, o->instruction, lo);
     const auto stored = store->goal(ep);
-    const bool read = stored && stored->source == "read from the words";
+    const bool read = stored && stored->source == planner::kGoalReadSource;
     if (o->json) {
       // With a goal: "goal": {"met", "unmet"}; with one read from the words, also
       // "goal_read": its facts (engine::Goal::toJson, labels beside the ids).

@@ -1,6 +1,5 @@
 #include "cli/loop_flags.h"
 
-#include <filesystem>
 #include <string>
 
 #include <CLI/CLI.hpp>
@@ -57,10 +56,7 @@ void addGoalReaderFlag(CLI::App& sub, std::string& path) {
 
 std::unique_ptr<planner::GoalReader> useGoalReader(const std::string& path,
                                                    planner::SearchOptions& so) {
-  so.goal_reader = nullptr;
-  if (path == "none") return nullptr;
-  if (path.empty() && !std::filesystem::exists(planner::GoalReader::defaultPath())) return nullptr;
-  auto r = planner::GoalReader::load(path);
+  auto r = planner::GoalReader::choose(path);
   so.goal_reader = r.get();
   return r;
 }

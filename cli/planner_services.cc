@@ -1,7 +1,6 @@
 // The planner module's services (cli/planner_module.h): the plan ops of
 // `sgdb serve` and plan_step in SQL.  Built into libsgdb_cli_planner.so with
 // the planner commands, or into the program itself in a static build.
-#include <filesystem>
 #include <memory>
 #include <mutex>
 #include <string>
@@ -47,8 +46,7 @@ class SharedPlanner {
     std::lock_guard<std::mutex> lock(mu_);
     if (!reader_loaded_) {
       reader_loaded_ = true;
-      if (std::filesystem::exists(planner::GoalReader::defaultPath()))
-        reader_ = planner::GoalReader::load();
+      reader_ = planner::GoalReader::choose("");
     }
     return reader_.get();
   }
@@ -76,7 +74,7 @@ query::PlanHandler serveHandler(const std::string& model, std::size_t max_nodes)
       so.goal_reader = shared->reader();
       auto out = json::parse(planner::runSearchLoop(store, call.episode, p, text, so).json());
       // The goal read from the words, when the search read one (labels beside the ids).
-      if (const auto g = store.goal(call.episode); g && g->source == "read from the words") {
+      if (const auto g = store.goal(call.episode); g && g->source == planner::kGoalReadSource) {
         const engine::World ref = store.snapshot(call.episode, g->stage);
         out["goal_read"] = json::parse(g->goal.toJson(&ref));
       }

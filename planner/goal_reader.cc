@@ -262,14 +262,15 @@ std::optional<NodeId> ground(const Mention& m, const Part& p, const World& w,
   if (m.room) {
     // A room; of several with the label, the first that holds an object the
     // words name ("the bathroom with the shower stall").
+    std::set<std::string> named;
+    for (const auto& o : p.mentions)
+      if (!o.room && !o.pseudo) named.insert(o.label);
     std::optional<NodeId> first;
     for (const auto& n : w.scene.nodes()) {
       if (n.blank() || n.type != engine::node_type::kRoom || n.label != m.label) continue;
       if (!first) first = n.id;
-      for (const auto& o : p.mentions)
-        if (!o.room && !o.pseudo)
-          for (const auto& x : w.scene.nodes())
-            if (isObjectType(x) && x.label == o.label && w.scene.roomOf(x.id) == n.id) return n.id;
+      for (const auto& x : w.scene.nodes())
+        if (isObjectType(x) && named.count(x.label) && w.scene.roomOf(x.id) == n.id) return n.id;
     }
     return first;
   }
@@ -485,6 +486,12 @@ const std::string& GoalReader::path() const { return impl_->path; }
 
 std::string GoalReader::defaultPath() { return (dataFiles().models / "goal-reader.pt").string(); }
 
+std::unique_ptr<GoalReader> GoalReader::choose(const std::string& choice) {
+  if (choice == "none") return nullptr;
+  if (choice.empty() && !std::filesystem::exists(defaultPath())) return nullptr;
+  return load(choice);
+}
+
 std::unique_ptr<GoalReader> GoalReader::load(const std::string& path, const std::string& glove) {
   const std::string p = path.empty() ? defaultPath() : path;
   if (!std::filesystem::exists(p))
@@ -666,34 +673,29 @@ engine::Goal GoalReader::read(std::string_view instruction, const World& w) cons
     const std::size_t prev = k > 0 ? moved[k - 1] + 1 : 0;
     auto d = bestDestination(i + 1, next);
     if (!d) d = bestDestination(prev, i);
+    bool shared = false;
     if (!d && k + 1 < moved.size() && p.mentions[next].begin <= p.mentions[i].end + 3) {
       // One verb over two objects said together ("move the plum and the pear
       // to the desk"): the next moved object's destination, shared.
-      const std::size_t after = k + 2 < moved.size() ? moved[k + 2] : n;
-      if (auto shared = bestDestination(next + 1, after)) {
-        std::optional<NodeId> where;
-        if (*node[i] != engine::kHeldNode) where = w.scene.containerOf(*node[i]);
-        const auto target = ground(p.mentions[*shared], p, w, where);
-        if (target && *target != *node[i]) {
-          facts.push_back({i, {engine::FactKind::kIn, *node[i], *target, "", -1}});
-          continue;
-        }
+      d = bestDestination(next + 1, k + 2 < moved.size() ? moved[k + 2] : n);
+      shared = d.has_value();
+    }
+    if (d) {
+      std::optional<NodeId> where;
+      if (*node[i] != engine::kHeldNode) where = w.scene.containerOf(*node[i]);
+      const auto target = ground(p.mentions[*d], p, w, where);
+      if (target && *target != *node[i]) {
+        if (!shared) used[*d] = true;
+        facts.push_back({i, {engine::FactKind::kIn, *node[i], *target, "", -1}});
+        continue;
       }
+      if (!shared) continue;
     }
-    if (!d) {
-      // Moved with nowhere to go: the words' likeliest other reading of it
-      // ("get the plum out of the cupboard" ends holding it).
-      role[i] = kOther;
-      for (Role r : {kFetched, kGoto})
-        if (pr(i, r) > pr(i, role[i])) role[i] = r;
-      continue;
-    }
-    std::optional<NodeId> where;
-    if (*node[i] != engine::kHeldNode) where = w.scene.containerOf(*node[i]);
-    const auto target = ground(p.mentions[*d], p, w, where);
-    if (!target || *target == *node[i]) continue;
-    used[*d] = true;
-    facts.push_back({i, {engine::FactKind::kIn, *node[i], *target, "", -1}});
+    // Moved with nowhere to go: the words' likeliest other reading of it
+    // ("get the plum out of the cupboard" ends holding it).
+    role[i] = kOther;
+    for (Role r : {kFetched, kGoto})
+      if (pr(i, r) > pr(i, role[i])) role[i] = r;
   }
   for (std::size_t i = 0; i < n; ++i)
     if (node[i] && *node[i] != engine::kHeldNode && !used[i]) {

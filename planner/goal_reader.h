@@ -60,6 +60,9 @@ class GoalReader {
                                           const std::string& glove = "");
   // models/goal-reader.pt of planner::dataFiles(): the shipped reader.
   static std::string defaultPath();
+  // The reader a caller's choice names: "none" = no reader (null); "" = the
+  // shipped one where it is installed (null where not); else that file (load).
+  static std::unique_ptr<GoalReader> choose(const std::string& choice);
   // Trains on the tasks of GRID-layout datasets and writes the reader to
   // `out`.  Throws engine::Error(kInvalidArgument) when the data has no task.
   static GoalReaderSummary train(const std::vector<std::string>& datasets, const std::string& out,

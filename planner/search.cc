@@ -260,7 +260,7 @@ LoopResult runSearchLoop(storage::Store& store, storage::EpisodeId ep, const Pla
   if (!store.goal(ep) && opt.goal_reader) {
     const engine::Goal g = opt.goal_reader->read(instruction, store.current(ep));
     if (!g.empty()) {
-      store.setGoal(ep, g, info.latest, "read from the words");
+      store.setGoal(ep, g, info.latest, kGoalReadSource);
       read_goal = true;
     }
   }

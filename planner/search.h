@@ -81,6 +81,10 @@ struct SearchOptions {
   const GoalReader* goal_reader = nullptr;
 };
 
+// The source a goal read from the words is stored with (Store::setGoal,
+// SQL goal_of(episode).source).
+inline constexpr const char* kGoalReadSource = "read from the words";
+
 struct SearchResult {
   bool found = false;                 // a plan that ends in finish (with a goal: the goal holds)
   std::vector<engine::Subtask> plan;  // ending with "finish floor 0" when found

@@ -207,7 +207,7 @@ SuiteReport runSuites(const Planner* planner, const std::vector<Suite>& suites,
         r.stop = std::string(stopReasonName(lr.reason));
         r.untouched = lr.untouched;
         r.doubtful = !lr.doubtful.empty();
-        if (const auto g = store->goal(ep); g && g->source == "read from the words")
+        if (const auto g = store->goal(ep); g && g->source == kGoalReadSource)
           r.goal_read = g->goal.str(store->snapshot(ep, g->stage));
       }
       const engine::World fin = store->current(ep);

@@ -7,7 +7,6 @@
 #include <pybind11/numpy.h>
 
 #include <cmath>
-#include <filesystem>
 #include <map>
 #include <mutex>
 
@@ -116,20 +115,18 @@ SearchCall searchOptions(const py::dict& kw) {
                              {"max_expansions", o.max_expansions}})
     if (value < 1)
       throw Error(Code::kInvalidArgument, fmt::format("plan: {} must be at least 1", name));
-  if (c.goal_reader.empty() && std::filesystem::exists(planner::GoalReader::defaultPath()))
-    c.goal_reader = planner::GoalReader::defaultPath();
   return c;
 }
 
-// Goal readers by path, loaded once (a reader is read-only, safe to share).
-const planner::GoalReader* goalReader(const std::string& path) {
+// Goal readers by the caller's choice (GoalReader::choose: "" the shipped one,
+// "none", or a path), loaded once (a reader is read-only, safe to share).
+const planner::GoalReader* goalReader(const std::string& choice) {
   static std::mutex mu;
   static std::map<std::string, std::unique_ptr<planner::GoalReader>> readers;
-  if (path.empty() || path == "none") return nullptr;
   std::lock_guard<std::mutex> lock(mu);
-  auto& r = readers[path];
-  if (!r) r = planner::GoalReader::load(path);
-  return r.get();
+  auto it = readers.find(choice);
+  if (it == readers.end()) it = readers.emplace(choice, planner::GoalReader::choose(choice)).first;
+  return it->second.get();
 }
 
 struct StepResult {
