@@ -160,6 +160,11 @@ void setupGenerate(CLI::App& app) {
                   "(\"the cup that is on the desk\")")
       ->check(CLI::Range(0.0, 1.0))
       ->capture_default_str();
+  sub->add_option("--nearness", a->o.tasks.realiser.nearness,
+                  "share of the small objects' support qualifiers said as nearness (\"the lamp "
+                  "by the desk\" for \"the lamp on the desk\")")
+      ->check(CLI::Range(0.0, 1.0))
+      ->capture_default_str();
   sub->add_option("--terse", a->o.tasks.realiser.terse,
                   "share of the one-goal instructions written tersely (\"Mug to the sofa.\", "
                   "\"Washstand.\")")

@@ -117,6 +117,16 @@ std::string relativeClause(const std::string& text, std::size_t from, Rng& rng) 
   return text;
 }
 
+// "cup on the desk" -> "cup by the desk" (or "next to", "beside", "near",
+// "at"): the first support qualifier after position `from` said as nearness.
+std::string nearnessClause(const std::string& text, std::size_t from, Rng& rng) {
+  const std::size_t at = text.find(" on the ", from);
+  if (at == std::string::npos) return text;
+  static const char* const kNear[] = {" by the ",   " next to the ", " beside the ",
+                                      " near the ", " at the ",      " right by the "};
+  return text.substr(0, at) + kNear[rng.below(std::size(kNear))] + text.substr(at + 8);
+}
+
 class Describer {
  public:
   Describer(const std::vector<World>& stages, const RealiserOptions& opt, Rng& rng)
@@ -196,6 +206,9 @@ class Describer {
       const std::size_t at = chosen->text.find(" with the ");
       chosen->text.replace(at, 10, rng_.chance(0.5) ? " that has the " : " with a ");
     }
+    if (opt_.nearness > 0 && !chosen->container_label.empty() && rng_.chance(opt_.nearness))
+      chosen->text =
+          nearnessClause(chosen->text, chosen->label.size() + chosen->color.size(), rng_);
     if (opt_.relative > 0 && (!chosen->room.empty() || !chosen->container_label.empty()) &&
         rng_.chance(opt_.relative))
       chosen->text =

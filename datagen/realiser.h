@@ -120,6 +120,10 @@ struct RealiserOptions {
   // it", "bring the milk from the fridge to the table; shut the fridge").  0
   // (default) draws nothing extra.
   double people = 0;
+  // P(a small object's support qualifier reads as nearness, as people say it
+  // of things standing about: "the lamp by the desk", "the cup next to the
+  // sink" for "the cup on the sink").  0 (default) draws nothing extra.
+  double nearness = 0;
 };
 
 class Realiser {

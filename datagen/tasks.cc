@@ -71,6 +71,7 @@ void validateTaskOptions(const TaskOptions& o) {
   requireShare("--go-to", o.go_to);
   requireShare("--typos", o.realiser.typo);
   requireShare("--relative-clauses", o.realiser.relative);
+  requireShare("--nearness", o.realiser.nearness);
   requireShare("--terse", o.realiser.terse);
   requireShare("--people-frames", o.realiser.people);
   requireShare("--extra-room", o.realiser.extra_room);

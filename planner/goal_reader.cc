@@ -3,9 +3,11 @@
 #include <torch/torch.h>
 
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <cmath>
 #include <filesystem>
+#include <limits>
 #include <map>
 #include <numeric>
 #include <optional>
@@ -175,7 +177,9 @@ struct GoalReader::Impl {
     const int d = glove->dim();
     const std::size_t n = p.mentions.size();
     const engine::Node* held = heldNode(w);
-    std::set<std::string> skip{"the", "a", "an", "this", "that", "your", "my"};
+    std::set<std::string> skip{"the",    "a",     "an",     "this",    "that",
+                               "your",   "my",    "small",  "smaller", "big",
+                               "bigger", "large", "larger", "far",     "corner"};
     for (const auto& node : w.scene.nodes())
       if (!node.color.empty()) skip.insert(node.color);
     auto nearest = [&](std::ptrdiff_t from, std::ptrdiff_t step) -> std::ptrdiff_t {
@@ -250,13 +254,164 @@ struct GoalReader::Impl {
 
 namespace {
 
+// Where a node is: the centre of its box (a DSG scene's position is its
+// position, then its box's centre and dimensions: engine/dsg_json.h), else its
+// position; nullopt where the scene has no geometry (GRID files).
+std::optional<std::array<double, 3>> centreOf(const engine::Node& n) {
+  const auto& x = n.position;
+  if (x.size() >= 6) return std::array<double, 3>{x[3], x[4], x[5]};
+  if (x.size() >= 3) return std::array<double, 3>{x[0], x[1], x[2]};
+  return std::nullopt;
+}
+
+// The volume of a node's box; nullopt without one.
+std::optional<double> volumeOf(const engine::Node& n) {
+  const auto& x = n.position;
+  if (x.size() >= 9) return x[6] * x[7] * x[8];
+  return std::nullopt;
+}
+
+double distance(const std::array<double, 3>& a, const std::array<double, 3>& b) {
+  return std::hypot(a[0] - b[0], a[1] - b[1], a[2] - b[2]);
+}
+
+bool anyOf(const std::vector<std::string>& toks, std::size_t a, std::size_t b,
+           std::initializer_list<std::string_view> words) {
+  for (std::size_t i = a; i < std::min(b, toks.size()); ++i)
+    for (auto wd : words)
+      if (toks[i] == wd) return true;
+  return false;
+}
+
+std::optional<NodeId> ground(const Mention& m, const Part& p, const World& w,
+                             std::optional<NodeId> avoid = std::nullopt, int depth = 0);
+
+// Points for each of several candidates of a mention from what the words
+// say of them besides their label (the scores of ground below):
+//  * a room qualifier with an object: "the towel rail in the bathroom with
+//    the bathtub" (the room holds a bathtub), +3;
+//  * nearness to the next object named, "the lamp next to the small table",
+//    "the chair at the big table" (by the scene's geometry; without it, the
+//    same room), +3; "isn't near", "away from": the farthest, +3;
+//  * size, "the small table", "the larger chair at the big table": the
+//    smallest or largest box, among the near ones where a nearness is said,
+//    +3;
+//  * "the far lamp", "the corner lamp", "the lamp in the far corner": the one
+//    farthest from the scene's other objects, +3.
+std::vector<int> qualifierPoints(const std::vector<const engine::Node*>& cand, const Mention& m,
+                                 const Part& p, const World& w, int depth) {
+  std::vector<int> pts(cand.size(), 0);
+  const auto& t = p.tokens;
+  std::size_t at = 0;
+  while (at < p.mentions.size() &&
+         !(p.mentions[at].begin == m.begin && p.mentions[at].end == m.end))
+    ++at;
+  // The next mentions after m: a room, then an object said "with" it.
+  const Mention* room = nullptr;
+  const Mention* relatum = nullptr;
+  for (std::size_t j = at + 1; j < p.mentions.size(); ++j) {
+    const Mention& o = p.mentions[j];
+    if (o.begin > m.end + 6) break;
+    if (o.room) {
+      if (!room) room = &o;
+      continue;
+    }
+    if (!o.pseudo && !relatum) relatum = &o;
+    break;
+  }
+  if (room && relatum && relatum->begin > room->end && relatum->begin <= room->end + 4 &&
+      anyOf(t, room->end, relatum->begin, {"with", "has", "have", "containing", "where"})) {
+    for (std::size_t c = 0; c < cand.size(); ++c) {
+      const auto r = w.scene.roomOf(cand[c]->id);
+      if (!r) continue;
+      for (const auto& x : w.scene.nodes())
+        if (isObjectType(x) && x.label == relatum->label && w.scene.roomOf(x.id) == r) {
+          pts[c] += 3;
+          break;
+        }
+    }
+    relatum = nullptr;  // the qualifier's object, not a neighbour
+  }
+  std::vector<std::optional<std::array<double, 3>>> at_(cand.size());
+  bool geometry = true;
+  for (std::size_t c = 0; c < cand.size(); ++c)
+    geometry &= (at_[c] = centreOf(*cand[c])).has_value();
+  // Nearness to the relatum: the words between m and it say how.
+  std::vector<bool> near(cand.size(), true);
+  if (relatum && depth < 2 && relatum->label != m.label) {
+    const bool said_near = anyOf(t, m.end, relatum->begin,
+                                 {"next", "by", "beside", "near", "at", "close", "nearest",
+                                  "closest", "alongside", "against"});
+    const bool said_far =
+        anyOf(t, m.end, relatum->begin, {"away", "far", "farthest", "furthest", "not", "isn't"});
+    const auto r =
+        (said_near || said_far) ? ground(*relatum, p, w, std::nullopt, depth + 1) : std::nullopt;
+    const engine::Node* rn = r && *r != engine::kHeldNode ? w.scene.findNode(*r) : nullptr;
+    if (rn) {
+      const auto rc = centreOf(*rn);
+      if (geometry && rc) {
+        std::vector<double> d(cand.size());
+        for (std::size_t c = 0; c < cand.size(); ++c) d[c] = distance(*at_[c], *rc);
+        const double lo = *std::min_element(d.begin(), d.end());
+        const std::size_t best =
+            static_cast<std::size_t>(said_far ? std::max_element(d.begin(), d.end()) - d.begin()
+                                              : std::min_element(d.begin(), d.end()) - d.begin());
+        pts[best] += 3;
+        if (!said_far)
+          for (std::size_t c = 0; c < cand.size(); ++c) near[c] = d[c] <= 2 * lo + 0.5;
+      } else if (!said_far) {
+        const auto rr = w.scene.roomOf(rn->id);
+        for (std::size_t c = 0; c < cand.size(); ++c)
+          if (rr && w.scene.roomOf(cand[c]->id) == rr) pts[c] += 3;
+      }
+    }
+  }
+  // Size, said before the label.
+  const std::size_t before = m.begin >= 4 ? m.begin - 4 : 0;
+  const bool small = anyOf(t, before, m.begin, {"small", "smaller", "smallest", "little", "tiny"});
+  const bool big =
+      anyOf(t, before, m.begin, {"big", "bigger", "biggest", "large", "larger", "largest", "huge"});
+  if (small != big) {
+    std::optional<std::size_t> best;
+    std::optional<double> best_v;
+    for (std::size_t c = 0; c < cand.size(); ++c) {
+      const auto v = volumeOf(*cand[c]);
+      if (!v || !near[c]) continue;
+      if (!best_v || (small ? *v < *best_v : *v > *best_v)) best = c, best_v = v;
+    }
+    if (best) pts[*best] += 3;
+  }
+  // Far, in a corner: the farthest from the other objects' middle.
+  const bool corner = anyOf(t, m.begin >= 2 ? m.begin - 2 : 0, m.begin, {"far", "corner"}) ||
+                      (anyOf(t, m.end, m.end + 4, {"corner"}));
+  if (corner && geometry) {
+    std::array<double, 3> mid{0, 0, 0};
+    int k = 0;
+    for (const auto& x : w.scene.nodes())
+      if (isObjectType(x) && x.label != m.label)
+        if (auto c = centreOf(x)) {
+          for (int i = 0; i < 3; ++i)
+            mid[static_cast<std::size_t>(i)] += (*c)[static_cast<std::size_t>(i)];
+          ++k;
+        }
+    if (k > 0) {
+      for (auto& v : mid) v /= k;
+      std::size_t best = 0;
+      for (std::size_t c = 1; c < cand.size(); ++c)
+        if (distance(*at_[c], mid) > distance(*at_[best], mid)) best = c;
+      pts[best] += 3;
+    }
+  }
+  return pts;
+}
+
 // The node a mention names in `w`: kHeldNode for the held object, else the
 // node with its label; among several, the one whose colour is said just
 // before the label, then the one whose room is named just before or after it
 // or whose container after it, and not `avoid` (where a moved object already
 // is) unless the words say so.
 std::optional<NodeId> ground(const Mention& m, const Part& p, const World& w,
-                             std::optional<NodeId> avoid = std::nullopt) {
+                             std::optional<NodeId> avoid, int depth) {
   const engine::Node* held = heldNode(w);
   if (m.pseudo) return engine::kHeldNode;
   if (m.room) {
@@ -294,10 +449,12 @@ std::optional<NodeId> ground(const Mention& m, const Part& p, const World& w,
         return true;
     return false;
   };
+  const std::vector<int> points = qualifierPoints(cand, m, p, w, depth);
   const engine::Node* best = nullptr;
-  int best_score = -1;
-  for (const auto* c : cand) {
-    int score = 0;
+  int best_score = std::numeric_limits<int>::min();
+  for (std::size_t ci = 0; ci < cand.size(); ++ci) {
+    const auto* c = cand[ci];
+    int score = points[ci];
     if (!c->color.empty() && said(c->color, m.begin >= 2 ? m.begin - 2 : 0, m.begin)) score += 4;
     if (auto r = w.scene.roomOf(c->id))
       if (const auto* rn = w.scene.findNode(*r);
@@ -653,7 +810,8 @@ engine::Goal GoalReader::read(std::string_view instruction, const World& w) cons
     for (Role r : {kMoved, kDestination, kFetched, kGoto})
       if (pr(i, r) > best) role[i] = r, best = pr(i, r);
     node[i] = ground(p.mentions[i], p, w);
-    if (p.mentions[i].room && role[i] != kGoto) role[i] = kOther;  // a room is only gone to
+    // A room is only gone to: named as any target, it is the go-to's.
+    if (p.mentions[i].room) role[i] = pr(i, kOther) < 0.5 ? kGoto : kOther;
     if (role[i] == kMoved && node[i]) moved.push_back(i);
   }
   std::vector<bool> used(n, false);
@@ -691,11 +849,9 @@ engine::Goal GoalReader::read(std::string_view instruction, const World& w) cons
       }
       if (!shared) continue;
     }
-    // Moved with nowhere to go: the words' likeliest other reading of it
-    // ("get the plum out of the cupboard" ends holding it).
-    role[i] = kOther;
-    for (Role r : {kFetched, kGoto})
-      if (pr(i, r) > pr(i, role[i])) role[i] = r;
+    // Moved with nowhere to go: fetched or gone to, whichever the words make
+    // likelier ("get the plum out of the cupboard" ends holding it).
+    role[i] = pr(i, kGoto) > pr(i, kFetched) ? kGoto : kFetched;
   }
   for (std::size_t i = 0; i < n; ++i)
     if (node[i] && *node[i] != engine::kHeldNode && !used[i]) {

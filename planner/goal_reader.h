@@ -14,9 +14,12 @@
 // where the part speaks of it without its label ("put the object inside the
 // drawer", "put it down").  The labels of a part's moved object and
 // destination are then grounded to nodes (a label shared by several nodes: by
-// the colour word before it, then the room or container named after it) and
-// become facts; a later part's fact on the same object replaces an earlier
-// one.  The goal keeps others_unchanged: what the words do not move stays.
+// the colour word before it; what it stands near, "the lamp by the small
+// table", and its size, "the big table", where the scene has boxes (a
+// converted DSG), else the room of what it stands near; a room qualified by
+// what it holds, "the towel rail in the bathroom with the bathtub"; then the
+// room or container named after it) and become facts; a later part's fact on the same object
+// replaces an earlier one.  The goal keeps others_unchanged: what the words do not move stays.
 //
 // Labels come from each task's ground-truth subtasks: the (held object,
 // target) pair of every place_to, the object held at the end, and the target

@@ -33,9 +33,12 @@
 # The goal reader (planner/goal_reader.h, the goal read from the words for
 # sgdb plan/eval --search) is a model of its own, trained on the 70-object and
 # workplace sets above, the houses, 8 x 60 tasks in people's wording (seed
-# 1001), 36 x 40 long-horizon tasks (seeds 430-434) and 16 x 40 tasks whose
-# container goals are said goal first (seeds 1002-1003); its data does not
-# change the network's.
+# 1001), 36 x 40 long-horizon tasks (seeds 430-434), 32 x 40 tasks whose
+# container goals are said goal first (seeds 1002-1005: two sets of the
+# container kinds alone) and 16 x 40 whose objects are named by what they stand
+# near (seeds 1006-1007); its data does not change the network's.  Readers are
+# compared on gen-read-near and gen-read-people (seeds 2006, 2004; unseen
+# layouts), never on the hand-written suite.
 # Training: planner/models/grid-default.json (seed 0, 1 torch thread: the same
 # data and config give the same weights; two trainings side by side wrote
 # byte-identical model tensors, while the checkpoint's optimizer section, which
@@ -73,8 +76,10 @@ gen() {  # gen NAME OBJECTS SCENES TASKS SEED [extra...]
 # People's wording (docs/datasets.md): objects named by their label alone
 # where that is unique, "from X" sources, go-to tasks, one-letter typos,
 # relative clauses, terse instructions and qualifiers that are not needed.
-TALK_FLAGS=(--label-only 0.5 --from-source 0.25 --go-to 0.06 --typos 0.06 --relative-clauses 0.2
-  --terse 0.08 --extra-room 0.1 --extra-container 0.1)
+# (*_CORE: without --extra-container, for sets that give their own.)
+TALK_CORE=(--label-only 0.5 --from-source 0.25 --go-to 0.06 --typos 0.06 --relative-clauses 0.2
+  --terse 0.08 --extra-room 0.1)
+TALK_FLAGS=("${TALK_CORE[@]}" --extra-container 0.1)
 if [ "$RECIPE" = people ]; then
   TRAIN_FLAGS=(${TRAIN_FLAGS:---start-near 0.5 --start-away 0.5 --look-alikes 0.2 ${TALK_FLAGS[@]}})
 else
@@ -92,9 +97,10 @@ gen gen-train-work-70 70 8 60 270 "${WORK_FLAGS[@]}"
 TRAIN+=("$WORK/gen-train-work-70")
 # Houses as people annotate them: 10 rooms with repeated types (two
 # bathrooms), most scenes without colours, label-only references.
-HOUSE_FLAGS=(--rooms 10 --no-colors 0.7 --repeat-rooms 0.4 --start-near 0.5 --start-away 0.5
+HOUSE_CORE=(--rooms 10 --no-colors 0.7 --repeat-rooms 0.4 --start-near 0.5 --start-away 0.5
   --look-alikes 0.2 --label-only 0.8 --from-source 0.3 --go-to 0.08 --typos 0.06
-  --relative-clauses 0.25 --terse 0.1 --extra-room 0.15 --extra-container 0.15)
+  --relative-clauses 0.25 --terse 0.1 --extra-room 0.15)
+HOUSE_FLAGS=("${HOUSE_CORE[@]}" --extra-container 0.15)
 # (gen-train-house-90 is also the --unseen-from reference of the gen-house test set.)
 gen gen-train-house-90 90 8 60 410 "${HOUSE_FLAGS[@]}"
 # Long tasks (2-4 goals across 3+ rooms), a third of the scenes without colours.
@@ -117,10 +123,32 @@ gen gen-train-long-e 50 8 40 434 --long-horizon --workplace 0.5 --label-only 0.3
 gen gen-train-people-70 70 8 40 1002 --start-near 0.5 --start-away 0.5 --look-alikes 0.2 \
   "${TALK_FLAGS[@]}" --people-frames 0.6
 gen gen-train-people-house-90 90 8 40 1003 "${HOUSE_FLAGS[@]}" --people-frames 0.6
+# The container kinds alone, said goal first: "take the whisk out of the
+# drawer, shut it, and put it on the counter" is otherwise a handful of tasks.
+BOX_KINDS=move_RevOpen_pick_RevClose_move_place_to_finish,move_LongOpen_pick_LongClose_move_place_to_finish
+BOX_KINDS+=,move_RevOpen_pick_RevClose_finish,move_LongOpen_pick_LongClose_finish
+BOX_KINDS+=,move_RevOpen_place_to_RevClose_finish,move_LongOpen_place_to_LongClose_finish
+BOX_KINDS+=,move_RevOpen_place_to_RevClose_move_finish,move_LongOpen_place_to_LongClose_move_finish
+gen gen-train-people-box-90 90 8 40 1004 "${HOUSE_FLAGS[@]}" --people-frames 0.8 --task-types "$BOX_KINDS"
+gen gen-train-people-box-70 70 8 40 1005 --start-near 0.5 --start-away 0.5 --look-alikes 0.2 \
+  "${TALK_FLAGS[@]}" --people-frames 0.8 --task-types "$BOX_KINDS"
+# Things named by what they stand near ("the lamp by the desk"; --nearness),
+# where the named neighbour is no goal of the task.
+NEAR_FLAGS=(--nearness 0.7 --extra-container 0.4)
+gen gen-train-near-70 70 8 40 1006 --start-near 0.5 --start-away 0.5 --look-alikes 0.2 \
+  "${TALK_CORE[@]}" "${NEAR_FLAGS[@]}"
+gen gen-train-near-house-90 90 8 40 1007 "${HOUSE_CORE[@]}" "${NEAR_FLAGS[@]}"
+# Held-out sets to compare goal readers on (sgdb eval --read-goals): unseen
+# layouts, the wordings above.
+gen gen-read-near 80 4 50 2006 "${HOUSE_CORE[@]}" --nearness 0.6 --extra-container 0.6 \
+  --unseen-from "$WORK/gen-train-near-house-90"
+gen gen-read-people 80 4 50 2004 "${HOUSE_FLAGS[@]}" --people-frames 0.7 \
+  --unseen-from "$WORK/gen-train-people-house-90"
 READER_DATA=""
 for d in gen-train-70 gen-train-work-70 gen-train-house-90 gen-train-long-70 gen-train-talk-70 \
   gen-train-long-b gen-train-long-c gen-train-long-d gen-train-long-e gen-train-people-70 \
-  gen-train-people-house-90; do
+  gen-train-people-house-90 gen-train-people-box-90 gen-train-people-box-70 gen-train-near-70 \
+  gen-train-near-house-90; do
   READER_DATA="${READER_DATA:+$READER_DATA,}$WORK/$d"
 done
 TEST=()

@@ -512,6 +512,34 @@ TEST_CASE("people's frames: the container goal first, the closing after, the tas
   CHECK(texts.size() > static_cast<std::size_t>(container) * 8 / 10);
 }
 
+TEST_CASE("nearness: a small object's support said as what it stands by, the task unchanged") {
+  // With nearness = 1 (and the support always named) a small object's "on the
+  // desk" reads "by the desk", "next to the desk", ...; the tasks are those
+  // of the plain wording (the wording is drawn after the task).
+  auto scene = testing::generatedScene(50, 9);
+  datagen::TaskOptions plain_o, near_o;
+  plain_o.realiser.extra_container = 1;
+  near_o.realiser.extra_container = 1;
+  near_o.realiser.nearness = 1;
+  int said_near = 0;
+  for (std::uint64_t seed = 0; seed < 80; ++seed) {
+    datagen::TaskGenerator plain(scene, plain_o, seed), near(scene, near_o, seed);
+    const auto a = plain.next(0);
+    const auto b = near.next(0);
+    REQUIRE(a.task.type == b.task.type);
+    REQUIRE(a.task.subtasks == b.task.subtasks);
+    INFO(b.task.instruction);
+    checkWellFormed(b.task.instruction);
+    const std::string text = lower(b.task.instruction);
+    for (const char* w : {" by the ", " next to the ", " beside the ", " near the "})
+      if (text.find(w) != std::string::npos) {
+        ++said_near;
+        break;
+      }
+  }
+  CHECK(said_near >= 10);
+}
+
 TEST_CASE("many phrasings per task type") {
   auto scene = testing::generatedScene(60, 5);
   datagen::TaskOptions to;

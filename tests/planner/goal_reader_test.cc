@@ -7,6 +7,7 @@
 #include <fstream>
 
 #include "datagen/generator.h"
+#include "engine/dsg_json.h"
 #include "engine/effects.h"
 #include "engine/error.h"
 #include "engine/grid_json.h"
@@ -166,6 +167,39 @@ TEST_CASE("GoalReader: missing and foreign files give typed errors") {
   } catch (const engine::Error& e) {
     CHECK(e.code() == engine::Code::kModel);
   }
+}
+
+TEST_CASE("the shipped GoalReader tells repeated labels apart by size, nearness and place") {
+  if (!fs::is_regular_file(GoalReader::defaultPath()) || !fs::is_regular_file(defaultGlovePath())) {
+    MESSAGE("skipped: no shipped goal reader or GloVe cache (run ./setup.sh)");
+    return;
+  }
+  auto reader = GoalReader::load();
+  // The real uHumans2 apartment (Hydra): two tables, three chairs, two lamps,
+  // every label repeated; only the boxes tell them apart.  Table 24 is the
+  // small one, 33 the big one; lamp 11 stands by the small table, lamp 84 in
+  // the far corner.
+  const std::string dir = std::string(SGDB_SOURCE_DIR) + "/tests/data/dsg/";
+  engine::dsg::ImportOptions o;
+  o.labels = engine::dsg::LabelSpace::parse(
+      engine::grid::readFile(dir + "uhumans2_apartment_labels.json"), "labels");
+  engine::World w;
+  w.scene =
+      engine::dsg::importDsg(engine::grid::readFile(dir + "apartment_v1.1.3.json"), "apartment", o)
+          .scene;
+  auto facts = [&](const char* text) {
+    INFO(text);
+    return reader->read(text, w).str(w);
+  };
+  CHECK(facts("Put the lamp that's standing by the small table on the big table.") ==
+        "in(lamp 79000000000011, table 79000000000033)");
+  CHECK(facts("Lamp by the small table onto the chair by the small table.") ==
+        "in(lamp 79000000000011, chair 79000000000000)");
+  CHECK(facts("Put the corner lamp on the big table.") ==
+        "in(lamp 79000000000084, table 79000000000033)");
+  CHECK(facts("Put the corner lamp on the small table.") ==
+        "in(lamp 79000000000084, table 79000000000024)");
+  CHECK(facts("Go to the big table.") == "near(table 79000000000033)");
 }
 
 }  // namespace
