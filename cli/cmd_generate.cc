@@ -151,6 +151,11 @@ void setupGenerate(CLI::App& app) {
                   "finish; GRID has none)")
       ->check(CLI::Range(0.0, 1.0))
       ->capture_default_str();
+  sub->add_option("--go-to-small", a->o.tasks.go_to_small,
+                  "share of the go-to tasks whose target is a small object (\"walk over to the "
+                  "candlestick\")")
+      ->check(CLI::Range(0.0, 1.0))
+      ->capture_default_str();
   sub->add_option("--typos", a->o.tasks.realiser.typo,
                   "share of the instructions with a one-letter typing slip in one word")
       ->check(CLI::Range(0.0, 1.0))
@@ -172,7 +177,8 @@ void setupGenerate(CLI::App& app) {
       ->capture_default_str();
   sub->add_option("--people-frames", a->o.tasks.realiser.people,
                   "share of the one-goal container instructions said goal first, the closing "
-                  "after (\"put the mug in the drawer and close it\")")
+                  "after (\"put the mug in the drawer and close it\"), and of the "
+                  "pick-and-place ones said with one verb (\"put the book on the bench\")")
       ->check(CLI::Range(0.0, 1.0))
       ->capture_default_str();
   sub->add_option("--extra-room", a->o.tasks.realiser.extra_room,

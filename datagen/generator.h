@@ -140,6 +140,9 @@ struct TaskOptions {
   // couch"; GRID has none): one move to a large object, then finish.  0
   // (default) draws nothing extra.  Not with long_horizon.
   double go_to = 0;
+  // Share of the go-to tasks whose target is a small object ("walk over to
+  // the candlestick"), the hand empty.  0 (default) draws nothing extra.
+  double go_to_small = 0;
   RealiserOptions realiser;
 };
 

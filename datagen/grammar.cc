@@ -443,6 +443,15 @@ const char* const kPeoplePlaceMove[] = {
     "{put|place|stash} @H {in|into} @C, {close|shut} it, and then #goto @D",
     "{put|place} @H {in|into} @C and {close|shut} it; {then |}#goto @D{| afterwards}"};
 
+// One verb for a whole pick-and-place, as people say it: "put the book on
+// the bench" (the generator's own templates say "pick up the book and put it
+// on the bench").  Used with RealiserOptions::people.
+const char* const kPeopleDeliver[] = {"{put|place|set|leave|pop|stick} @O ~T @T",
+                                      "{move|take|bring} @O {to|over to|onto} @T",
+                                      "{put|place|set} @O down ~T @T"};
+const char* const kDeliverKinds[] = {"pick_place_to_finish", "move_pick_place_to_finish",
+                                     "pick_move_place_to_finish"};
+
 Grammar::Kind parseKind(const RawKind& r) {
   Grammar::Kind k;
   k.p_full = r.p_full;
@@ -475,7 +484,11 @@ const Grammar& grammar() {
           then_move ? add(kPeoplePlaceMove) : add(kPeoplePlace);
         g.kinds.emplace(kind, std::move(k));
       } else {
-        g.kinds.emplace(kind, parseKind(r));
+        Grammar::Kind k = parseKind(r);
+        for (const char* d : kDeliverKinds)
+          if (kind == d)
+            for (const char* t : kPeopleDeliver) k.people.push_back(parse(t));
+        g.kinds.emplace(kind, std::move(k));
       }
     }
     // Adds a table of extra templates to the kinds they name.

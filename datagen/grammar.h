@@ -21,7 +21,7 @@ struct Grammar {
     std::vector<GNode> vp, ger, full;
     std::vector<GNode> from;    // verb phrases naming role S (kFromTemplates)
     std::vector<GNode> terse;   // whole terse instructions (kTerseTemplates)
-    std::vector<GNode> people;  // verb phrases goal first (kPeopleTemplates)
+    std::vector<GNode> people;  // verb phrases as people say them (kPeople*)
   };
   std::unordered_map<std::string, Kind> kinds;  // by task kind
   std::vector<std::string> kind_names;          // the task kinds, in the tables' order

@@ -467,10 +467,16 @@ std::optional<Realisation> Realiser::realise(const std::vector<Clause>& clauses,
       return done(e(k.terse[rng.below(k.terse.size())]));
     }
     if (opt_.people > 0 && !b.from && !k.people.empty() && rng.chance(opt_.people)) {
-      std::string vp = e(k.people[rng.below(k.people.size())]);
-      e.hole = &vp;
+      // People name what the robot holds half the time ("put the car keys in
+      // the shoe cupboard and close it").
+      Bound named = b;
+      const Node& h = stages.front().robot.slot(engine::Slot::kHeld);
+      if (!h.blank() && !h.label.empty() && rng.chance(0.5)) named.held = "the " + h.label;
+      Expander en = expanderFor(named);
+      std::string vp = en(k.people[rng.below(k.people.size())]);
+      en.hole = &vp;
       const auto& frames = rng.chance(0.75) ? g.imperative : g.question;
-      return done(e(frames[rng.below(frames.size())]));
+      return done(en(frames[rng.below(frames.size())]));
     }
     double u = rng.unit();
     const bool has_ger = !k.ger.empty();

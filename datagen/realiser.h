@@ -115,10 +115,11 @@ struct RealiserOptions {
   // the sofa.", "Washstand.", "Butter into the fridge, then close it.").  0
   // (default) draws nothing extra.
   double terse = 0;
-  // P(a one-clause instruction of a container kind says the goal first and
-  // the closing after, as people do: "put the mug in the drawer and close
-  // it", "bring the milk from the fridge to the table; shut the fridge").  0
-  // (default) draws nothing extra.
+  // P(a one-clause instruction is said as people say it: a container kind
+  // the goal first and the closing after ("put the mug in the drawer and
+  // close it", "bring the milk from the fridge to the table; shut the
+  // fridge"), a pick-and-place with one verb ("put the book on the bench")).
+  // 0 (default) draws nothing extra.
   double people = 0;
   // P(a small object's support qualifier reads as nearness, as people say it
   // of things standing about: "the lamp by the desk", "the cup next to the

@@ -69,6 +69,7 @@ const std::vector<TaskTypeInfo>& gridTaskTypes() {
 
 void validateTaskOptions(const TaskOptions& o) {
   requireShare("--go-to", o.go_to);
+  requireShare("--go-to-small", o.go_to_small);
   requireShare("--typos", o.realiser.typo);
   requireShare("--relative-clauses", o.realiser.relative);
   requireShare("--nearness", o.realiser.nearness);
@@ -818,13 +819,17 @@ struct TaskGenerator::Impl {
 
   // A go-to task (type move_finish): move to a large object, from nowhere or
   // from near another large object, a quarter of them holding something; in
-  // 30 % of them the instruction names only the object's room.
+  // 30 % of them the instruction names only the object's room.  With
+  // go_to_small, a share of them moves to a small object instead, the hand
+  // empty, the object named ("walk over to the candlestick").
   std::optional<Plan> buildGoTo(Rng& r) const {
     if (larges.empty()) return std::nullopt;
     Plan p;
     p.type = "move_finish";
-    const NodeId D = r.pick(larges);
-    if (r.chance(0.25) && !smalls.empty()) {
+    NodeId D = r.pick(larges);
+    const bool small = opt.go_to_small > 0 && !smalls.empty() && r.chance(opt.go_to_small);
+    if (small) D = r.pick(smalls);
+    if (!small && r.chance(0.25) && !smalls.empty()) {
       p.start = Start::kHoldNowhere;
       p.held = r.pick(smalls);
     }
@@ -835,7 +840,7 @@ struct TaskGenerator::Impl {
     }
     p.steps.push_back({Action::kMove, D});
     p.goals = {{Goal::kNear, D, -1}};
-    if (r.chance(0.3)) {
+    if (!small && r.chance(0.3)) {
       // "Go to the kitchen": any large object of the room will do; D is one.
       p.clauses.push_back({"move_room_finish", {{'R', room.at(D)}}});
     } else {

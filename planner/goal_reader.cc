@@ -40,7 +40,8 @@ enum Role : std::int64_t { kOther = 0, kMoved, kDestination, kFetched, kGoto, kR
 constexpr int kSpan = 8;                               // words before and after a mention, at most
 constexpr int kVectors = 5;                            // word vectors per mention (see features)
 constexpr int kExtras = 12;                            // the features besides the word vectors
-constexpr const char* kFormat = "sgdb-goal-reader-2";  // 2: rooms are mentions
+constexpr int kTokenFlags = 6;                         // per-token features besides the vector
+constexpr const char* kFormat = "sgdb-goal-reader-3";  // 2: rooms are mentions; 3: context
 
 // A mention of an object in a part's tokens [begin, end): its label, or the
 // held object spoken of without it ("the object", "it").
@@ -125,8 +126,13 @@ bool isSmall(const World& w, const std::string& label) {
   return false;
 }
 
+// A part featurised: x, the mentions' own features (rows of Impl::dim());
+// tok, the tokens' (rows of Impl::tokenDim()); spans, each mention's tokens.
 struct Example {
   std::vector<float> x;
+  std::vector<float> tok;
+  std::size_t tokens = 0;
+  std::vector<std::pair<std::size_t, std::size_t>> spans;
   std::vector<std::int64_t> y;
   std::string instruction;
   World start;
@@ -138,10 +144,17 @@ struct Example {
 struct GoalReader::Impl {
   std::string path;
   std::unique_ptr<GloveVectors> glove;
+  // The classifier reads a mention's own features and the part read whole
+  // both ways (`context`): the words next to a mention cannot tell "put the
+  // book on the bench" (a destination) from "the book on the bench" (where it
+  // lies), nor "leave the whisk on the counter" after "shut the drawer".
   mutable torch::nn::Sequential net{nullptr};
+  mutable torch::nn::GRU context{nullptr};
   int hidden = 64;
+  int context_size = 32;  // per direction
 
   int dim() const { return kVectors * glove->dim() + kExtras; }
+  int tokenDim() const { return glove->dim() + kTokenFlags; }
   // Whether a token is a word of the GloVe vocabulary.
   std::function<bool(const std::string&)> known() const {
     return [g = glove.get()](const std::string& t) { return g->find(t) >= 0; };
@@ -236,19 +249,91 @@ struct GoalReader::Impl {
     }
   }
 
-  torch::Tensor probabilities(const std::vector<float>& feats, std::size_t rows) const {
+  // Per token: its word vector (zero for punctuation and unknown words), then
+  // whether it is in a mention of a small object (or the held one unnamed), of
+  // a large one, of a room, begins a mention, is no word of the vocabulary, is
+  // in a mention of a label named before ("the whisk" again).
+  void tokenFeatures(const Part& p, const World& w, Example& e) const {
+    const int d = glove->dim();
+    e.tokens = p.tokens.size();
+    e.tok.assign(e.tokens * static_cast<std::size_t>(tokenDim()), 0.f);
+    for (std::size_t k = 0; k < e.tokens; ++k) {
+      float* f = e.tok.data() + k * static_cast<std::size_t>(tokenDim());
+      const auto& t = p.tokens[k];
+      const std::int64_t id = isPunctuation(t) ? -1 : glove->find(t);
+      if (id >= 0) std::copy_n(glove->vector(static_cast<std::size_t>(id)), d, f);
+      f[d + 4] = id < 0 && !isPunctuation(t) ? 1.f : 0.f;
+    }
+    std::set<std::string> named;
+    e.spans.clear();
+    for (const auto& m : p.mentions) {
+      e.spans.emplace_back(m.begin, m.end);
+      const bool small = m.pseudo || (!m.room && isSmall(w, m.label));
+      const bool again = !named.insert((m.room ? "room:" : "") + m.label).second;
+      for (std::size_t k = m.begin; k < m.end && k < e.tokens; ++k) {
+        float* f = e.tok.data() + k * static_cast<std::size_t>(tokenDim()) + d;
+        f[m.room ? 2 : small ? 0 : 1] = 1.f;
+        f[3] = k == m.begin ? 1.f : 0.f;
+        f[5] = again ? 1.f : 0.f;
+      }
+    }
+  }
+
+  // The role scores of every mention of `batch`, in order.
+  torch::Tensor logits(const std::vector<const Example*>& batch) const {
+    std::int64_t t_max = 1, rows = 0;
+    for (const auto* e : batch) {
+      t_max = std::max<std::int64_t>(t_max, static_cast<std::int64_t>(e->tokens));
+      rows += static_cast<std::int64_t>(e->spans.size());
+    }
+    const auto b = static_cast<std::int64_t>(batch.size());
+    const std::int64_t td = tokenDim();
+    auto tok = torch::zeros({b, t_max, td});
+    auto pool = torch::zeros({rows, b * t_max});  // mean over each mention's tokens
+    std::vector<float> x;
+    x.reserve(static_cast<std::size_t>(rows * dim()));
+    float* tp = tok.data_ptr<float>();
+    float* pp = pool.data_ptr<float>();
+    std::int64_t row = 0;
+    for (std::int64_t i = 0; i < b; ++i) {
+      const Example& e = *batch[static_cast<std::size_t>(i)];
+      std::copy(e.tok.begin(), e.tok.end(), tp + i * t_max * td);
+      x.insert(x.end(), e.x.begin(), e.x.end());
+      for (const auto& [a, z] : e.spans) {
+        const auto n = static_cast<float>(std::max<std::size_t>(z - a, 1));
+        for (std::size_t k = a; k < z && k < e.tokens; ++k)
+          pp[row * b * t_max + i * t_max + static_cast<std::int64_t>(k)] = 1.f / n;
+        ++row;
+      }
+    }
+    auto xs = torch::from_blob(x.data(), {rows, dim()}, torch::kFloat32).clone();
+    auto out = std::get<0>(context->forward(tok)).reshape({b * t_max, 2 * context_size});
+    return net->forward(torch::cat({xs, pool.mm(out)}, 1));
+  }
+
+  torch::Tensor probabilities(const std::vector<const Example*>& batch) const {
     torch::NoGradGuard ng;
-    auto x = torch::from_blob(const_cast<float*>(feats.data()),
-                              {static_cast<std::int64_t>(rows), dim()}, torch::kFloat32);
-    return torch::softmax(net->forward(x), 1).contiguous();
+    return torch::softmax(logits(batch), 1).contiguous();
   }
 
   // Every task of the datasets, its mentions featurised and classed.
   std::vector<Example> examples(const std::vector<std::string>& datasets) const;
 
   void build() {
-    net = torch::nn::Sequential(torch::nn::Linear(dim(), hidden), torch::nn::ReLU(),
+    net = torch::nn::Sequential(torch::nn::Linear(dim() + 2 * context_size, hidden),
+                                torch::nn::ReLU(),
                                 torch::nn::Linear(hidden, static_cast<std::int64_t>(kRoles)));
+    context = torch::nn::GRU(
+        torch::nn::GRUOptions(tokenDim(), context_size).batch_first(true).bidirectional(true));
+  }
+  std::vector<torch::Tensor> parameters() const {
+    auto p = net->parameters();
+    for (auto& t : context->parameters()) p.push_back(t);
+    return p;
+  }
+  void train(bool on) const {
+    net->train(on);
+    context->train(on);
   }
 };
 
@@ -630,6 +715,7 @@ std::vector<Example> GoalReader::Impl::examples(const std::vector<std::string>& 
           lastOf(ref.go_to_room_label, kGoto, true);
         ex.y.assign(roles.begin(), roles.end());
         features(p, ex.start, ex.x);
+        tokenFeatures(p, ex.start, ex);
         out.push_back(std::move(ex));
       }
     }
@@ -661,25 +747,29 @@ std::unique_ptr<GoalReader> GoalReader::load(const std::string& path, const std:
   try {
     torch::serialize::InputArchive ar;
     ar.load_from(p);
-    c10::IValue format, glove_id, hidden;
+    c10::IValue format, glove_id, hidden, context;
     ar.read("meta.format", format);
+    if (!format.isString() || format.toStringRef() != kFormat)
+      throw Error(Code::kModel, fmt::format("{} is not an sgdb goal reader ({})", p, kFormat));
     ar.read("meta.glove", glove_id);
     ar.read("meta.hidden", hidden);
-    if (!format.isString() || format.toStringRef() != kFormat)
-      throw Error(Code::kModel, fmt::format("{} is not an sgdb goal reader", p));
+    ar.read("meta.context", context);
     if (glove_id.toStringRef() != im.glove->id())
       throw Error(Code::kModel, fmt::format("{}: trained with word vectors {}, but {} was loaded",
                                             p, glove_id.toStringRef(), im.glove->id()));
     im.hidden = static_cast<int>(hidden.toInt());
+    im.context_size = static_cast<int>(context.toInt());
     im.build();
-    torch::serialize::InputArchive params;
+    torch::serialize::InputArchive params, ctx;
     ar.read("net", params);
     im.net->load(params);
+    ar.read("context", ctx);
+    im.context->load(ctx);
   } catch (const c10::Error& e) {
     throw Error(Code::kModel,
                 fmt::format("{} is not a readable goal reader: {}", p, e.what_without_backtrace()));
   }
-  im.net->eval();
+  im.train(false);
   return r;
 }
 
@@ -702,51 +792,61 @@ GoalReaderSummary GoalReader::train(const std::vector<std::string>& datasets,
   const auto n_val = static_cast<std::size_t>(o.val_fraction * static_cast<double>(ex.size()));
   std::vector<std::size_t> val(order.begin(), order.begin() + static_cast<std::ptrdiff_t>(n_val));
   std::vector<std::size_t> tr(order.begin() + static_cast<std::ptrdiff_t>(n_val), order.end());
-  auto stack = [&](const std::vector<std::size_t>& ids) {
-    std::vector<float> x;
+  // Batches of whole parts (the context reads each part whole); parts without
+  // a mention teach nothing.
+  std::erase_if(tr, [&](std::size_t i) { return ex[i].y.empty(); });
+  auto labels = [&](const std::vector<const Example*>& b) {
     std::vector<std::int64_t> y;
-    for (auto i : ids) {
-      x.insert(x.end(), ex[i].x.begin(), ex[i].x.end());
-      y.insert(y.end(), ex[i].y.begin(), ex[i].y.end());
-    }
-    const auto rows = static_cast<std::int64_t>(y.size());
-    return std::make_pair(torch::from_blob(x.data(), {rows, im.dim()}, torch::kFloat32).clone(),
-                          torch::from_blob(y.data(), {rows}, torch::kInt64).clone());
+    for (const auto* e : b) y.insert(y.end(), e->y.begin(), e->y.end());
+    return torch::from_blob(y.data(), {static_cast<std::int64_t>(y.size())}, torch::kInt64).clone();
   };
-  auto [xt, yt] = stack(tr);
-  auto [xv, yv] = stack(val);
-  torch::optim::Adam opt(im.net->parameters(), torch::optim::AdamOptions(o.lr));
-  const std::int64_t n = xt.size(0), batch = 256;
+  torch::optim::Adam opt(im.parameters(), torch::optim::AdamOptions(o.lr));
+  const std::size_t batch = 32;
   for (int ep = 0; ep < o.epochs; ++ep) {
-    im.net->train();
-    auto perm = torch::randperm(n, torch::kInt64);
-    for (std::int64_t b = 0; b < n; b += batch) {
-      auto idx = perm.slice(0, b, std::min(n, b + batch));
+    im.train(true);
+    std::shuffle(tr.begin(), tr.end(), rng);
+    for (std::size_t b = 0; b < tr.size(); b += batch) {
+      std::vector<const Example*> part;
+      for (std::size_t k = b; k < std::min(tr.size(), b + batch); ++k) part.push_back(&ex[tr[k]]);
       opt.zero_grad();
-      auto loss = torch::nn::functional::cross_entropy(im.net->forward(xt.index_select(0, idx)),
-                                                       yt.index_select(0, idx));
+      auto loss = torch::nn::functional::cross_entropy(im.logits(part), labels(part));
       loss.backward();
       opt.step();
     }
   }
-  im.net->eval();
-  auto acc = [&](const torch::Tensor& x, const torch::Tensor& y) {
-    if (y.numel() == 0) return 0.0;
+  im.train(false);
+  // Mentions classed right, and mentions, of the parts `ids`.
+  auto acc = [&](const std::vector<std::size_t>& ids) {
     torch::NoGradGuard ng;
-    return im.net->forward(x).argmax(1).eq(y).to(torch::kFloat64).mean().item<double>();
+    std::int64_t right = 0, rows = 0;
+    for (std::size_t b = 0; b < ids.size(); b += 256) {
+      std::vector<const Example*> part;
+      for (std::size_t k = b; k < std::min(ids.size(), b + 256); ++k)
+        if (!ex[ids[k]].y.empty()) part.push_back(&ex[ids[k]]);
+      if (part.empty()) continue;
+      const auto y = labels(part);
+      right += im.probabilities(part).argmax(1).eq(y).sum().item<std::int64_t>();
+      rows += y.numel();
+    }
+    return std::make_pair(right, rows);
   };
   GoalReaderSummary s;
   s.out = out;
   s.tasks = static_cast<std::int64_t>(ex.size());
-  s.mentions = n + xv.size(0);
-  s.train_acc = acc(xt, yt);
-  s.val_acc = acc(xv, yv);
+  const auto [tr_right, tr_rows] = acc(tr);
+  const auto [val_right, val_rows] = acc(val);
+  s.mentions = tr_rows + val_rows;
+  s.train_acc = tr_rows ? static_cast<double>(tr_right) / static_cast<double>(tr_rows) : 0.0;
+  s.val_acc = val_rows ? static_cast<double>(val_right) / static_cast<double>(val_rows) : 0.0;
   std::size_t same = 0;
   for (auto i : val) same += sameFacts(r.read(ex[i].instruction, ex[i].start), ex[i].reference);
   s.val_goal_acc = val.empty() ? 0.0 : static_cast<double>(same) / static_cast<double>(val.size());
-  torch::serialize::OutputArchive ar, params;
+  torch::serialize::OutputArchive ar, params, ctx;
   im.net->save(params);
   ar.write("net", params);
+  im.context->save(ctx);
+  ar.write("context", ctx);
+  ar.write("meta.context", c10::IValue(static_cast<std::int64_t>(im.context_size)));
   ar.write("meta.format", c10::IValue(std::string(kFormat)));
   ar.write("meta.glove", c10::IValue(im.glove->id()));
   ar.write("meta.hidden", c10::IValue(static_cast<std::int64_t>(im.hidden)));
@@ -768,7 +868,7 @@ GoalReaderSummary GoalReader::evaluate(
     const auto rows = e.y.size();
     s.mentions += static_cast<std::int64_t>(rows);
     if (rows) {
-      const auto pr = impl_->probabilities(e.x, rows).argmax(1);
+      const auto pr = impl_->probabilities({&e}).argmax(1);
       for (std::size_t i = 0; i < rows; ++i)
         right += pr[static_cast<std::int64_t>(i)].item<std::int64_t>() == e.y[i];
     }
@@ -790,11 +890,13 @@ engine::Goal GoalReader::read(std::string_view instruction, const World& w) cons
   engine::Goal g;
   const Part p = mentionsOf(instruction, w, im.known());
   if (p.mentions.empty()) return g;
-  std::vector<float> x;
-  im.features(p, w, x);
-  const auto prob = im.probabilities(x, p.mentions.size());
+  Example e;
+  im.features(p, w, e.x);
+  im.tokenFeatures(p, w, e);
+  const auto prob = im.probabilities({&e});
+  const float* pp = prob.data_ptr<float>();
   auto pr = [&](std::size_t i, Role r) {
-    return prob[static_cast<std::int64_t>(i)][r].item<double>();
+    return static_cast<double>(pp[i * static_cast<std::size_t>(kRoles) + r]);
   };
   // Each mention takes its most probable role.  A moved
   // object's destination is the likeliest destination among the mentions

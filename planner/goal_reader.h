@@ -9,8 +9,11 @@
 // --goal-reader): every mention of an object's label in an instruction part
 // (planner::partsToPlan) is classed as the object moved, its destination, the
 // object fetched (held at the end), the go-to target, or none of those, from
-// the words around it (GloVe), the object's kind (small or large) and the
-// mention's place in the part.  The robot's held object is a mention too
+// the words around it (GloVe), the object's kind (small or large), the
+// mention's place in the part, and the whole part read both ways by a small
+// GRU (what the words next to a mention cannot say: "put the book on the
+// bench" against "the book on the bench"; "shut the drawer and leave the
+// whisk on the counter").  The robot's held object is a mention too
 // where the part speaks of it without its label ("put the object inside the
 // drawer", "put it down").  The labels of a part's moved object and
 // destination are then grounded to nodes (a label shared by several nodes: by
@@ -39,7 +42,7 @@
 namespace sgdb::planner {
 
 struct GoalReaderOptions {
-  int epochs = 60;
+  int epochs = 20;
   double lr = 3e-3;
   int hidden = 64;
   std::uint64_t seed = 1;

@@ -36,7 +36,8 @@
 # 1001), 36 x 40 long-horizon tasks (seeds 430-434), 32 x 40 tasks whose
 # container goals are said goal first (seeds 1002-1005: two sets of the
 # container kinds alone) and 16 x 40 whose objects are named by what they stand
-# near (seeds 1006-1007); its data does not change the network's.  Readers are
+# near (seeds 1006-1007), 16 x 40 with go-to tasks, half of them to small
+# objects (seeds 1008-1009); its data does not change the network's.  Readers are
 # compared on gen-read-near and gen-read-people (seeds 2006, 2004; unseen
 # layouts), never on the hand-written suite.
 # Training: planner/models/grid-default.json (seed 0, 1 torch thread: the same
@@ -138,6 +139,13 @@ NEAR_FLAGS=(--nearness 0.7 --extra-container 0.4)
 gen gen-train-near-70 70 8 40 1006 --start-near 0.5 --start-away 0.5 --look-alikes 0.2 \
   "${TALK_CORE[@]}" "${NEAR_FLAGS[@]}"
 gen gen-train-near-house-90 90 8 40 1007 "${HOUSE_CORE[@]}" "${NEAR_FLAGS[@]}"
+# Go-to tasks, a share of them to small objects ("walk over to the candlestick
+# on the mantelpiece"; --go-to-small).
+GOTO_FLAGS=(--label-only 0.8 --go-to 0.2 --go-to-small 0.5 --relative-clauses 0.25 --extra-room 0.15
+  --extra-container 0.3 --nearness 0.3 --typos 0.06)
+gen gen-train-goto-70 70 8 40 1008 --start-near 0.5 --look-alikes 0.2 "${GOTO_FLAGS[@]}"
+gen gen-train-goto-house-90 90 8 40 1009 --rooms 10 --no-colors 0.7 --repeat-rooms 0.4 \
+  "${GOTO_FLAGS[@]}"
 # Held-out sets to compare goal readers on (sgdb eval --read-goals): unseen
 # layouts, the wordings above.
 gen gen-read-near 80 4 50 2006 "${HOUSE_CORE[@]}" --nearness 0.6 --extra-container 0.6 \
@@ -148,7 +156,7 @@ READER_DATA=""
 for d in gen-train-70 gen-train-work-70 gen-train-house-90 gen-train-long-70 gen-train-talk-70 \
   gen-train-long-b gen-train-long-c gen-train-long-d gen-train-long-e gen-train-people-70 \
   gen-train-people-house-90 gen-train-people-box-90 gen-train-people-box-70 gen-train-near-70 \
-  gen-train-near-house-90; do
+  gen-train-near-house-90 gen-train-goto-70 gen-train-goto-house-90; do
   READER_DATA="${READER_DATA:+$READER_DATA,}$WORK/$d"
 done
 TEST=()
@@ -187,7 +195,7 @@ if [ "$MODE" = "train" ]; then
   train "$MODEL" --json > "$WORK/grid-default.train.json"
 fi
 if [ "$MODE" = "train" ] || [ "$MODE" = "--goal-reader" ]; then
-  "$SGDB" train --goal-reader --data "$READER_DATA" --out "$MODELS/goal-reader.pt"
+  "$SGDB" train --goal-reader --data "$READER_DATA" --out "$MODELS/goal-reader.pt" --seed 2
   [ "$MODE" = "--goal-reader" ] && exit 0
 fi
 

@@ -525,6 +525,34 @@ TEST_CASE("--repeat-rooms: a room type may occur twice in a scene") {
   CHECK(chk.violations == 0);
 }
 
+TEST_CASE("--go-to-small: a share of the go-to tasks moves to a small object, the hand empty") {
+  auto scene = testing::generatedScene(40, 4);
+  datagen::TaskOptions to;
+  to.go_to = 1;
+  to.go_to_small = 0.5;
+  datagen::TaskGenerator gen(scene, to, 31);
+  int small = 0;
+  for (int i = 0; i < 100; ++i) {
+    auto t = gen.next(i);
+    INFO(t.task.instruction);
+    REQUIRE(t.task.type == "move_finish");
+    const auto& mv = t.task.subtasks[0];
+    const engine::Node& dest = t.stages[0].scene.getNode(mv.object);
+    if (dest.type != "small_object") continue;
+    ++small;
+    CHECK_FALSE(t.stages[0].robot.holding());
+    // The move replays to the last stage, and the object is named, not its room.
+    engine::World w = t.stages[0];
+    engine::apply(w, mv, engine::profile("grid"));
+    CHECK(w.robot.sameAs(t.stages[1].robot));
+    REQUIRE(t.references.size() == 1);
+    CHECK_FALSE(t.references[0].is_room);
+    CHECK(t.references[0].node == mv.object);
+  }
+  CHECK(small > 30);
+  CHECK(small < 70);
+}
+
 TEST_CASE("--go-to: move_finish tasks, one move to a large object, then finish") {
   auto scene = testing::generatedScene(40, 4);
   datagen::TaskOptions to;

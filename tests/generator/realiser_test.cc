@@ -475,7 +475,7 @@ TEST_CASE("typos: one slip in one word, the task and the rest of the wording unc
   CHECK(slipped < 90);
 }
 
-TEST_CASE("people's frames: the container goal first, the closing after, the task unchanged") {
+TEST_CASE("people's frames: the container goal first, the closing after; one verb to deliver") {
   // With people = 1 every one-goal container task is said goal first ("put the
   // mug in the drawer and close it"): no "open", a close word after the
   // container's label.  The tasks are those of the default wording, drawn from
@@ -483,7 +483,7 @@ TEST_CASE("people's frames: the container goal first, the closing after, the tas
   auto scene = testing::generatedScene(50, 9);
   datagen::TaskOptions plain_o, people_o;
   people_o.realiser.people = 1;
-  int container = 0;
+  int container = 0, delivered = 0;
   std::set<std::string> texts;
   for (std::uint64_t seed = 0; seed < 120; ++seed) {
     datagen::TaskGenerator plain(scene, plain_o, seed), people(scene, people_o, seed);
@@ -491,6 +491,18 @@ TEST_CASE("people's frames: the container goal first, the closing after, the tas
     const auto b = people.next(0);
     REQUIRE(a.task.type == b.task.type);
     REQUIRE(a.task.subtasks == b.task.subtasks);
+    const bool deliver = b.task.type == "pick_place_to_finish" ||
+                         b.task.type == "move_pick_place_to_finish" ||
+                         b.task.type == "pick_move_place_to_finish";
+    if (deliver) {
+      // One verb: the object is named before the target, and no "pick up".
+      ++delivered;
+      const std::string text = lower(b.task.instruction);
+      INFO(b.task.instruction);
+      checkWellFormed(b.task.instruction);
+      CHECK(text.find("pick") == std::string::npos);
+      continue;
+    }
     if (b.task.type.find("Open") == std::string::npos) {
       CHECK(a.task.instruction == b.task.instruction);  // other kinds: worded as before
       continue;
@@ -509,6 +521,7 @@ TEST_CASE("people's frames: the container goal first, the closing after, the tas
     texts.insert(b.task.instruction);
   }
   CHECK(container >= 20);
+  CHECK(delivered >= 10);
   CHECK(texts.size() > static_cast<std::size_t>(container) * 8 / 10);
 }
 
