@@ -209,6 +209,23 @@ class Describer {
     if (opt_.nearness > 0 && !chosen->container_label.empty() && rng_.chance(opt_.nearness))
       chosen->text =
           nearnessClause(chosen->text, chosen->label.size() + chosen->color.size(), rng_);
+    // A large object said by another of its room ("the chair by the table";
+    // without geometry, near is the same room), where nothing else qualifies it.
+    if (opt_.nearness > 0 && x->type == node_type::kLarge && chosen->room.empty() &&
+        rng_.chance(opt_.nearness / 2)) {
+      std::vector<const Node*> others;
+      const auto r = w0.scene.roomOf(id);
+      for (const auto& n : w0.scene.nodes())
+        if (n.id != id && n.type == node_type::kLarge && n.label != x->label && r &&
+            w0.scene.roomOf(n.id) == r)
+          others.push_back(&n);
+      if (!others.empty()) {
+        static const char* const kBy[] = {" by the ", " next to the ", " beside the ", " at the ",
+                                          " near the "};
+        const Node* o = others[rng_.below(others.size())];
+        chosen->text += kBy[rng_.below(std::size(kBy))] + o->label;
+      }
+    }
     if (opt_.relative > 0 && (!chosen->room.empty() || !chosen->container_label.empty()) &&
         rng_.chance(opt_.relative))
       chosen->text =

@@ -123,7 +123,9 @@ struct RealiserOptions {
   double people = 0;
   // P(a small object's support qualifier reads as nearness, as people say it
   // of things standing about: "the lamp by the desk", "the cup next to the
-  // sink" for "the cup on the sink").  0 (default) draws nothing extra.
+  // sink" for "the cup on the sink"); half as often a large object is said
+  // by another of its room ("the chair by the table").  0 (default) draws
+  // nothing extra.
   double nearness = 0;
 };
 

@@ -376,8 +376,9 @@ std::optional<NodeId> ground(const Mention& m, const Part& p, const World& w,
 //  * a room qualifier with an object: "the towel rail in the bathroom with
 //    the bathtub" (the room holds a bathtub), +3;
 //  * nearness to the next object named, "the lamp next to the small table",
-//    "the chair at the big table" (by the scene's geometry; without it, the
-//    same room), +3; "isn't near", "away from": the farthest, +3;
+//    "the chair at the big table" (by the scene's geometry: those about as
+//    near as the nearest; without it, the same room), +3; "isn't near",
+//    "away from": the farthest, +3;
 //  * size, "the small table", "the larger chair at the big table": the
 //    smallest or largest box, among the near ones where a nearness is said,
 //    +3;
@@ -438,12 +439,16 @@ std::vector<int> qualifierPoints(const std::vector<const engine::Node*>& cand, c
         std::vector<double> d(cand.size());
         for (std::size_t c = 0; c < cand.size(); ++c) d[c] = distance(*at_[c], *rc);
         const double lo = *std::min_element(d.begin(), d.end());
-        const std::size_t best =
-            static_cast<std::size_t>(said_far ? std::max_element(d.begin(), d.end()) - d.begin()
-                                              : std::min_element(d.begin(), d.end()) - d.begin());
-        pts[best] += 3;
-        if (!said_far)
-          for (std::size_t c = 0; c < cand.size(); ++c) near[c] = d[c] <= 2 * lo + 0.5;
+        if (said_far) {
+          pts[static_cast<std::size_t>(std::max_element(d.begin(), d.end()) - d.begin())] += 3;
+        } else {
+          // All about as near as the nearest ("the chairs at the big table"):
+          // a size word, below, tells them apart.
+          for (std::size_t c = 0; c < cand.size(); ++c) {
+            near[c] = d[c] <= 2 * lo + 0.5;
+            if (near[c]) pts[c] += 3;
+          }
+        }
       } else if (!said_far) {
         const auto rr = w.scene.roomOf(rn->id);
         for (std::size_t c = 0; c < cand.size(); ++c)

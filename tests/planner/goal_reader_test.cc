@@ -191,14 +191,16 @@ TEST_CASE("the shipped GoalReader tells repeated labels apart by size, nearness 
     INFO(text);
     return reader->read(text, w).str(w);
   };
-  CHECK(facts("Take the lamp by the small table to the big table.") ==
+  CHECK(facts("Bring the lamp that is by the small table to the big table.") ==
         "in(lamp 79000000000011, table 79000000000033)");
   CHECK(facts("Put the corner lamp on the small table.") ==
         "in(lamp 79000000000084, table 79000000000024)");
   CHECK(facts("Go to the big table.") == "near(table 79000000000033)");
-  // The chair at the big table: 56, not chair 0 by the small one.
-  CHECK(facts("Take the lamp beside the small table to the chair at the big table.") ==
-        "in(lamp 79000000000011, chair 79000000000056)");
+  // Two chairs stand at the big table (56, 61; chair 0 by the small one): the
+  // size word picks among them.
+  CHECK(facts("Put the corner lamp on the larger chair at the big table.") ==
+        "in(lamp 79000000000084, chair 79000000000056)");
+  CHECK(facts("Go to the smaller chair at the big table.") == "near(chair 79000000000061)");
 }
 
 }  // namespace
