@@ -101,94 +101,64 @@ void setupGenerate(CLI::App& app) {
   sub->add_flag("--unseen-vocabulary", a->o.scene.unseen_vocabulary,
                 "use only object labels that do not occur in --unseen-from (or, without it, the "
                 "held-out vocabulary)");
-  sub->add_option("--from-source", a->o.tasks.realiser.from_source,
-                  "share of the pick tasks whose instruction names where the object lies "
-                  "(\"take the teacup from the dining table to ...\"); > 0 also adds \"Please "
-                  "help me ...\" wordings")
-      ->check(CLI::Range(0.0, 1.0))
-      ->capture_default_str();
-  sub->add_option("--label-only", a->o.tasks.realiser.label_only,
-                  "share of the object references that drop the colour when the label alone "
-                  "names one object (\"the umbrella\" rather than \"the yellow umbrella\"); "
-                  "the same seed gives the same tasks whatever this share")
-      ->check(CLI::Range(0.0, 1.0))
-      ->capture_default_str();
-  sub->add_option("--start-near", a->o.tasks.start_near,
-                  "share of the tasks GRID starts near nothing that start near a random large "
-                  "object instead (GRID never does, and a network can learn \"near a large "
-                  "object, hand empty\" = done)")
-      ->check(CLI::Range(0.0, 1.0))
-      ->capture_default_str();
-  sub->add_option("--start-away", a->o.tasks.start_away,
-                  "share of the tasks GRID starts near the object to pick (hand empty) that "
-                  "start near an unrelated large object instead, with a leading move (GRID's "
-                  "deliveries never start that way)")
-      ->check(CLI::Range(0.0, 1.0))
-      ->capture_default_str();
-  sub->add_option("--look-alikes", a->o.scene.look_alikes,
-                  "share of the large objects that copy the label and colour of one in another "
-                  "room, so that only the room tells them apart")
-      ->check(CLI::Range(0.0, 1.0))
-      ->capture_default_str();
-  sub->add_option("--workplace", a->o.scene.workplace,
-                  "share of the scenes drawn from the workplace vocabulary (laboratory, "
-                  "office, meeting room ...; tables, workbenches, paper cups) instead of the "
-                  "home one")
-      ->check(CLI::Range(0.0, 1.0))
-      ->capture_default_str();
-  sub->add_option("--no-colors", a->o.scene.no_colors,
-                  "share of the scenes with no colours at all (as perception output and house "
-                  "annotations often are): objects told apart by label, room and container")
-      ->check(CLI::Range(0.0, 1.0))
-      ->capture_default_str();
-  sub->add_option("--repeat-rooms", a->o.scene.repeat_rooms,
-                  "chance that a room type may occur again in the same scene (two bathrooms, "
-                  "three bedrooms)")
-      ->check(CLI::Range(0.0, 1.0))
-      ->capture_default_str();
-  sub->add_option("--go-to", a->o.tasks.go_to,
-                  "share of the tasks that are go-to tasks (\"go to the couch\": one move, then "
-                  "finish; GRID has none)")
-      ->check(CLI::Range(0.0, 1.0))
-      ->capture_default_str();
-  sub->add_option("--go-to-small", a->o.tasks.go_to_small,
-                  "share of the go-to tasks whose target is a small object (\"walk over to the "
-                  "candlestick\")")
-      ->check(CLI::Range(0.0, 1.0))
-      ->capture_default_str();
-  sub->add_option("--typos", a->o.tasks.realiser.typo,
-                  "share of the instructions with a one-letter typing slip in one word")
-      ->check(CLI::Range(0.0, 1.0))
-      ->capture_default_str();
-  sub->add_option("--relative-clauses", a->o.tasks.realiser.relative,
-                  "share of the room or container qualifiers written as a relative clause "
-                  "(\"the cup that is on the desk\")")
-      ->check(CLI::Range(0.0, 1.0))
-      ->capture_default_str();
-  sub->add_option("--nearness", a->o.tasks.realiser.nearness,
-                  "share of the small objects' support qualifiers said as nearness (\"the lamp "
-                  "by the desk\" for \"the lamp on the desk\")")
-      ->check(CLI::Range(0.0, 1.0))
-      ->capture_default_str();
-  sub->add_option("--terse", a->o.tasks.realiser.terse,
-                  "share of the one-goal instructions written tersely (\"Mug to the sofa.\", "
-                  "\"Washstand.\")")
-      ->check(CLI::Range(0.0, 1.0))
-      ->capture_default_str();
-  sub->add_option("--people-frames", a->o.tasks.realiser.people,
-                  "share of the one-goal container instructions said goal first, the closing "
-                  "after (\"put the mug in the drawer and close it\"), and of the "
-                  "pick-and-place ones said with one verb (\"put the book on the bench\")")
-      ->check(CLI::Range(0.0, 1.0))
-      ->capture_default_str();
-  sub->add_option("--extra-room", a->o.tasks.realiser.extra_room,
-                  "chance of naming an object's room although its label (and colour) is unique")
-      ->check(CLI::Range(0.0, 1.0))
-      ->capture_default_str();
-  sub->add_option("--extra-container", a->o.tasks.realiser.extra_container,
-                  "chance of naming what a small object lies on or in although it is unique")
-      ->check(CLI::Range(0.0, 1.0))
-      ->capture_default_str();
+  // A share of the data, in [0, 1], its default shown.
+  auto share = [sub](const char* name, double& field, const char* help) {
+    sub->add_option(name, field, help)->check(CLI::Range(0.0, 1.0))->capture_default_str();
+  };
+  share("--from-source", a->o.tasks.realiser.from_source,
+        "share of the pick tasks whose instruction names where the object lies "
+        "(\"take the teacup from the dining table to ...\"); > 0 also adds \"Please "
+        "help me ...\" wordings");
+  share("--label-only", a->o.tasks.realiser.label_only,
+        "share of the object references that drop the colour when the label alone "
+        "names one object (\"the umbrella\" rather than \"the yellow umbrella\"); "
+        "the same seed gives the same tasks whatever this share");
+  share("--start-near", a->o.tasks.start_near,
+        "share of the tasks GRID starts near nothing that start near a random large "
+        "object instead (GRID never does, and a network can learn \"near a large "
+        "object, hand empty\" = done)");
+  share("--start-away", a->o.tasks.start_away,
+        "share of the tasks GRID starts near the object to pick (hand empty) that "
+        "start near an unrelated large object instead, with a leading move (GRID's "
+        "deliveries never start that way)");
+  share("--look-alikes", a->o.scene.look_alikes,
+        "share of the large objects that copy the label and colour of one in another "
+        "room, so that only the room tells them apart");
+  share("--workplace", a->o.scene.workplace,
+        "share of the scenes drawn from the workplace vocabulary (laboratory, "
+        "office, meeting room ...; tables, workbenches, paper cups) instead of the "
+        "home one");
+  share("--no-colors", a->o.scene.no_colors,
+        "share of the scenes with no colours at all (as perception output and house "
+        "annotations often are): objects told apart by label, room and container");
+  share("--repeat-rooms", a->o.scene.repeat_rooms,
+        "chance that a room type may occur again in the same scene (two bathrooms, "
+        "three bedrooms)");
+  share("--go-to", a->o.tasks.go_to,
+        "share of the tasks that are go-to tasks (\"go to the couch\": one move, then "
+        "finish; GRID has none)");
+  share("--go-to-small", a->o.tasks.go_to_small,
+        "share of the go-to tasks whose target is a small object (\"walk over to the "
+        "candlestick\")");
+  share("--typos", a->o.tasks.realiser.typo,
+        "share of the instructions with a one-letter typing slip in one word");
+  share("--relative-clauses", a->o.tasks.realiser.relative,
+        "share of the room or container qualifiers written as a relative clause "
+        "(\"the cup that is on the desk\")");
+  share("--nearness", a->o.tasks.realiser.nearness,
+        "share of the small objects' support qualifiers said as nearness (\"the lamp "
+        "by the desk\" for \"the lamp on the desk\")");
+  share("--terse", a->o.tasks.realiser.terse,
+        "share of the one-goal instructions written tersely (\"Mug to the sofa.\", "
+        "\"Washstand.\")");
+  share("--people-frames", a->o.tasks.realiser.people,
+        "share of the one-goal container instructions said goal first, the closing "
+        "after (\"put the mug in the drawer and close it\"), and of the "
+        "pick-and-place ones said with one verb (\"put the book on the bench\")");
+  share("--extra-room", a->o.tasks.realiser.extra_room,
+        "chance of naming an object's room although its label (and colour) is unique");
+  share("--extra-container", a->o.tasks.realiser.extra_container,
+        "chance of naming what a small object lies on or in although it is unique");
   sub->add_flag("--long-horizon", a->o.tasks.long_horizon,
                 "long-horizon tasks: 2-4 goals across >= 3 rooms, >= 12 subtasks");
   sub->add_option("--min-goals", a->o.tasks.min_goals, "long-horizon: fewest goals")

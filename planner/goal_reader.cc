@@ -186,7 +186,9 @@ struct GoalReader::Impl {
   // word before it and after it that is not an article or a colour ("to" in "to the pink desk");
   // then its kind (small, large, the held object unnamed, the held object's label), its place among
   // the part's mentions, and whether a small or large object is mentioned before or after it.
-  void features(const Part& p, const World& w, std::vector<float>& out) const {
+  // `small`: per mention, whether it names a small object (or the held one: encode).
+  void features(const Part& p, const World& w, const std::vector<bool>& small,
+                std::vector<float>& out) const {
     const int d = glove->dim();
     const std::size_t n = p.mentions.size();
     const engine::Node* held = heldNode(w);
@@ -201,9 +203,6 @@ struct GoalReader::Impl {
         if (!skip.count(p.tokens[static_cast<std::size_t>(k)])) return k;
       return -1;
     };
-    std::vector<bool> small(n);
-    for (std::size_t i = 0; i < n; ++i)
-      small[i] = p.mentions[i].pseudo || (!p.mentions[i].room && isSmall(w, p.mentions[i].label));
     // Rooms are mentions of their own but leave the objects' features as they
     // were without them: an object's neighbours, place and count are among the
     // object mentions; a room's place is among those too.
@@ -253,7 +252,7 @@ struct GoalReader::Impl {
   // whether it is in a mention of a small object (or the held one unnamed), of
   // a large one, of a room, begins a mention, is no word of the vocabulary, is
   // in a mention of a label named before ("the whisk" again).
-  void tokenFeatures(const Part& p, const World& w, Example& e) const {
+  void tokenFeatures(const Part& p, const std::vector<bool>& small, Example& e) const {
     const int d = glove->dim();
     e.tokens = p.tokens.size();
     e.tok.assign(e.tokens * static_cast<std::size_t>(tokenDim()), 0.f);
@@ -266,17 +265,26 @@ struct GoalReader::Impl {
     }
     std::set<std::string> named;
     e.spans.clear();
-    for (const auto& m : p.mentions) {
+    for (std::size_t i = 0; i < p.mentions.size(); ++i) {
+      const Mention& m = p.mentions[i];
       e.spans.emplace_back(m.begin, m.end);
-      const bool small = m.pseudo || (!m.room && isSmall(w, m.label));
       const bool again = !named.insert((m.room ? "room:" : "") + m.label).second;
       for (std::size_t k = m.begin; k < m.end && k < e.tokens; ++k) {
         float* f = e.tok.data() + k * static_cast<std::size_t>(tokenDim()) + d;
-        f[m.room ? 2 : small ? 0 : 1] = 1.f;
+        f[m.room ? 2 : small[i] ? 0 : 1] = 1.f;
         f[3] = k == m.begin ? 1.f : 0.f;
         f[5] = again ? 1.f : 0.f;
       }
     }
+  }
+
+  // A part as the classifier reads it: the mentions' features and the tokens'.
+  void encode(const Part& p, const World& w, Example& e) const {
+    std::vector<bool> small(p.mentions.size());
+    for (std::size_t i = 0; i < small.size(); ++i)
+      small[i] = p.mentions[i].pseudo || (!p.mentions[i].room && isSmall(w, p.mentions[i].label));
+    features(p, w, small, e.x);
+    tokenFeatures(p, small, e);
   }
 
   // The role scores of every mention of `batch`, in order.
@@ -719,8 +727,7 @@ std::vector<Example> GoalReader::Impl::examples(const std::vector<std::string>& 
             !ref.go_to_room_label.empty())
           lastOf(ref.go_to_room_label, kGoto, true);
         ex.y.assign(roles.begin(), roles.end());
-        features(p, ex.start, ex.x);
-        tokenFeatures(p, ex.start, ex);
+        encode(p, ex.start, ex);
         out.push_back(std::move(ex));
       }
     }
@@ -896,8 +903,7 @@ engine::Goal GoalReader::read(std::string_view instruction, const World& w) cons
   const Part p = mentionsOf(instruction, w, im.known());
   if (p.mentions.empty()) return g;
   Example e;
-  im.features(p, w, e.x);
-  im.tokenFeatures(p, w, e);
+  im.encode(p, w, e);
   const auto prob = im.probabilities({&e});
   const float* pp = prob.data_ptr<float>();
   auto pr = [&](std::size_t i, Role r) {
