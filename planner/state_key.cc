@@ -32,7 +32,8 @@ std::string stateKey(const World& w) {
     for (const auto& o : n.operations)
       if (!o.empty()) ops.push_back(o);
     std::sort(ops.begin(), ops.end());
-    k += fmt::format("{}|{}|{}|{}|{}|{};", n.id, n.type, n.color, n.label, n.state,
+    // The uid tells look-alikes apart: a robot slot's id is the slot's.
+    k += fmt::format("{}|{}|{}|{}|{}|{}|{};", n.id, n.uid, n.type, n.color, n.label, n.state,
                      fmt::join(ops, ","));
   };
   for (const auto& s : w.robot.slots) node(s);

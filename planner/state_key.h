@@ -19,9 +19,11 @@ std::map<engine::ObjectUid, std::pair<engine::ObjectUid, std::string>> placement
 // Two worlds with equal keys differ only in the robot's position.
 std::string placementKey(const engine::World& w);
 
-// The whole world state as text (every node's id, type, attributes and state,
-// the robot's slots, the edges; normalised as the GRID comparison counts):
-// what loop detection and the no-op rule compare.
+// The whole world state as text (every node's id, uid, type, attributes and
+// state, the robot's slots by what fills them (near one of two look-alike
+// chairs is not near the other), the edges; normalised as the GRID comparison
+// counts): what loop detection, the no-op rule and the search's
+// de-duplication compare.
 std::string stateKey(const engine::World& w);
 
 }  // namespace sgdb::planner

@@ -408,6 +408,19 @@ TEST_CASE(
   CHECK(backs == 0);
 }
 
+TEST_CASE("stateKey: near one of two look-alikes is not near the other") {
+  // Tables 2 and 8 are both white tables: only their uids tell them apart, and
+  // a robot slot's id is the slot's.  (Equal keys made the search drop the
+  // move to the other look-alike as a return to the start.)
+  const World a = testing::tinyWorld();
+  World b = a;
+  b.robot.slot(engine::Slot::kNear) = engine::slotCopy(b.scene.getNode(8), engine::Slot::kNear);
+  CHECK(stateKey(a) != stateKey(b));
+  World c = a;
+  c.robot.slot(engine::Slot::kNear) = engine::slotCopy(c.scene.getNode(2), engine::Slot::kNear);
+  CHECK(stateKey(a) == stateKey(c));
+}
+
 TEST_CASE("partsToPlan: a preamble that names no object is dropped, a later such part joined") {
   const auto scene = testing::tinyBlueprint();  // table, cabinet, apple, mug, cup, drawer, pen
   using V = std::vector<std::string>;
