@@ -140,6 +140,15 @@ void setupGenerate(CLI::App& app) {
   share("--go-to-small", a->o.tasks.go_to_small,
         "share of the go-to tasks whose target is a small object (\"walk over to the "
         "candlestick\")");
+  share("--leave-open", a->o.tasks.leave_open,
+        "share of the tasks that open a closed container and leave it open (\"open the "
+        "wardrobe and leave it open\"; not with --long-horizon)");
+  share("--same-label-target", a->o.tasks.same_label_target,
+        "share of the deliveries whose target has the label of what the object lies on "
+        "(\"take the lamp by the table in the study to the table in the hall\")");
+  share("--size-words", a->o.tasks.realiser.size_words,
+        "share of the object expressions with a size word (\"the big table\"; it "
+        "tells nothing apart)");
   share("--typos", a->o.tasks.realiser.typo,
         "share of the instructions with a one-letter typing slip in one word");
   share("--relative-clauses", a->o.tasks.realiser.relative,
@@ -155,6 +164,12 @@ void setupGenerate(CLI::App& app) {
         "share of the one-goal container instructions said goal first, the closing "
         "after (\"put the mug in the drawer and close it\"), and of the "
         "pick-and-place ones said with one verb (\"put the book on the bench\")");
+  share("--people-from", a->o.tasks.realiser.people_from,
+        "share of the instructions naming where the object lies said with one verb "
+        "(\"put the book from the shelf on the bench\")");
+  share("--then-go-to", a->o.tasks.realiser.then_goto,
+        "share of the deliveries ending with a go-to said with one verb and \"then go "
+        "to\" (\"put the book on the bench, then go to the couch\")");
   share("--extra-room", a->o.tasks.realiser.extra_room,
         "chance of naming an object's room although its label (and colour) is unique");
   share("--extra-container", a->o.tasks.realiser.extra_container,

@@ -143,6 +143,16 @@ struct TaskOptions {
   // Share of the go-to tasks whose target is a small object ("walk over to
   // the candlestick"), the hand empty.  0 (default) draws nothing extra.
   double go_to_small = 0;
+  // Share of the tasks that open a closed container and leave it open (type
+  // move_RevOpen_finish or move_LongOpen_finish: "open the wardrobe and leave
+  // it open"; GRID has none).  0 (default) draws nothing extra.  Not with
+  // long_horizon.
+  double leave_open = 0;
+  // Share of the deliveries whose target has the label of what the object
+  // lies on, where the scene has such a look-alike ("take the lamp by the
+  // table in the study to the table in the hall"): the label said twice, the
+  // second time as the destination.  0 (default) draws nothing extra.
+  double same_label_target = 0;
   RealiserOptions realiser;
 };
 

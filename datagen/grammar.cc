@@ -272,6 +272,26 @@ const std::vector<RawKind>& rawKinds() {
        {"@!D.", "@!D, please.", "{Over to|To|Next to} @D{|, please}.",
         "I need you {at|by|next to} @D.", "{Your|The} destination is @D.",
         "{Find|Locate} @D and {go|move} there."}},
+      // A go-to to a small object (TaskOptions::go_to_small): as move_finish,
+      // less the bare "The jar, please.", which asks for the jar.
+      {"move_small_finish",
+       0.25,
+       {"#goto @D", "#goto @D and {wait|stay|stop} there", "{go|come} {stand|wait} {by|next to} @D",
+        "{be|wait} {at|by|next to} @D", "{drive|roll|go} over to @D",
+        "{meet me|wait for me} {at|by} @D", "go {near|close to|up to} @D",
+        "{go and |}stand {by|next to|near} @D"},
+       {"#goto_ing @D"},
+       {"I need you {at|by|next to} @D.", "{Your|The} destination is @D.",
+        "{Over to|Next to} @D{|, please}.", "{Find|Locate} @D and {go|move} there."}},
+      // Open a container and leave it open (not a GRID type; TaskOptions::leave_open).
+      {"leave_open",
+       0.25,
+       {"open @C and {leave|keep} it {open|that way}", "open @C{| up}{| for me}",
+        "#goto @C and {open it|open it up}{|, and leave it open| and leave it that way}",
+        "{leave|get} @C open", "{go|head} over to @C and open it{| up}"},
+       {"opening @C{| and leaving it open}"},
+       {"@!C {should|needs to} be {left |}open.", "I want @C open{|, please}.",
+        "{Please |}{leave|keep} @C open.", "Open @C and leave it open."}},
       {"move_room_finish",
        0.3,
        {"#goto @R", "{go|head|walk|come} into @R", "{go|head} {over |}to @R and {wait|stay} there",
@@ -410,6 +430,8 @@ const RawFrom kTerseTemplates[] = {
     {"move_pick_finish", {"@O{|, please}.", "{Get|Grab|Fetch} @O."}},
     {"move_finish", {"@D.", "@D{|, please}.", "{To|Over to} @D."}},
     {"move_room_finish", {"@R.", "@R{|, please}.", "{To|Into} @R."}},
+    {"leave_open", {"Open @C.", "@C open{|, please}."}},
+    {"move_small_finish", {"{Over to|Next to} @D.", "Next to @D{|, please}."}},
     {"move_RevOpen_place_to_RevClose_finish", {"@H {in|into} @C, then {close|shut} it."}},
     {"move_LongOpen_place_to_LongClose_finish", {"@H {in|into} @C, then {close|shut} it."}},
     {"move_RevOpen_pick_RevClose_finish", {"@O out of @C, then {close|shut} it."}},
@@ -451,6 +473,40 @@ const char* const kPeopleDeliver[] = {"{put|place|set|leave|pop|stick} @O ~T @T"
                                       "{put|place|set} @O down ~T @T"};
 const char* const kDeliverKinds[] = {"pick_place_to_finish", "move_pick_place_to_finish",
                                      "pick_move_place_to_finish"};
+
+// Where O lies said as people say it, with one verb for the whole delivery
+// ("put the book from the shelf on the bench", "carry the watering can from
+// the potting table over to the plant shelf", "grab the pen off the desk and
+// drop it in the basket").  Used with RealiserOptions::people_from.
+const char* const kPeopleFromDeliver[] = {
+    "{put|place|set|leave|stick|pop} @O from @S ~T @T",
+    "{carry|take|bring|move|shift} @O from @S {over to|to|across to|onto} @T",
+    "{move|shift|take} @O off @S {and |}{onto|on|to} @T",
+    "{grab|take|get|pick up} @O {from|off} @S{,| and} {then |}{drop|put|set|leave|place} it ~T @T",
+    "{get|grab} @O {from|off} @S and {bring|take|carry} it {over |}to @T"};
+const RawFrom kPeopleFrom[] = {
+    {"pick_move_place_to_finish", {std::begin(kPeopleFromDeliver), std::end(kPeopleFromDeliver)}},
+    {"move_pick_place_to_finish", {std::begin(kPeopleFromDeliver), std::end(kPeopleFromDeliver)}},
+    {"pick_place_to_finish", {std::begin(kPeopleFromDeliver), std::end(kPeopleFromDeliver)}},
+    {"move_pick_finish",
+     {"{grab|get|fetch|pick up|take} @O {from|off} @S{| for me| and hold on to it| and keep it}",
+      "{get|fetch|grab} @O {from|off} @S and {hang on to|hold on to|keep} it"}},
+    {"lh_deliver", {std::begin(kPeopleFromDeliver), std::end(kPeopleFromDeliver)}},
+};
+
+// A delivery, then a go-to, as people say it: one verb for the delivery and
+// "then go to" ("put the book on the bench, then go to the couch").  Used
+// with RealiserOptions::then_goto.
+const RawFrom kPeopleThenGoto[] = {
+    {"move_pick_place_to_move_finish",
+     {"{put|place|set|leave} @O ~T @T, #then_goto @D",
+      "{take|bring|carry|move} @O {to|over to} @T{,| and} #then_goto @D",
+      "{put|set|leave} @O ~T @T and {then |}#goto @D{| afterwards}"}},
+    {"pick_move_place_to_move_finish",
+     {"{put|place|set|leave} @O ~T @T, #then_goto @D",
+      "{take|bring|carry|move} @O {to|over to} @T{,| and} #then_goto @D",
+      "{put|set|leave} @O ~T @T and {then |}#goto @D{| afterwards}"}},
+};
 
 Grammar::Kind parseKind(const RawKind& r) {
   Grammar::Kind k;
@@ -504,6 +560,8 @@ const Grammar& grammar() {
     };
     addTemplates(kFromTemplates, &Grammar::Kind::from, "from");
     addTemplates(kTerseTemplates, &Grammar::Kind::terse, "terse");
+    addTemplates(kPeopleFrom, &Grammar::Kind::people_from, "people from");
+    addTemplates(kPeopleThenGoto, &Grammar::Kind::then_goto, "then go-to");
     for (auto* s : kImperativeFrames) g.imperative.push_back(parse(s));
     g.imperative_help = g.imperative;
     for (auto* s : kHelpFrames) g.imperative_help.push_back(parse(s));

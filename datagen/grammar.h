@@ -19,9 +19,11 @@ struct Grammar {
   struct Kind {
     double p_full = 0;
     std::vector<GNode> vp, ger, full;
-    std::vector<GNode> from;    // verb phrases naming role S (kFromTemplates)
-    std::vector<GNode> terse;   // whole terse instructions (kTerseTemplates)
-    std::vector<GNode> people;  // verb phrases as people say them (kPeople*)
+    std::vector<GNode> from;         // verb phrases naming role S (kFromTemplates)
+    std::vector<GNode> terse;        // whole terse instructions (kTerseTemplates)
+    std::vector<GNode> people;       // verb phrases as people say them (kPeople*)
+    std::vector<GNode> people_from;  // ... naming role S, with one verb (kPeopleFrom)
+    std::vector<GNode> then_goto;    // a delivery then a go-to, as people say it (kPeopleThenGoto)
   };
   std::unordered_map<std::string, Kind> kinds;  // by task kind
   std::vector<std::string> kind_names;          // the task kinds, in the tables' order

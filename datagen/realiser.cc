@@ -223,14 +223,25 @@ class Describer {
         static const char* const kBy[] = {" by the ", " next to the ", " beside the ", " at the ",
                                           " near the "};
         const Node* o = others[rng_.below(others.size())];
-        chosen->text += kBy[rng_.below(std::size(kBy))] + o->label;
+        chosen->text += kBy[rng_.below(std::size(kBy))] + sizeWord() + o->label;
       }
     }
     if (opt_.relative > 0 && (!chosen->room.empty() || !chosen->container_label.empty()) &&
         rng_.chance(opt_.relative))
       chosen->text =
           relativeClause(chosen->text, chosen->label.size() + chosen->color.size(), rng_);
+    if (opt_.size_words > 0) chosen->text = sizeWord(2) + chosen->text;
     return chosen;
+  }
+
+  // With RealiserOptions::size_words, a size word and a space, with
+  // probability `p` / 2 times size_words ("" otherwise): people say "the
+  // small table" where the generator's scenes have no sizes to tell.
+  std::string sizeWord(double p = 1) const {
+    if (opt_.size_words <= 0 || !rng_.chance(p / 2 * opt_.size_words)) return "";
+    static const char* const kSizes[] = {"small ",   "big ",    "large ",  "little ", "tall ",
+                                         "smaller ", "bigger ", "larger ", "low ",    "huge "};
+    return kSizes[rng_.below(std::size(kSizes))];
   }
 
   // A room: "kitchen", or "bathroom with the bathtub" where the label is not
@@ -434,11 +445,12 @@ std::optional<Realisation> Realiser::realise(const std::vector<Clause>& clauses,
       }
     }
     std::unordered_set<char> need;
-    for (const auto* v :
-         {&b.kind->vp, &b.kind->ger, &b.kind->full, &b.kind->terse, &b.kind->people})
+    for (const auto* v : {&b.kind->vp, &b.kind->ger, &b.kind->full, &b.kind->terse, &b.kind->people,
+                          &b.kind->then_goto})
       for (const auto& n : *v) collectRoles(n, need, g.macros);
     if (b.from)
-      for (const auto& n : b.kind->from) collectRoles(n, need, g.macros);
+      for (const auto* v : {&b.kind->from, &b.kind->people_from})
+        for (const auto& n : *v) collectRoles(n, need, g.macros);
     for (char r : need)
       if (r != 'H' && !b.text.count(r))
         throw Error(Code::kInvalidArgument,
@@ -446,6 +458,10 @@ std::optional<Realisation> Realiser::realise(const std::vector<Clause>& clauses,
     bound.push_back(std::move(b));
   }
 
+  // Whether a from-source clause is said with one verb (RealiserOptions::people_from).
+  auto peopleFrom = [&](const Grammar::Kind& k) {
+    return opt_.people_from > 0 && !k.people_from.empty() && rng.chance(opt_.people_from);
+  };
   auto expanderFor = [&](const Bound& b) {
     Expander e{g.macros, rng, {}, {}, nullptr};
     e.role = [&b, this, &rng](char r, bool force) -> std::string {
@@ -483,6 +499,12 @@ std::optional<Realisation> Realiser::realise(const std::vector<Clause>& clauses,
     if (opt_.terse > 0 && !b.from && !k.terse.empty() && rng.chance(opt_.terse)) {
       return done(e(k.terse[rng.below(k.terse.size())]));
     }
+    if (opt_.then_goto > 0 && !b.from && !k.then_goto.empty() && rng.chance(opt_.then_goto)) {
+      std::string vp = e(k.then_goto[rng.below(k.then_goto.size())]);
+      e.hole = &vp;
+      const auto& frames = rng.chance(0.75) ? g.imperative : g.question;
+      return done(e(frames[rng.below(frames.size())]));
+    }
     if (opt_.people > 0 && !b.from && !k.people.empty() && rng.chance(opt_.people)) {
       // People name what the robot holds half the time ("put the car keys in
       // the shoe cupboard and close it").
@@ -498,7 +520,8 @@ std::optional<Realisation> Realiser::realise(const std::vector<Clause>& clauses,
     double u = rng.unit();
     const bool has_ger = !k.ger.empty();
     if (b.from) {
-      std::string vp = e(k.from[rng.below(k.from.size())]);
+      const auto& pool = peopleFrom(k) ? k.people_from : k.from;
+      std::string vp = e(pool[rng.below(pool.size())]);
       e.hole = &vp;
       double f = rng.unit();
       const auto& frames = f < 0.5 ? g.imperative_help : f < 0.75 ? g.question : g.declarative;
@@ -526,7 +549,8 @@ std::optional<Realisation> Realiser::realise(const std::vector<Clause>& clauses,
   std::vector<std::string> vps;
   for (const auto& b : bound) {
     Expander e = expanderFor(b);
-    const auto& pool = b.from ? b.kind->from : b.kind->vp;
+    const auto& pool =
+        b.from ? (peopleFrom(*b.kind) ? b.kind->people_from : b.kind->from) : b.kind->vp;
     vps.push_back(e(pool[rng.below(pool.size())]));
   }
   Expander plain{g.macros, rng, [](char, bool) { return std::string(); },

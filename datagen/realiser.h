@@ -127,6 +127,19 @@ struct RealiserOptions {
   // by another of its room ("the chair by the table").  0 (default) draws
   // nothing extra.
   double nearness = 0;
+  // P(a clause that names where O lies is said as people say it, with one
+  // verb: "put the book from the shelf on the bench", "carry the can from the
+  // potting table over to the plant shelf").  0 (default) draws nothing extra.
+  double people_from = 0;
+  // P(a delivery that ends with a go-to is said with one verb and "then go
+  // to": "put the book on the bench, then go to the couch").  0 (default)
+  // draws nothing extra.
+  double then_goto = 0;
+  // P(an object's expression starts with a size word, "the big table", and
+  // half as often the neighbour a nearness qualifier names: "the lamp by the
+  // small table").  The generator's scenes have no sizes: the word tells
+  // nothing apart and changes no role.  0 (default) draws nothing extra.
+  double size_words = 0;
 };
 
 class Realiser {

@@ -70,11 +70,16 @@ const std::vector<TaskTypeInfo>& gridTaskTypes() {
 void validateTaskOptions(const TaskOptions& o) {
   requireShare("--go-to", o.go_to);
   requireShare("--go-to-small", o.go_to_small);
+  requireShare("--leave-open", o.leave_open);
+  requireShare("--same-label-target", o.same_label_target);
   requireShare("--typos", o.realiser.typo);
   requireShare("--relative-clauses", o.realiser.relative);
   requireShare("--nearness", o.realiser.nearness);
   requireShare("--terse", o.realiser.terse);
   requireShare("--people-frames", o.realiser.people);
+  requireShare("--people-from", o.realiser.people_from);
+  requireShare("--then-go-to", o.realiser.then_goto);
+  requireShare("--size-words", o.realiser.size_words);
   requireShare("--extra-room", o.realiser.extra_room);
   requireShare("--extra-container", o.realiser.extra_container);
   requireShare("--start-near", o.start_near);
@@ -116,8 +121,8 @@ struct Step {
 };
 
 struct Goal {
-  enum Kind { kAt, kHolding, kNear, kClosed } kind;
-  NodeId object = -1;  // blueprint id of the object (kAt, kHolding) or node (kNear, kClosed)
+  enum Kind { kAt, kHolding, kNear, kClosed, kOpen } kind;
+  NodeId object = -1;  // blueprint id of the object (kAt, kHolding) or node (kNear, kClosed, kOpen)
   NodeId target = -1;  // kAt: where it must lie
 };
 
@@ -284,10 +289,24 @@ struct TaskGenerator::Impl {
   std::optional<Plan> build(int t, NodeId o, Rng& r) const {
     Plan p;
     p.type = std::string(gridTaskTypes()[t].name);
+    // With same_label_target, a share of the targets has the label of what x
+    // lies on (where there is such a look-alike).
+    auto lookAlike = [&](NodeId x, bool same_room) -> NodeId {
+      if (opt.same_label_target <= 0 || !r.chance(opt.same_label_target)) return -1;
+      const NodeId s = cont.at(x);
+      return chooseTarget(
+          [&](NodeId y) {
+            return y != s && node(y).label == node(s).label &&
+                   (!same_room || room.at(y) == room.at(x));
+          },
+          r);
+    };
     auto sameRoomTarget = [&](NodeId x) {
+      if (NodeId y = lookAlike(x, true); y >= 0) return y;
       return chooseTarget([&](NodeId y) { return room.at(y) == room.at(x) && y != cont.at(x); }, r);
     };
     auto anyTarget = [&](NodeId x) {
+      if (NodeId y = lookAlike(x, false); y >= 0) return y;
       return chooseTarget([&](NodeId y) { return y != cont.at(x); }, r);
     };
     auto otherSmall = [&](NodeId x, bool must_pick) {
@@ -535,6 +554,11 @@ struct TaskGenerator::Impl {
         case Goal::kClosed: {
           const Node* n = w.scene.findNode(g.object);
           if (!n || !isClosed(*n)) return false;
+          break;
+        }
+        case Goal::kOpen: {
+          const Node* n = w.scene.findNode(g.object);
+          if (!n || n->state.empty() || isClosed(*n)) return false;
           break;
         }
       }
@@ -844,8 +868,29 @@ struct TaskGenerator::Impl {
       // "Go to the kitchen": any large object of the room will do; D is one.
       p.clauses.push_back({"move_room_finish", {{'R', room.at(D)}}});
     } else {
-      p.clauses.push_back({p.type, {{'D', D}}});
+      p.clauses.push_back({small ? "move_small_finish" : p.type, {{'D', D}}});
     }
+    return p;
+  }
+
+  // An open-and-leave task (type move_RevOpen_finish or move_LongOpen_finish;
+  // TaskOptions::leave_open): move to a closed container, open it, finish,
+  // the hand empty, from nowhere or from near another large object ("open the
+  // wardrobe and leave it open").
+  std::optional<Plan> buildLeaveOpen(Rng& r) const {
+    Plan p;
+    const NodeId C = choose(
+        larges, [&](NodeId y) { return joint(y) != Joint::kNone && closed(y); }, r);
+    if (C < 0) return std::nullopt;
+    if (r.chance(0.5)) {
+      NodeId L = choose(
+          larges, [&](NodeId y) { return y != C; }, r);
+      if (L >= 0) p.near = L;
+    }
+    p.steps = {{Action::kMove, C}, {openAction(joint(C)), C}};
+    p.type = typeName(p.steps);
+    p.goals = {{Goal::kOpen, C, -1}};
+    p.clauses.push_back({"leave_open", {{'C', C}}});
     return p;
   }
 
@@ -856,6 +901,8 @@ struct TaskGenerator::Impl {
         plan = buildLong(rng);
       } else if (opt.go_to > 0 && rng.chance(opt.go_to)) {
         plan = buildGoTo(rng);
+      } else if (opt.leave_open > 0 && rng.chance(opt.leave_open)) {
+        plan = buildLeaveOpen(rng);
       } else {
         const int t = types[rng.weighted(weights)];
         const std::size_t tries = std::max<std::size_t>(1, smalls.size());

@@ -553,6 +553,55 @@ TEST_CASE("--go-to-small: a share of the go-to tasks moves to a small object, th
   CHECK(small < 70);
 }
 
+TEST_CASE("--leave-open: move to a closed container, open it, finish; said with the container") {
+  auto scene = testing::generatedScene(60, 4);
+  datagen::TaskOptions to;
+  to.leave_open = 1;
+  datagen::TaskGenerator gen(scene, to, 5);
+  for (int i = 0; i < 60; ++i) {
+    auto t = gen.next(i);
+    INFO(t.task.instruction);
+    REQUIRE(t.task.subtasks.size() == 3);
+    const auto& open = t.task.subtasks[1];
+    CHECK(t.task.type == "move_" + std::string(engine::actionName(open.action)) + "_finish");
+    CHECK(t.task.subtasks[0].object == open.object);
+    CHECK(t.stages[0].scene.getNode(open.object).state.find("_close") != std::string::npos);
+    CHECK(t.stages.back().scene.getNode(open.object).state.find("_open") != std::string::npos);
+    CHECK_FALSE(t.stages[0].robot.holding());
+    REQUIRE(t.references.size() == 1);
+    CHECK(t.references[0].node == open.object);
+  }
+}
+
+TEST_CASE("--same-label-target: deliveries to a look-alike of what the object lies on") {
+  datagen::SceneOptions so;
+  so.objects = 70;
+  so.look_alikes = 0.4;
+  engine::Rng rng(3);
+  const auto scene = datagen::generateScene(so, rng);
+  auto sameLabelShare = [&](double p) {
+    datagen::TaskOptions to;
+    to.same_label_target = p;
+    to.task_types = {"pick_move_place_to_finish"};
+    datagen::TaskGenerator gen(scene, to, 9);
+    int same = 0;
+    for (int i = 0; i < 80; ++i) {
+      auto t = gen.next(i);
+      const auto& w = t.stages[0];
+      const auto from = w.scene.containerOf(t.task.subtasks[0].object);
+      REQUIRE(from);
+      const auto& place = t.task.subtasks.at(2);
+      REQUIRE(place.action == engine::Action::kPlaceTo);
+      CHECK(place.object != *from);
+      same += w.scene.getNode(place.object).label == w.scene.getNode(*from).label;
+    }
+    return same;
+  };
+  const int plain = sameLabelShare(0), alike = sameLabelShare(1);
+  INFO("plain ", plain, ", same-label ", alike);
+  CHECK(alike > plain + 20);
+}
+
 TEST_CASE("--go-to: move_finish tasks, one move to a large object, then finish") {
   auto scene = testing::generatedScene(40, 4);
   datagen::TaskOptions to;

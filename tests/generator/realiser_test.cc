@@ -475,42 +475,49 @@ TEST_CASE("typos: one slip in one word, the task and the rest of the wording unc
   CHECK(slipped < 90);
 }
 
+// The first task of `seeds` equal streams under two option sets, as f(a, b):
+// the wording is drawn after the task, so both give the same task (checked),
+// and b's instruction is well formed (checked; INFO names it).
+template <typename F>
+void forTaskPairs(const engine::SceneGraph& scene, const datagen::TaskOptions& a_o,
+                  const datagen::TaskOptions& b_o, std::uint64_t seeds, F&& f) {
+  for (std::uint64_t seed = 0; seed < seeds; ++seed) {
+    datagen::TaskGenerator ga(scene, a_o, seed), gb(scene, b_o, seed);
+    const auto a = ga.next(0);
+    const auto b = gb.next(0);
+    REQUIRE(a.task.type == b.task.type);
+    REQUIRE(a.task.subtasks == b.task.subtasks);
+    INFO(b.task.instruction);
+    checkWellFormed(b.task.instruction);
+    f(a, b);
+  }
+}
+
 TEST_CASE("people's frames: the container goal first, the closing after; one verb to deliver") {
   // With people = 1 every one-goal container task is said goal first ("put the
   // mug in the drawer and close it"): no "open", a close word after the
-  // container's label.  The tasks are those of the default wording, drawn from
-  // equal streams (the frame is drawn after the task).
+  // container's label.  The tasks are those of the default wording.
   auto scene = testing::generatedScene(50, 9);
   datagen::TaskOptions plain_o, people_o;
   people_o.realiser.people = 1;
   int container = 0, delivered = 0;
   std::set<std::string> texts;
-  for (std::uint64_t seed = 0; seed < 120; ++seed) {
-    datagen::TaskGenerator plain(scene, plain_o, seed), people(scene, people_o, seed);
-    const auto a = plain.next(0);
-    const auto b = people.next(0);
-    REQUIRE(a.task.type == b.task.type);
-    REQUIRE(a.task.subtasks == b.task.subtasks);
+  forTaskPairs(scene, plain_o, people_o, 120, [&](const auto& a, const auto& b) {
+    const std::string text = lower(b.task.instruction);
     const bool deliver = b.task.type == "pick_place_to_finish" ||
                          b.task.type == "move_pick_place_to_finish" ||
                          b.task.type == "pick_move_place_to_finish";
     if (deliver) {
       // One verb: the object is named before the target, and no "pick up".
       ++delivered;
-      const std::string text = lower(b.task.instruction);
-      INFO(b.task.instruction);
-      checkWellFormed(b.task.instruction);
       CHECK(text.find("pick") == std::string::npos);
-      continue;
+      return;
     }
     if (b.task.type.find("Open") == std::string::npos) {
       CHECK(a.task.instruction == b.task.instruction);  // other kinds: worded as before
-      continue;
+      return;
     }
     ++container;
-    const std::string text = lower(b.task.instruction);
-    INFO(b.task.instruction);
-    checkWellFormed(b.task.instruction);
     CHECK(text.find(" open ") == std::string::npos);  // no "open it" ("can opener" may be a label)
     CHECK(text.rfind("open ", 0) != 0);
     const auto close = std::min(text.find("close"), text.find("shut"));
@@ -519,7 +526,7 @@ TEST_CASE("people's frames: the container goal first, the closing after; one ver
     const auto& c = b.task.subtasks[1];
     CHECK(text.find(lower(c.label)) < close);
     texts.insert(b.task.instruction);
-  }
+  });
   CHECK(container >= 20);
   CHECK(delivered >= 10);
   CHECK(texts.size() > static_cast<std::size_t>(container) * 8 / 10);
@@ -528,29 +535,57 @@ TEST_CASE("people's frames: the container goal first, the closing after; one ver
 TEST_CASE("nearness: a small object's support said as what it stands by, the task unchanged") {
   // With nearness = 1 (and the support always named) a small object's "on the
   // desk" reads "by the desk", "next to the desk", ...; the tasks are those
-  // of the plain wording (the wording is drawn after the task).
+  // of the plain wording.
   auto scene = testing::generatedScene(50, 9);
   datagen::TaskOptions plain_o, near_o;
   plain_o.realiser.extra_container = 1;
   near_o.realiser.extra_container = 1;
   near_o.realiser.nearness = 1;
   int said_near = 0;
-  for (std::uint64_t seed = 0; seed < 80; ++seed) {
-    datagen::TaskGenerator plain(scene, plain_o, seed), near(scene, near_o, seed);
-    const auto a = plain.next(0);
-    const auto b = near.next(0);
-    REQUIRE(a.task.type == b.task.type);
-    REQUIRE(a.task.subtasks == b.task.subtasks);
-    INFO(b.task.instruction);
-    checkWellFormed(b.task.instruction);
+  forTaskPairs(scene, plain_o, near_o, 80, [&](const auto&, const auto& b) {
     const std::string text = lower(b.task.instruction);
     for (const char* w : {" by the ", " next to the ", " beside the ", " near the "})
       if (text.find(w) != std::string::npos) {
         ++said_near;
         break;
       }
-  }
+  });
   CHECK(said_near >= 10);
+}
+
+TEST_CASE(
+    "people-from and then-go-to: one verb, the source or the go-to named, the task unchanged") {
+  // people_from = 1: every instruction that names where O lies says it as
+  // people do ("carry the pear from the table over to the shelf").
+  // then_goto = 1: a delivery that ends with a go-to says the delivery with one
+  // verb, then the go-to, the target before the destination.  The tasks are
+  // those of the plain wording.
+  auto scene = testing::generatedScene(50, 9);
+  datagen::TaskOptions plain_o, said_o;
+  plain_o.realiser.from_source = 1;
+  said_o.realiser.from_source = 1;
+  said_o.realiser.people_from = 1;
+  said_o.realiser.then_goto = 1;
+  int from = 0, then = 0;
+  forTaskPairs(scene, plain_o, said_o, 160, [&](const auto& a, const auto& b) {
+    const std::string text = lower(b.task.instruction);
+    if (b.task.type == "pick_move_place_to_move_finish") {
+      ++then;
+      const std::string target = lower(b.task.subtasks[2].label);
+      const std::string dest = lower(b.task.subtasks[3].label);
+      CHECK(text.find("pick") == std::string::npos);
+      REQUIRE(text.find(target) != std::string::npos);
+      CHECK(text.rfind(dest) > text.find(target));
+      return;
+    }
+    const bool named_source = lower(a.task.instruction).find(" from ") != std::string::npos;
+    if (!named_source || b.task.type.find("Open") != std::string::npos) return;
+    ++from;
+    CHECK(text != lower(a.task.instruction));
+    CHECK((text.find(" from ") != std::string::npos || text.find(" off ") != std::string::npos));
+  });
+  CHECK(from >= 10);
+  CHECK(then >= 5);
 }
 
 TEST_CASE("many phrasings per task type") {
