@@ -23,7 +23,7 @@ struct Options {
   std::vector<std::string> data;
   std::string out, config, resume, encoder, encoder_path, variant;
   std::int64_t epochs = -1, seed = -1;
-  int threads = 0;
+  int threads = 0, members = 1;
   bool json = false, quiet = false, goal_reader = false;
 };
 
@@ -47,6 +47,7 @@ void run(const Options& o) {
     planner::GoalReaderOptions go;
     if (o.epochs > 0) go.epochs = static_cast<int>(o.epochs);
     if (o.seed >= 0) go.seed = static_cast<std::uint64_t>(o.seed);
+    go.members = o.members;
     const auto s = planner::GoalReader::train(o.data, o.out, go, o.encoder_path);
     std::cout << fmt::format(
         "goal reader {}: {} tasks, {} mentions; mention accuracy train {:.1f}%, held-out "
@@ -92,6 +93,10 @@ void setup(CLI::App& app) {
   sub->add_flag("--goal-reader", o->goal_reader,
                 "train the goal reader (planner/goal_reader.h: the goal read from the words) "
                 "instead of the network; --encoder-path is then the GloVe cache");
+  sub->add_option("--members", o->members,
+                  "with --goal-reader: classifiers trained from seeds S, S+1, ... and averaged")
+      ->check(CLI::Range(1, 16))
+      ->capture_default_str();
   sub->add_flag("--json", o->json, "print a JSON summary on stdout at the end");
   sub->add_flag("--quiet", o->quiet, "no progress bar");
   sub->callback([o] { run(*o); });

@@ -35,13 +35,14 @@ using engine::World;
 namespace {
 
 // The classes of a mention.
-enum Role : std::int64_t { kOther = 0, kMoved, kDestination, kFetched, kGoto, kRoles };
+enum Role : std::int64_t { kOther = 0, kMoved, kDestination, kFetched, kGoto, kOpened, kRoles };
 
-constexpr int kSpan = 8;                               // words before and after a mention, at most
-constexpr int kVectors = 5;                            // word vectors per mention (see features)
-constexpr int kExtras = 12;                            // the features besides the word vectors
-constexpr int kTokenFlags = 6;                         // per-token features besides the vector
-constexpr const char* kFormat = "sgdb-goal-reader-3";  // 2: rooms are mentions; 3: context
+constexpr int kSpan = 8;        // words before and after a mention, at most
+constexpr int kVectors = 5;     // word vectors per mention (see features)
+constexpr int kExtras = 12;     // the features besides the word vectors
+constexpr int kTokenFlags = 6;  // per-token features besides the vector
+constexpr const char* kFormat =
+    "sgdb-goal-reader-4";  // 2: rooms are mentions; 3: context; 4: opened, members
 
 // A mention of an object in a part's tokens [begin, end): its label, or the
 // held object spoken of without it ("the object", "it").
@@ -148,8 +149,14 @@ struct GoalReader::Impl {
   // both ways (`context`): the words next to a mention cannot tell "put the
   // book on the bench" (a destination) from "the book on the bench" (where it
   // lies), nor "leave the whisk on the counter" after "shut the drawer".
-  mutable torch::nn::Sequential net{nullptr};
-  mutable torch::nn::GRU context{nullptr};
+  // Several such classifiers, trained alike from different seeds, are averaged
+  // (GoalReaderOptions::members): one alone swings with its seed on wordings
+  // the data lacks.
+  struct Member {
+    torch::nn::Sequential net{nullptr};
+    torch::nn::GRU context{nullptr};
+  };
+  mutable std::vector<Member> members;
   int hidden = 64;
   int context_size = 32;  // per direction
 
@@ -287,8 +294,8 @@ struct GoalReader::Impl {
     tokenFeatures(p, small, e);
   }
 
-  // The role scores of every mention of `batch`, in order.
-  torch::Tensor logits(const std::vector<const Example*>& batch) const {
+  // The role scores of every mention of `batch`, in order, by member `m`.
+  torch::Tensor logits(const std::vector<const Example*>& batch, Member& m) const {
     std::int64_t t_max = 1, rows = 0;
     for (const auto* e : batch) {
       t_max = std::max<std::int64_t>(t_max, static_cast<std::int64_t>(e->tokens));
@@ -315,33 +322,45 @@ struct GoalReader::Impl {
       }
     }
     auto xs = torch::from_blob(x.data(), {rows, dim()}, torch::kFloat32).clone();
-    auto out = std::get<0>(context->forward(tok)).reshape({b * t_max, 2 * context_size});
-    return net->forward(torch::cat({xs, pool.mm(out)}, 1));
+    auto out = std::get<0>(m.context->forward(tok)).reshape({b * t_max, 2 * context_size});
+    return m.net->forward(torch::cat({xs, pool.mm(out)}, 1));
   }
 
+  // The members' role probabilities, averaged.
   torch::Tensor probabilities(const std::vector<const Example*>& batch) const {
     torch::NoGradGuard ng;
-    return torch::softmax(logits(batch), 1).contiguous();
+    torch::Tensor p;
+    for (auto& m : members) {
+      auto q = torch::softmax(logits(batch, m), 1);
+      p = p.defined() ? p + q : q;
+    }
+    return (p / static_cast<double>(members.size())).contiguous();
   }
 
   // Every task of the datasets, its mentions featurised and classed.
   std::vector<Example> examples(const std::vector<std::string>& datasets) const;
 
-  void build() {
-    net = torch::nn::Sequential(torch::nn::Linear(dim() + 2 * context_size, hidden),
-                                torch::nn::ReLU(),
-                                torch::nn::Linear(hidden, static_cast<std::int64_t>(kRoles)));
-    context = torch::nn::GRU(
+  // Adds a member, its weights drawn from torch's generator.
+  Member& addMember() {
+    Member m;
+    m.net = torch::nn::Sequential(torch::nn::Linear(dim() + 2 * context_size, hidden),
+                                  torch::nn::ReLU(),
+                                  torch::nn::Linear(hidden, static_cast<std::int64_t>(kRoles)));
+    m.context = torch::nn::GRU(
         torch::nn::GRUOptions(tokenDim(), context_size).batch_first(true).bidirectional(true));
+    members.push_back(std::move(m));
+    return members.back();
   }
-  std::vector<torch::Tensor> parameters() const {
-    auto p = net->parameters();
-    for (auto& t : context->parameters()) p.push_back(t);
+  static std::vector<torch::Tensor> parameters(const Member& m) {
+    auto p = m.net->parameters();
+    for (auto& t : m.context->parameters()) p.push_back(t);
     return p;
   }
   void train(bool on) const {
-    net->train(on);
-    context->train(on);
+    for (auto& m : members) {
+      m.net->train(on);
+      m.context->train(on);
+    }
   }
 };
 
@@ -607,6 +626,8 @@ struct Reference {
   engine::ObjectUid fetched = 0, go_to = 0;
   std::string fetched_label, go_to_label;
   std::string go_to_room_label;  // the room of the final move's target
+  // The containers closed at the start and open at the end (opened and left open).
+  std::vector<std::pair<engine::ObjectUid, std::string>> opened;
 };
 
 Reference walkSubtasks(const World& start, const std::vector<engine::Subtask>& subtasks) {
@@ -630,6 +651,11 @@ Reference walkSubtasks(const World& start, const std::vector<engine::Subtask>& s
     r.fetched = h->uid;
     r.fetched_label = h->label;
   }
+  for (const auto& n : start.scene.nodes())
+    if (!n.blank() && engine::stateMatches(n.state, "closed"))
+      if (const engine::Node* e = w.scene.findNode(n.id);
+          e && engine::stateMatches(e->state, "open"))
+        r.opened.emplace_back(n.uid, n.label);
   if (last && last->action == engine::Action::kMove) {
     r.go_to = uidAt(w, last->object);
     r.go_to_label = last->label;
@@ -651,18 +677,33 @@ engine::Goal goalOf(const World& start, const Reference& ref) {
     putFact(g, {engine::FactKind::kHolds, *obj, 0, "", -1});
   if (auto t = startNode(start, ref.go_to); t && *t != engine::kHeldNode)
     putFact(g, {engine::FactKind::kNear, *t, 0, "", -1});
+  for (const auto& [uid, label] : ref.opened)
+    if (auto c = startNode(start, uid); c && *c != engine::kHeldNode)
+      putFact(g, {engine::FactKind::kState, *c, 0, "open", -1});
   return g;
 }
 
-bool sameFacts(const engine::Goal& a, const engine::Goal& b) {
-  auto key = [](const engine::Goal& g) {
+// Whether goal `read` asks what the reference `ref` asks (over `start`): the
+// same facts, a room go-to counting as the reference's move to an object of
+// that room ("go to the kitchen" ends near one of its objects).
+bool sameFacts(const engine::Goal& read, const engine::Goal& ref, const World& start) {
+  auto key = [&](const engine::Goal& g, bool rooms) {
     std::set<std::tuple<int, NodeId, NodeId>> s;
-    for (const auto& f : g.facts)
-      if (f.kind == engine::FactKind::kIn || f.kind == engine::FactKind::kHolds)
-        s.emplace(static_cast<int>(f.kind), f.object, f.target);
+    for (const auto& f : g.facts) {
+      if (f.kind == engine::FactKind::kHandEmpty) continue;
+      if (rooms && f.kind == engine::FactKind::kNear)
+        if (auto room = start.scene.roomOf(f.object))
+          if (std::any_of(read.facts.begin(), read.facts.end(), [&](const engine::GoalFact& r) {
+                return r.kind == engine::FactKind::kRoom && r.object == *room;
+              })) {
+            s.emplace(static_cast<int>(engine::FactKind::kRoom), *room, 0);
+            continue;
+          }
+      s.emplace(static_cast<int>(f.kind), f.object, f.target);
+    }
     return s;
   };
-  return key(a) == key(b);
+  return key(read, false) == key(ref, true);
 }
 
 std::unique_ptr<GloveVectors> openGlove(const std::string& glove) {
@@ -721,6 +762,7 @@ std::vector<Example> GoalReader::Impl::examples(const std::vector<std::string>& 
           return false;
         };
         if (!ref.fetched_label.empty()) lastOf(ref.fetched_label, kFetched, false);
+        for (const auto& o : ref.opened) lastOf(o.second, kOpened, false);
         // A go-to names its target, or only the target's room ("head into the
         // kitchen").
         if (!ref.go_to_label.empty() && !lastOf(ref.go_to_label, kGoto, false) &&
@@ -759,24 +801,28 @@ std::unique_ptr<GoalReader> GoalReader::load(const std::string& path, const std:
   try {
     torch::serialize::InputArchive ar;
     ar.load_from(p);
-    c10::IValue format, glove_id, hidden, context;
+    c10::IValue format, glove_id, hidden, context, count;
     ar.read("meta.format", format);
     if (!format.isString() || format.toStringRef() != kFormat)
       throw Error(Code::kModel, fmt::format("{} is not an sgdb goal reader ({})", p, kFormat));
     ar.read("meta.glove", glove_id);
     ar.read("meta.hidden", hidden);
     ar.read("meta.context", context);
+    ar.read("meta.members", count);
     if (glove_id.toStringRef() != im.glove->id())
       throw Error(Code::kModel, fmt::format("{}: trained with word vectors {}, but {} was loaded",
                                             p, glove_id.toStringRef(), im.glove->id()));
     im.hidden = static_cast<int>(hidden.toInt());
     im.context_size = static_cast<int>(context.toInt());
-    im.build();
-    torch::serialize::InputArchive params, ctx;
-    ar.read("net", params);
-    im.net->load(params);
-    ar.read("context", ctx);
-    im.context->load(ctx);
+    for (std::int64_t k = 0; k < count.toInt(); ++k) {
+      auto& m = im.addMember();
+      torch::serialize::InputArchive params, ctx;
+      ar.read(fmt::format("net.{}", k), params);
+      m.net->load(params);
+      ar.read(fmt::format("context.{}", k), ctx);
+      m.context->load(ctx);
+    }
+    if (im.members.empty()) throw Error(Code::kModel, fmt::format("{}: no classifier", p));
   } catch (const c10::Error& e) {
     throw Error(Code::kModel,
                 fmt::format("{} is not a readable goal reader: {}", p, e.what_without_backtrace()));
@@ -789,12 +835,13 @@ GoalReaderSummary GoalReader::train(const std::vector<std::string>& datasets,
                                     const std::string& out, const GoalReaderOptions& o,
                                     const std::string& glove) {
   const auto t0 = std::chrono::steady_clock::now();
-  torch::manual_seed(o.seed);
+  if (o.members < 1)
+    throw Error(Code::kInvalidArgument,
+                fmt::format("goal reader: members must be at least 1, not {}", o.members));
   GoalReader r;
   auto& im = *r.impl_;
   im.glove = openGlove(glove);
   im.hidden = o.hidden;
-  im.build();
   std::vector<Example> ex = im.examples(datasets);
   if (ex.empty()) throw Error(Code::kInvalidArgument, "goal reader: the datasets hold no task");
   std::vector<std::size_t> order(ex.size());
@@ -812,18 +859,26 @@ GoalReaderSummary GoalReader::train(const std::vector<std::string>& datasets,
     for (const auto* e : b) y.insert(y.end(), e->y.begin(), e->y.end());
     return torch::from_blob(y.data(), {static_cast<std::int64_t>(y.size())}, torch::kInt64).clone();
   };
-  torch::optim::Adam opt(im.parameters(), torch::optim::AdamOptions(o.lr));
+  // Member k: weights and batch order from seed + k (member 0 as a reader of
+  // one member trained with the seed).
   const std::size_t batch = 32;
-  for (int ep = 0; ep < o.epochs; ++ep) {
-    im.train(true);
-    std::shuffle(tr.begin(), tr.end(), rng);
-    for (std::size_t b = 0; b < tr.size(); b += batch) {
-      std::vector<const Example*> part;
-      for (std::size_t k = b; k < std::min(tr.size(), b + batch); ++k) part.push_back(&ex[tr[k]]);
-      opt.zero_grad();
-      auto loss = torch::nn::functional::cross_entropy(im.logits(part), labels(part));
-      loss.backward();
-      opt.step();
+  for (int k = 0; k < o.members; ++k) {
+    torch::manual_seed(o.seed + static_cast<std::uint64_t>(k));
+    auto& m = im.addMember();
+    std::mt19937_64 order_rng(o.seed + static_cast<std::uint64_t>(k));
+    std::mt19937_64& batches = k == 0 ? rng : order_rng;
+    torch::optim::Adam opt(Impl::parameters(m), torch::optim::AdamOptions(o.lr));
+    for (int ep = 0; ep < o.epochs; ++ep) {
+      im.train(true);
+      std::shuffle(tr.begin(), tr.end(), batches);
+      for (std::size_t b = 0; b < tr.size(); b += batch) {
+        std::vector<const Example*> part;
+        for (std::size_t j = b; j < std::min(tr.size(), b + batch); ++j) part.push_back(&ex[tr[j]]);
+        opt.zero_grad();
+        auto loss = torch::nn::functional::cross_entropy(im.logits(part, m), labels(part));
+        loss.backward();
+        opt.step();
+      }
     }
   }
   im.train(false);
@@ -851,13 +906,18 @@ GoalReaderSummary GoalReader::train(const std::vector<std::string>& datasets,
   s.train_acc = tr_rows ? static_cast<double>(tr_right) / static_cast<double>(tr_rows) : 0.0;
   s.val_acc = val_rows ? static_cast<double>(val_right) / static_cast<double>(val_rows) : 0.0;
   std::size_t same = 0;
-  for (auto i : val) same += sameFacts(r.read(ex[i].instruction, ex[i].start), ex[i].reference);
+  for (auto i : val)
+    same += sameFacts(r.read(ex[i].instruction, ex[i].start), ex[i].reference, ex[i].start);
   s.val_goal_acc = val.empty() ? 0.0 : static_cast<double>(same) / static_cast<double>(val.size());
-  torch::serialize::OutputArchive ar, params, ctx;
-  im.net->save(params);
-  ar.write("net", params);
-  im.context->save(ctx);
-  ar.write("context", ctx);
+  torch::serialize::OutputArchive ar;
+  for (std::size_t k = 0; k < im.members.size(); ++k) {
+    torch::serialize::OutputArchive params, ctx;
+    im.members[k].net->save(params);
+    ar.write(fmt::format("net.{}", k), params);
+    im.members[k].context->save(ctx);
+    ar.write(fmt::format("context.{}", k), ctx);
+  }
+  ar.write("meta.members", c10::IValue(static_cast<std::int64_t>(im.members.size())));
   ar.write("meta.context", c10::IValue(static_cast<std::int64_t>(im.context_size)));
   ar.write("meta.format", c10::IValue(std::string(kFormat)));
   ar.write("meta.glove", c10::IValue(im.glove->id()));
@@ -885,7 +945,7 @@ GoalReaderSummary GoalReader::evaluate(
         right += pr[static_cast<std::int64_t>(i)].item<std::int64_t>() == e.y[i];
     }
     const engine::Goal g = read(e.instruction, e.start);
-    if (sameFacts(g, e.reference)) {
+    if (sameFacts(g, e.reference, e.start)) {
       ++same;
     } else if (mismatch) {
       mismatch(e.instruction, g.str(e.start), e.reference.str(e.start));
@@ -909,7 +969,7 @@ engine::Goal GoalReader::read(std::string_view instruction, const World& w) cons
   auto pr = [&](std::size_t i, Role r) {
     return static_cast<double>(pp[i * static_cast<std::size_t>(kRoles) + r]);
   };
-  // Each mention takes its most probable role.  A moved
+  // Each mention takes its most probable role its node can take.  A moved
   // object's destination is the likeliest destination among the mentions
   // after it, up to the next moved object ("take the cup to the desk"); where
   // there is none, among those before it, back to the previous moved object
@@ -918,11 +978,32 @@ engine::Goal GoalReader::read(std::string_view instruction, const World& w) cons
   std::vector<Role> role(n, kOther);
   std::vector<std::optional<NodeId>> node(n);
   std::vector<std::size_t> moved;
+  // The roles a mention's node can take: only a small object (or the one in
+  // hand) is moved or fetched, only a large one is a destination, only a
+  // closed container is opened; the held object is only moved.
+  auto feasible = [&](std::size_t i, Role r) {
+    if (r == kOther || !node[i]) return true;
+    if (*node[i] == engine::kHeldNode) return r == kMoved;
+    const engine::Node* nd = w.scene.findNode(*node[i]);
+    if (!nd) return true;
+    const bool small = nd->type == engine::node_type::kSmall;
+    switch (r) {
+      case kMoved:
+      case kFetched:
+        return small;
+      case kDestination:
+        return !small;
+      case kOpened:
+        return !small && engine::stateMatches(nd->state, "closed");
+      default:
+        return true;
+    }
+  };
   for (std::size_t i = 0; i < n; ++i) {
-    double best = pr(i, kOther);
-    for (Role r : {kMoved, kDestination, kFetched, kGoto})
-      if (pr(i, r) > best) role[i] = r, best = pr(i, r);
     node[i] = ground(p.mentions[i], p, w);
+    double best = pr(i, kOther);
+    for (Role r : {kMoved, kDestination, kFetched, kGoto, kOpened})
+      if (feasible(i, r) && pr(i, r) > best) role[i] = r, best = pr(i, r);
     // A room is only gone to: named as any target, it is the go-to's.
     if (p.mentions[i].room) role[i] = pr(i, kOther) < 0.5 ? kGoto : kOther;
     if (role[i] == kMoved && node[i]) moved.push_back(i);
@@ -970,6 +1051,8 @@ engine::Goal GoalReader::read(std::string_view instruction, const World& w) cons
     if (node[i] && *node[i] != engine::kHeldNode && !used[i]) {
       if (role[i] == kFetched)
         facts.push_back({i, {engine::FactKind::kHolds, *node[i], 0, "", -1}});
+      if (role[i] == kOpened)
+        facts.push_back({i, {engine::FactKind::kState, *node[i], 0, "open", -1}});
       if (role[i] == kGoto)
         facts.push_back({i,
                          {p.mentions[i].room ? engine::FactKind::kRoom : engine::FactKind::kNear,

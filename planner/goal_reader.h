@@ -1,5 +1,6 @@
 // Reading a task's goal from its words: which object must end in or on which
-// node, which object the robot must end holding, where it must end (a go-to).
+// node, which object the robot must end holding, where it must end (a go-to),
+// which container it must leave open.
 //
 //   auto reader = planner::GoalReader::load();            // models/goal-reader.pt
 //   engine::Goal g = reader->read("Take the mug to the desk, then fetch the pear.", world);
@@ -8,7 +9,8 @@
 // A small learned model, trained on the generated datasets' tasks (sgdb train
 // --goal-reader): every mention of an object's label in an instruction part
 // (planner::partsToPlan) is classed as the object moved, its destination, the
-// object fetched (held at the end), the go-to target, or none of those, from
+// object fetched (held at the end), the go-to target, the container opened and
+// left open ("open the wardrobe and leave it open"), or none of those, from
 // the words around it (GloVe), the object's kind (small or large), the
 // mention's place in the part, and the whole part read both ways by a small
 // GRU (what the words next to a mention cannot say: "put the book on the
@@ -25,8 +27,13 @@
 // replaces an earlier one.  The goal keeps others_unchanged: what the words do not move stays.
 //
 // Labels come from each task's ground-truth subtasks: the (held object,
-// target) pair of every place_to, the object held at the end, and the target
-// of a final move.  The hand-written suite (tests/data/ood) is never trained on.
+// target) pair of every place_to, the object held at the end, the target of
+// a final move, and each container closed at the start and open at the end.
+// Several classifiers trained alike from different seeds are averaged
+// (GoalReaderOptions::members), and each mention takes the likeliest role its
+// node can take (only a small object is moved or fetched, only a large one is
+// a destination, only a closed container is opened).  The hand-written suite
+// (tests/data/ood) is never trained on.
 #pragma once
 
 #include <cstdint>
@@ -47,6 +54,10 @@ struct GoalReaderOptions {
   int hidden = 64;
   std::uint64_t seed = 1;
   double val_fraction = 0.1;  // tasks held out to report accuracy
+  // Classifiers trained alike (member k from seed + k) whose role
+  // probabilities are averaged: one alone swings with its seed on wordings
+  // the data lacks.  make-default.sh ships 3.
+  int members = 1;
 };
 
 struct GoalReaderSummary {
@@ -77,7 +88,8 @@ class GoalReader {
   GoalReader(const GoalReader&) = delete;
   GoalReader& operator=(const GoalReader&) = delete;
 
-  // How often the read goal's in and holds facts are those of referenceGoal,
+  // How often the read goal's facts are those of referenceGoal (a room go-to
+  // counting as the reference's move to one of the room's objects),
   // on the tasks of GRID-layout datasets (tasks, exact share in val_goal_acc;
   // mention accuracy in val_acc).  `mismatch`, when set, gets each task read
   // wrongly: its instruction, the goal read and the reference, as text.
@@ -99,7 +111,8 @@ class GoalReader {
 
 // The goal a task's ground-truth subtasks ask for, in the reader's terms: an
 // in fact per object moved (its last place_to), holds for the object held at
-// the end, near for the target of a final move; others_unchanged.  Facts
+// the end, near for the target of a final move, state(open) for each
+// container opened and left open; others_unchanged.  Facts
 // name `start`'s node ids.  What GoalReader::read is trained to give.
 engine::Goal referenceGoal(const engine::World& start,
                            const std::vector<engine::Subtask>& subtasks);

@@ -37,9 +37,15 @@
 # container goals are said goal first (seeds 1002-1005: two sets of the
 # container kinds alone) and 16 x 40 whose objects are named by what they stand
 # near (seeds 1006-1007), 16 x 40 with go-to tasks, half of them to small
-# objects (seeds 1008-1009); its data does not change the network's.  Readers are
-# compared on gen-read-near and gen-read-people (seeds 2006, 2004; unseen
-# layouts), never on the hand-written suite.
+# objects (seeds 1008-1009), and, new with the state role and the averaged
+# members: where the object lies said with one verb and a delivery then a go-to
+# (seeds 1010-1013), containers left open (1014-1015), more go-to tasks to
+# small objects (1016) and deliveries to a look-alike of the object's support
+# (1017-1018); its data does not change the network's.  Readers are
+# compared on gen-read-near, gen-read-people, gen-read-from, gen-read-goto,
+# gen-read-open and gen-read-alike (seeds 2006, 2004, 2010, 2008, 2012, 2017;
+# unseen layouts), never on the hand-written suite.  The reader averages 3
+# classifiers trained from seeds 2, 3 and 4 (--members 3).
 # Training: planner/models/grid-default.json (seed 0, 1 torch thread: the same
 # data and config give the same weights; two trainings side by side wrote
 # byte-identical model tensors, while the checkpoint's optimizer section, which
@@ -134,8 +140,9 @@ gen gen-train-people-box-90 90 8 40 1004 "${HOUSE_FLAGS[@]}" --people-frames 0.8
 gen gen-train-people-box-70 70 8 40 1005 --start-near 0.5 --start-away 0.5 --look-alikes 0.2 \
   "${TALK_FLAGS[@]}" --people-frames 0.8 --task-types "$BOX_KINDS"
 # Things named by what they stand near ("the lamp by the desk"; --nearness),
-# where the named neighbour is no goal of the task.
-NEAR_FLAGS=(--nearness 0.7 --extra-container 0.4)
+# where the named neighbour is no goal of the task, some with a size word that
+# tells nothing apart ("the lamp by the small desk"; --size-words).
+NEAR_FLAGS=(--nearness 0.7 --extra-container 0.4 --size-words 0.3)
 gen gen-train-near-70 70 8 40 1006 --start-near 0.5 --start-away 0.5 --look-alikes 0.2 \
   "${TALK_CORE[@]}" "${NEAR_FLAGS[@]}"
 gen gen-train-near-house-90 90 8 40 1007 "${HOUSE_CORE[@]}" "${NEAR_FLAGS[@]}"
@@ -146,17 +153,68 @@ GOTO_FLAGS=(--label-only 0.8 --go-to 0.2 --go-to-small 0.5 --relative-clauses 0.
 gen gen-train-goto-70 70 8 40 1008 --start-near 0.5 --look-alikes 0.2 "${GOTO_FLAGS[@]}"
 gen gen-train-goto-house-90 90 8 40 1009 --rooms 10 --no-colors 0.7 --repeat-rooms 0.4 \
   "${GOTO_FLAGS[@]}"
+# Where the object lies said with one verb ("carry the can from the potting
+# table over to the plant shelf"; --people-from), and a delivery then a go-to
+# ("put the book on the bench, then go to the couch"; --then-go-to).
+FROM_KINDS=pick_move_place_to_finish,move_pick_place_to_finish,pick_place_to_finish,move_pick_finish
+FROM_FLAGS=(--label-only 0.7 --from-source 0.8 --people-from 0.7 --typos 0.06
+  --relative-clauses 0.2 --extra-container 0.2 --nearness 0.3 --size-words 0.2
+  --task-types "$FROM_KINDS")
+gen gen-train-from-70 70 8 40 1010 --start-near 0.5 --start-away 0.5 --look-alikes 0.2 \
+  "${FROM_FLAGS[@]}"
+gen gen-train-from-house-90 90 8 40 1011 --rooms 10 --no-colors 0.7 --repeat-rooms 0.4 \
+  --start-near 0.5 --start-away 0.5 "${FROM_FLAGS[@]}"
+THEN_KINDS=move_pick_place_to_move_finish,pick_move_place_to_move_finish
+THEN_FLAGS=(--label-only 0.7 --then-go-to 0.7 --typos 0.06 --relative-clauses 0.2
+  --extra-container 0.2 --nearness 0.3 --task-types "$THEN_KINDS")
+gen gen-train-then-70 70 8 30 1012 --look-alikes 0.2 "${THEN_FLAGS[@]}"
+gen gen-train-then-house-90 90 8 30 1013 --rooms 10 --no-colors 0.7 --repeat-rooms 0.4 \
+  "${THEN_FLAGS[@]}"
+# Containers opened and left open ("open the wardrobe and leave it open";
+# --leave-open), beside container tasks said goal first, which close them again.
+OPEN_FLAGS=(--label-only 0.7 --leave-open 0.5 --people-frames 0.5 --typos 0.06
+  --relative-clauses 0.2 --extra-container 0.2 --start-near 0.5)
+gen gen-train-open-70 70 8 40 1014 --look-alikes 0.2 "${OPEN_FLAGS[@]}"
+gen gen-train-open-house-90 90 8 40 1015 --rooms 10 --no-colors 0.7 --repeat-rooms 0.4 \
+  "${OPEN_FLAGS[@]}"
+# More go-to tasks to small objects: "go to the jar" is not "get the jar".
+gen gen-train-goto-small-80 80 8 30 1016 --rooms 10 --no-colors 0.5 --repeat-rooms 0.4 \
+  --start-near 0.5 --label-only 0.8 --go-to 0.5 --go-to-small 0.7 --relative-clauses 0.25 \
+  --extra-room 0.15 --extra-container 0.3 --nearness 0.3 --typos 0.06
+# The label of what the object stands by said again as the destination ("put
+# the lamp by the table in the study on the table in the hall";
+# --same-label-target), among look-alikes.
+ALIKE_KINDS=pick_move_place_to_finish,move_pick_place_to_finish,pick_place_to_finish
+ALIKE_KINDS+=,pick_move_place_to_move_finish
+ALIKE_FLAGS=(--look-alikes 0.4 --same-label-target 0.8 --nearness 0.6 --extra-container 0.5
+  --label-only 0.7 --people-frames 0.5 --from-source 0.3 --people-from 0.5 --relative-clauses 0.2
+  --typos 0.06 --start-near 0.5 --start-away 0.5 --size-words 0.4 --task-types "$ALIKE_KINDS")
+gen gen-train-alike-70 70 8 40 1017 "${ALIKE_FLAGS[@]}"
+gen gen-train-alike-house-90 90 8 40 1018 --rooms 10 --no-colors 0.7 --repeat-rooms 0.4 \
+  "${ALIKE_FLAGS[@]}"
 # Held-out sets to compare goal readers on (sgdb eval --read-goals): unseen
 # layouts, the wordings above.
 gen gen-read-near 80 4 50 2006 "${HOUSE_CORE[@]}" --nearness 0.6 --extra-container 0.6 \
   --unseen-from "$WORK/gen-train-near-house-90"
 gen gen-read-people 80 4 50 2004 "${HOUSE_FLAGS[@]}" --people-frames 0.7 \
   --unseen-from "$WORK/gen-train-people-house-90"
+gen gen-read-from 80 4 50 2010 --rooms 10 --no-colors 0.5 --repeat-rooms 0.4 --label-only 0.7 \
+  --from-source 0.6 --people-from 0.6 --then-go-to 0.6 --typos 0.06 --relative-clauses 0.2 \
+  --extra-container 0.2 --nearness 0.3 --unseen-from "$WORK/gen-train-from-house-90"
+gen gen-read-goto 80 4 50 2008 --rooms 10 --no-colors 0.5 --repeat-rooms 0.4 --start-near 0.5 \
+  --label-only 0.8 --go-to 0.4 --go-to-small 0.5 --relative-clauses 0.25 --extra-room 0.15 \
+  --extra-container 0.3 --nearness 0.3 --typos 0.06 --unseen-from "$WORK/gen-train-goto-house-90"
+gen gen-read-open 80 4 50 2012 --rooms 10 --no-colors 0.5 --repeat-rooms 0.4 "${OPEN_FLAGS[@]}" \
+  --unseen-from "$WORK/gen-train-open-house-90"
+gen gen-read-alike 80 4 50 2017 --rooms 10 --no-colors 0.5 --repeat-rooms 0.4 "${ALIKE_FLAGS[@]}" \
+  --unseen-from "$WORK/gen-train-alike-house-90"
 READER_DATA=""
 for d in gen-train-70 gen-train-work-70 gen-train-house-90 gen-train-long-70 gen-train-talk-70 \
   gen-train-long-b gen-train-long-c gen-train-long-d gen-train-long-e gen-train-people-70 \
   gen-train-people-house-90 gen-train-people-box-90 gen-train-people-box-70 gen-train-near-70 \
-  gen-train-near-house-90 gen-train-goto-70 gen-train-goto-house-90; do
+  gen-train-near-house-90 gen-train-goto-70 gen-train-goto-house-90 gen-train-from-70 \
+  gen-train-from-house-90 gen-train-then-70 gen-train-then-house-90 gen-train-open-70 \
+  gen-train-open-house-90 gen-train-goto-small-80 gen-train-alike-70 gen-train-alike-house-90; do
   READER_DATA="${READER_DATA:+$READER_DATA,}$WORK/$d"
 done
 TEST=()
@@ -195,7 +253,8 @@ if [ "$MODE" = "train" ]; then
   train "$MODEL" --json > "$WORK/grid-default.train.json"
 fi
 if [ "$MODE" = "train" ] || [ "$MODE" = "--goal-reader" ]; then
-  "$SGDB" train --goal-reader --data "$READER_DATA" --out "$MODELS/goal-reader.pt" --seed 2
+  "$SGDB" train --goal-reader --data "$READER_DATA" --out "$MODELS/goal-reader.pt" --seed 2 \
+    --members 3
   [ "$MODE" = "--goal-reader" ] && exit 0
 fi
 

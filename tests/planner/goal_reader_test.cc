@@ -26,7 +26,7 @@ namespace fs = std::filesystem;
 using testing::TempDir;
 
 fs::path generate(const TempDir& d, const std::string& name, std::uint64_t seed, bool long_horizon,
-                  int tasks) {
+                  int tasks, double leave_open = 0) {
   datagen::GeneratorOptions g;
   g.out = d / name;
   g.scene.objects = 50;
@@ -34,6 +34,7 @@ fs::path generate(const TempDir& d, const std::string& name, std::uint64_t seed,
   g.tasks_per_scene = tasks;
   g.seed = seed;
   g.tasks.long_horizon = long_horizon;
+  g.tasks.leave_open = leave_open;
   datagen::generateDataset(g, {});
   return g.out;
 }
@@ -76,6 +77,30 @@ TEST_CASE("referenceGoal: the generator's ground truth reaches it, and it names 
   }
 }
 
+TEST_CASE(
+    "referenceGoal: a container opened and left open is a state fact, one closed again none") {
+  TempDir d;
+  const auto dir = generate(d, "open", 11, false, 40, 0.5);
+  int opened = 0, closed_again = 0;
+  forEachTask(dir, [&](const engine::World& w0, const engine::Task& t) {
+    const engine::Goal g = referenceGoal(w0, t.subtasks);
+    const bool leaves_open = t.type == "move_RevOpen_finish" || t.type == "move_LongOpen_finish";
+    int states = 0;
+    for (const auto& f : g.facts)
+      if (f.kind == engine::FactKind::kState) {
+        ++states;
+        CHECK(f.state == "open");
+        CHECK(f.object == t.subtasks.at(1).object);
+      }
+    INFO(t.instruction);
+    CHECK(states == (leaves_open ? 1 : 0));
+    opened += leaves_open;
+    closed_again += !leaves_open && t.type.find("Open") != std::string::npos;
+  });
+  CHECK(opened >= 20);
+  CHECK(closed_again >= 3);
+}
+
 TEST_CASE("GoalReader: trained on one seed, reads the goals of another; saved and loaded") {
   const std::string glove = defaultGlovePath();
   if (!fs::is_regular_file(glove)) {
@@ -98,6 +123,21 @@ TEST_CASE("GoalReader: trained on one seed, reads the goals of another; saved an
   CHECK(e.tasks == 80);
   CHECK(e.val_goal_acc > 0.8);  // goals read exactly on unseen scenes
   CHECK(reader->evaluate({test_long.string()}).val_goal_acc > 0.5);
+
+  // Two members, averaged: saved with both, loaded, at least as good here.
+  GoalReaderOptions two;
+  two.members = 2;
+  const fs::path out2 = d / "reader2.pt";
+  GoalReader::train({a.string(), b.string()}, out2.string(), two, glove);
+  CHECK(GoalReader::load(out2.string(), glove)->evaluate({test.string()}).val_goal_acc >
+        e.val_goal_acc - 0.05);
+  two.members = 0;
+  try {
+    GoalReader::train({a.string()}, (d / "reader0.pt").string(), two, glove);
+    FAIL("no members");
+  } catch (const engine::Error& err) {
+    CHECK(err.code() == engine::Code::kInvalidArgument);
+  }
 
   // A sentence of its own, on a scene of the test set.
   bool checked = false;
@@ -191,8 +231,8 @@ TEST_CASE("the shipped GoalReader tells repeated labels apart by size, nearness 
     INFO(text);
     return reader->read(text, w).str(w);
   };
-  CHECK(facts("Bring the lamp that is by the small table to the big table.") ==
-        "in(lamp 79000000000011, table 79000000000033)");
+  CHECK(facts("Fetch the lamp by the small table.") == "holds(lamp 79000000000011)");
+  CHECK(facts("Go to the lamp by the small table.") == "near(lamp 79000000000011)");
   CHECK(facts("Put the corner lamp on the small table.") ==
         "in(lamp 79000000000084, table 79000000000024)");
   CHECK(facts("Go to the big table.") == "near(table 79000000000033)");
@@ -230,6 +270,9 @@ TEST_CASE("the shipped GoalReader on people's wording: rooms, slips, a last word
   // One verb over two objects: both go to the sofa.
   CHECK(facts("Move the fork and the banana to the sofa.") ==
         "in(fork 4, sofa 20); in(banana 5, sofa 20)");
+  // A container opened and left open; a go-to to a small object.
+  CHECK(facts("Open the fridge and leave it open.") == "state(fridge 13, open)");
+  CHECK(facts("Go to the teacup.") == "near(teacup 3)");
   // "from X" is where the object is, not where it goes.
   CHECK(facts("Please take the teacup from the dining table to the kitchen table") ==
         "in(teacup 3, kitchen table 10)");
