@@ -56,7 +56,7 @@ struct GoalReaderOptions {
   double val_fraction = 0.1;  // tasks held out to report accuracy
   // Classifiers trained alike (member k from seed + k) whose role
   // probabilities are averaged: one alone swings with its seed on wordings
-  // the data lacks.  make-default.sh ships 3.
+  // the data lacks.  make-default.sh ships 5.
   int members = 1;
 };
 

@@ -44,8 +44,8 @@
 # (1017-1018); its data does not change the network's.  Readers are
 # compared on gen-read-near, gen-read-people, gen-read-from, gen-read-goto,
 # gen-read-open and gen-read-alike (seeds 2006, 2004, 2010, 2008, 2012, 2017;
-# unseen layouts), never on the hand-written suite.  The reader averages 3
-# classifiers trained from seeds 2, 3 and 4 (--members 3).
+# unseen layouts), never on the hand-written suite.  The reader averages 5
+# classifiers trained from seeds 2 to 6 (--members 5).
 # Training: planner/models/grid-default.json (seed 0, 1 torch thread: the same
 # data and config give the same weights; two trainings side by side wrote
 # byte-identical model tensors, while the checkpoint's optimizer section, which
@@ -254,7 +254,7 @@ if [ "$MODE" = "train" ]; then
 fi
 if [ "$MODE" = "train" ] || [ "$MODE" = "--goal-reader" ]; then
   "$SGDB" train --goal-reader --data "$READER_DATA" --out "$MODELS/goal-reader.pt" --seed 2 \
-    --members 3
+    --members 5
   [ "$MODE" = "--goal-reader" ] && exit 0
 fi
 
