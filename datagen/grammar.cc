@@ -497,15 +497,12 @@ const RawFrom kPeopleFrom[] = {
 // A delivery, then a go-to, as people say it: one verb for the delivery and
 // "then go to" ("put the book on the bench, then go to the couch").  Used
 // with RealiserOptions::then_goto.
+const char* const kThenGoto[] = {"{put|place|set|leave} @O ~T @T, #then_goto @D",
+                                 "{take|bring|carry|move} @O {to|over to} @T{,| and} #then_goto @D",
+                                 "{put|set|leave} @O ~T @T and {then |}#goto @D{| afterwards}"};
 const RawFrom kPeopleThenGoto[] = {
-    {"move_pick_place_to_move_finish",
-     {"{put|place|set|leave} @O ~T @T, #then_goto @D",
-      "{take|bring|carry|move} @O {to|over to} @T{,| and} #then_goto @D",
-      "{put|set|leave} @O ~T @T and {then |}#goto @D{| afterwards}"}},
-    {"pick_move_place_to_move_finish",
-     {"{put|place|set|leave} @O ~T @T, #then_goto @D",
-      "{take|bring|carry|move} @O {to|over to} @T{,| and} #then_goto @D",
-      "{put|set|leave} @O ~T @T and {then |}#goto @D{| afterwards}"}},
+    {"move_pick_place_to_move_finish", {std::begin(kThenGoto), std::end(kThenGoto)}},
+    {"pick_move_place_to_move_finish", {std::begin(kThenGoto), std::end(kThenGoto)}},
 };
 
 Grammar::Kind parseKind(const RawKind& r) {

@@ -499,12 +499,15 @@ std::optional<Realisation> Realiser::realise(const std::vector<Clause>& clauses,
     if (opt_.terse > 0 && !b.from && !k.terse.empty() && rng.chance(opt_.terse)) {
       return done(e(k.terse[rng.below(k.terse.size())]));
     }
-    if (opt_.then_goto > 0 && !b.from && !k.then_goto.empty() && rng.chance(opt_.then_goto)) {
-      std::string vp = e(k.then_goto[rng.below(k.then_goto.size())]);
-      e.hole = &vp;
+    // A verb phrase as people say it, in an imperative or a question frame.
+    auto saidByPeople = [&](Expander& ex, const std::vector<GNode>& pool) {
+      std::string vp = ex(pool[rng.below(pool.size())]);
+      ex.hole = &vp;
       const auto& frames = rng.chance(0.75) ? g.imperative : g.question;
-      return done(e(frames[rng.below(frames.size())]));
-    }
+      return done(ex(frames[rng.below(frames.size())]));
+    };
+    if (opt_.then_goto > 0 && !b.from && !k.then_goto.empty() && rng.chance(opt_.then_goto))
+      return saidByPeople(e, k.then_goto);
     if (opt_.people > 0 && !b.from && !k.people.empty() && rng.chance(opt_.people)) {
       // People name what the robot holds half the time ("put the car keys in
       // the shoe cupboard and close it").
@@ -512,10 +515,7 @@ std::optional<Realisation> Realiser::realise(const std::vector<Clause>& clauses,
       const Node& h = stages.front().robot.slot(engine::Slot::kHeld);
       if (!h.blank() && !h.label.empty() && rng.chance(0.5)) named.held = "the " + h.label;
       Expander en = expanderFor(named);
-      std::string vp = en(k.people[rng.below(k.people.size())]);
-      en.hole = &vp;
-      const auto& frames = rng.chance(0.75) ? g.imperative : g.question;
-      return done(en(frames[rng.below(frames.size())]));
+      return saidByPeople(en, k.people);
     }
     double u = rng.unit();
     const bool has_ger = !k.ger.empty();
