@@ -149,6 +149,9 @@ void setupGenerate(CLI::App& app) {
   share("--size-words", a->o.tasks.realiser.size_words,
         "share of the object expressions with a size word (\"the big table\"; it "
         "tells nothing apart)");
+  share("--listed", a->o.tasks.realiser.listed,
+        "share of the long tasks of deliveries only said as a list, the verb once or "
+        "not at all (\"put the mug on the shelf, the plate on the table\")");
   share("--typos", a->o.tasks.realiser.typo,
         "share of the instructions with a one-letter typing slip in one word");
   share("--relative-clauses", a->o.tasks.realiser.relative,
@@ -179,6 +182,10 @@ void setupGenerate(CLI::App& app) {
   sub->add_option("--min-goals", a->o.tasks.min_goals, "long-horizon: fewest goals")
       ->capture_default_str();
   sub->add_option("--max-goals", a->o.tasks.max_goals, "long-horizon: most goals")
+      ->capture_default_str();
+  sub->add_option("--min-rooms", a->o.tasks.min_rooms, "long-horizon: fewest rooms the goals span")
+      ->capture_default_str();
+  sub->add_option("--min-subtasks", a->o.tasks.min_subtasks, "long-horizon: fewest subtasks")
       ->capture_default_str();
   sub->add_option("--task-types", a->task_types,
                   "comma-separated GRID task types (default: all 17 in GRID's proportions)");

@@ -505,6 +505,17 @@ const RawFrom kPeopleThenGoto[] = {
     {"pick_move_place_to_move_finish", {std::begin(kThenGoto), std::end(kThenGoto)}},
 };
 
+// Deliveries as people list them, the verb said once or not at all ("put the
+// mug on the shelf, the plate on the table", "the lamp goes on the desk, and
+// the vase on the shelf").  Used with RealiserOptions::listed.
+const RawFrom kListedFirst[] = {
+    {"lh_deliver",
+     {"{put|place|set|move|take|bring} @O ~T @T", "@O {goes|belongs|should go|needs to go} ~T @T",
+      "I {need|want} @O {put|placed|moved|taken} ~T @T", "{move|take|bring} @O {to|over to} @T"}}};
+const RawFrom kListedNext[] = {{"lh_deliver",
+                                {"@O ~T @T", "@O ~T @T", "@O {goes|belongs} ~T @T",
+                                 "{put|move|take} @O ~T @T", "@O {to|over to} @T"}}};
+
 Grammar::Kind parseKind(const RawKind& r) {
   Grammar::Kind k;
   k.p_full = r.p_full;
@@ -559,6 +570,8 @@ const Grammar& grammar() {
     addTemplates(kTerseTemplates, &Grammar::Kind::terse, "terse");
     addTemplates(kPeopleFrom, &Grammar::Kind::people_from, "people from");
     addTemplates(kPeopleThenGoto, &Grammar::Kind::then_goto, "then go-to");
+    addTemplates(kListedFirst, &Grammar::Kind::listed_first, "listed");
+    addTemplates(kListedNext, &Grammar::Kind::listed_next, "listed");
     for (auto* s : kImperativeFrames) g.imperative.push_back(parse(s));
     g.imperative_help = g.imperative;
     for (auto* s : kHelpFrames) g.imperative_help.push_back(parse(s));

@@ -24,6 +24,8 @@ struct Grammar {
     std::vector<GNode> people;       // verb phrases as people say them (kPeople*)
     std::vector<GNode> people_from;  // ... naming role S, with one verb (kPeopleFrom)
     std::vector<GNode> then_goto;    // a delivery then a go-to, as people say it (kPeopleThenGoto)
+    // A long task's deliveries as people list them (kListed): the first, the rest.
+    std::vector<GNode> listed_first, listed_next;
   };
   std::unordered_map<std::string, Kind> kinds;  // by task kind
   std::vector<std::string> kind_names;          // the task kinds, in the tables' order

@@ -545,6 +545,24 @@ std::optional<Realisation> Realiser::realise(const std::vector<Clause>& clauses,
     return done(out.text);
   }
 
+  // Deliveries listed as people list them: "put A on B, C on D, and E on F".
+  const bool listable = std::all_of(bound.begin(), bound.end(), [](const Bound& b) {
+    return !b.from && !b.kind->listed_first.empty() && !b.kind->listed_next.empty();
+  });
+  if (opt_.listed > 0 && listable && rng.chance(opt_.listed)) {
+    std::string text;
+    for (std::size_t i = 0; i < bound.size(); ++i) {
+      Expander e = expanderFor(bound[i]);
+      const auto& pool = i == 0 ? bound[i].kind->listed_first : bound[i].kind->listed_next;
+      if (i > 0) {
+        static const char* const kAnd[] = {", and ", " and ", ", and then ", ", then "};
+        text += i + 1 == bound.size() ? kAnd[rng.below(std::size(kAnd))] : ", ";
+      }
+      text += e(pool[rng.below(pool.size())]);
+    }
+    static const char* const kOpen[] = {"", "", "Please ", "Tidy up: ", "Rearrange things: "};
+    return done(kOpen[rng.below(std::size(kOpen))] + text + ".");
+  }
   // Long horizon: one verb phrase per goal, joined by ordinal connectives.
   std::vector<std::string> vps;
   for (const auto& b : bound) {

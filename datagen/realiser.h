@@ -140,6 +140,11 @@ struct RealiserOptions {
   // small table").  The generator's scenes have no sizes: the word tells
   // nothing apart and changes no role.  0 (default) draws nothing extra.
   double size_words = 0;
+  // P(a long task of deliveries only is said as people list them, one verb
+  // at most and the rest left out: "put the mug on the shelf, the plate on
+  // the table, and the spoon in the drawer", "the lamp goes on the big
+  // table, and the other lamp on the desk").  0 (default) draws nothing extra.
+  double listed = 0;
 };
 
 class Realiser {

@@ -80,6 +80,7 @@ void validateTaskOptions(const TaskOptions& o) {
   requireShare("--people-from", o.realiser.people_from);
   requireShare("--then-go-to", o.realiser.then_goto);
   requireShare("--size-words", o.realiser.size_words);
+  requireShare("--listed", o.realiser.listed);
   requireShare("--extra-room", o.realiser.extra_room);
   requireShare("--extra-container", o.realiser.extra_container);
   requireShare("--start-near", o.start_near);

@@ -588,6 +588,40 @@ TEST_CASE(
   CHECK(then >= 5);
 }
 
+TEST_CASE("listed: a long task of deliveries said as a list, no step words, the task unchanged") {
+  // listed = 1: every long task whose goals are all deliveries is said as
+  // people list them ("put the mug on the shelf, the plate on the table"):
+  // no "first" or "finally", each object's label before its target's.  The
+  // tasks are those of the plain wording.
+  auto scene = testing::generatedScene(50, 9);
+  datagen::TaskOptions plain_o;
+  plain_o.long_horizon = true;
+  plain_o.min_goals = 2;
+  plain_o.max_goals = 3;
+  plain_o.min_rooms = 1;
+  plain_o.min_subtasks = 6;
+  datagen::TaskOptions listed_o = plain_o;
+  listed_o.realiser.listed = 1;
+  int listed = 0;
+  forTaskPairs(scene, plain_o, listed_o, 160, [&](const auto& a, const auto& b) {
+    const std::string text = lower(b.task.instruction);
+    if (text == lower(a.task.instruction)) return;  // a task with more than deliveries
+    ++listed;
+    for (const char* w : {"first", "finally", "lastly", "in the end", "after that"})
+      CHECK(text.find(w) == std::string::npos);
+    // Each delivery: the object (the subtask before the move) named before its target.
+    std::size_t at = 0;
+    for (std::size_t i = 0; i < b.task.subtasks.size(); ++i) {
+      const auto& st = b.task.subtasks[i];
+      if (st.action != engine::Action::kPlaceTo) continue;
+      const auto target = text.find(lower(st.label), at);
+      CHECK(target != std::string::npos);
+      if (target != std::string::npos) at = target;
+    }
+  });
+  CHECK(listed >= 10);
+}
+
 TEST_CASE("many phrasings per task type") {
   auto scene = testing::generatedScene(60, 5);
   datagen::TaskOptions to;
