@@ -39,10 +39,12 @@ enum Role : std::int64_t { kOther = 0, kMoved, kDestination, kFetched, kGoto, kO
 
 constexpr int kSpan = 8;        // words before and after a mention, at most
 constexpr int kVectors = 5;     // word vectors per mention (see features)
-constexpr int kExtras = 12;     // the features besides the word vectors
+constexpr int kExtras = 13;     // the features besides the word vectors
 constexpr int kTokenFlags = 6;  // per-token features besides the vector
 constexpr const char* kFormat =
-    "sgdb-goal-reader-4";  // 2: rooms are mentions; 3: context; 4: opened, members
+    "sgdb-goal-reader-5";  // 2: rooms are mentions; 3: context; 4: opened, members;
+                           // 5: said again unless a colour or size tells apart, a
+                           // room's landmark
 
 // A mention of an object in a part's tokens [begin, end): its label, or the
 // held object spoken of without it ("the object", "it").
@@ -50,7 +52,8 @@ struct Mention {
   std::string label;
   std::size_t begin = 0, end = 0;
   bool pseudo = false;
-  bool room = false;  // a room's label ("head into the kitchen")
+  bool room = false;    // a room's label ("head into the kitchen")
+  bool plural = false;  // "the lamps"
 };
 
 struct Part {
@@ -65,6 +68,14 @@ bool isObjectType(const engine::Node& n) {
 const engine::Node* heldNode(const World& w) {
   const engine::Node& h = w.robot.slot(engine::Slot::kHeld);
   return h.blank() ? nullptr : &h;
+}
+
+// The colours of `w`'s nodes.
+std::set<std::string> coloursOf(const World& w) {
+  std::set<std::string> c;
+  for (const auto& n : w.scene.nodes())
+    if (!n.color.empty()) c.insert(n.color);
+  return c;
 }
 
 // `known`: whether a token is a word of the vocabulary (findLabels: a known
@@ -90,9 +101,7 @@ Part mentionsOf(std::string_view text, const World& w,
   for (const auto& n : w.scene.nodes())  // an object's label wins over a room's
     if (!n.blank() && n.type == engine::node_type::kRoom) add(n.label, true);
   const auto found = findLabels(p.tokens, label_tokens, known);
-  std::set<std::string> colours;
-  for (const auto& n : w.scene.nodes())
-    if (!n.color.empty()) colours.insert(n.color);
+  const std::set<std::string> colours = coloursOf(w);
   for (std::size_t i = 0; i < found.size(); ++i) {
     const auto& m = found[i];
     // A label that is also a colour, said just before another label, is the
@@ -100,7 +109,7 @@ Part mentionsOf(std::string_view text, const World& w,
     if (m.end - m.begin == 1 && colours.count(p.tokens[m.begin]) && i + 1 < found.size() &&
         found[i + 1].begin == m.end)
       continue;
-    p.mentions.push_back({labels[m.label], m.begin, m.end, false, is_room[m.label]});
+    p.mentions.push_back({labels[m.label], m.begin, m.end, false, is_room[m.label], m.plural});
   }
   if (held && std::none_of(p.mentions.begin(), p.mentions.end(),
                            [&](const Mention& m) { return !m.room && m.label == held->label; })) {
@@ -119,11 +128,90 @@ Part mentionsOf(std::string_view text, const World& w,
   return p;
 }
 
+// Whether any of tokens [a, b) is one of `words`.
+bool anyOf(const std::vector<std::string>& toks, std::size_t a, std::size_t b,
+           std::initializer_list<std::string_view> words) {
+  for (std::size_t i = a; i < std::min(b, toks.size()); ++i)
+    for (auto wd : words)
+      if (toks[i] == wd) return true;
+  return false;
+}
+
+// Where mention m is among p's mentions (p.mentions.size() where not).
+std::size_t indexOf(const Part& p, const Mention& m) {
+  std::size_t at = 0;
+  while (at < p.mentions.size() &&
+         !(p.mentions[at].begin == m.begin && p.mentions[at].end == m.end))
+    ++at;
+  return at;
+}
+
+// Whether mention j is an object said of the room named just before it, to
+// tell that room from others of its label ("the bedroom with the sofa bed",
+// "the bathroom that has the shower"): no object the task acts on.
+bool qualifiesRoom(const Part& p, std::size_t j) {
+  if (j == 0 || j >= p.mentions.size()) return false;
+  const Mention& room = p.mentions[j - 1];
+  const Mention& o = p.mentions[j];
+  return room.room && !o.room && !o.pseudo && o.begin > room.end && o.begin <= room.end + 4 &&
+         anyOf(p.tokens, room.end, o.begin, {"with", "has", "have", "containing", "where"});
+}
+
 // Whether `label` names a small object of `w` (or the held one).
 bool isSmall(const World& w, const std::string& label) {
   if (const engine::Node* h = heldNode(w); h && h->label == label) return true;
   for (const auto& n : w.scene.nodes())
     if (isObjectType(n) && n.label == label) return n.type == engine::node_type::kSmall;
+  return false;
+}
+
+// A size word: -1 for one of small ("small", "smaller", "little"), +1 for
+// one of big, 0 for any other word.
+int sizeWord(const std::string& t) {
+  static const std::set<std::string> small{"small", "smaller", "smallest", "little", "tiny"};
+  static const std::set<std::string> big{"big",    "bigger",  "biggest", "large",
+                                         "larger", "largest", "huge"};
+  return small.count(t) ? -1 : big.count(t) ? 1 : 0;
+}
+
+// What a mention's own words say to tell it from others of its label: a
+// colour and a size said just before it ("the small table", "the red cup"),
+// empty where none is.
+struct Qualifiers {
+  std::string colour;
+  int size = 0;
+  bool empty() const { return colour.empty() && size == 0; }
+  // Whether both can be said of one object (no colour or size differs).
+  bool agrees(const Qualifiers& o) const {
+    return (colour.empty() || o.colour.empty() || colour == o.colour) &&
+           (size == 0 || o.size == 0 || size == o.size);
+  }
+};
+Qualifiers qualifiersOf(const Part& p, std::size_t i, const std::set<std::string>& colours) {
+  Qualifiers q;
+  const Mention& m = p.mentions[i];
+  std::size_t from = m.begin >= 3 ? m.begin - 3 : 0;
+  if (i > 0) from = std::max(from, p.mentions[i - 1].end);
+  for (std::size_t k = from; k < m.begin; ++k) {
+    if (colours.count(p.tokens[k])) q.colour = p.tokens[k];
+    if (int s = sizeWord(p.tokens[k])) q.size = s;
+  }
+  return q;
+}
+
+// Whether mention i names again an object named before: its label said
+// before, and not told apart from it ("the drawer ... the drawer"; not "the
+// small table ... the big table"). Said without qualifiers, it is the one
+// said before.
+bool saidAgain(const Part& p, std::size_t i, const std::set<std::string>& colours) {
+  const Mention& m = p.mentions[i];
+  const Qualifiers q = qualifiersOf(p, i, colours);
+  for (std::size_t j = 0; j < i; ++j) {
+    const Mention& o = p.mentions[j];
+    if (o.room != m.room || o.label != m.label) continue;
+    if (q.empty()) return true;
+    if (const Qualifiers qo = qualifiersOf(p, j, colours); !qo.empty() && q.agrees(qo)) return true;
+  }
   return false;
 }
 
@@ -192,7 +280,8 @@ struct GoalReader::Impl {
   // mention, of those after it up to the next (kSpan at most), the label's last word, the nearest
   // word before it and after it that is not an article or a colour ("to" in "to the pink desk");
   // then its kind (small, large, the held object unnamed, the held object's label), its place among
-  // the part's mentions, and whether a small or large object is mentioned before or after it.
+  // the part's mentions, whether a small or large object is mentioned before or after it, and
+  // whether it tells a room from its look-alikes (qualifiesRoom).
   // `small`: per mention, whether it names a small object (or the held one: encode).
   void features(const Part& p, const World& w, const std::vector<bool>& small,
                 std::vector<float>& out) const {
@@ -247,6 +336,7 @@ struct GoalReader::Impl {
       x[5] = k == 0 ? 1.f : 0.f;
       x[6] = next_obj >= no ? 1.f : 0.f;
       x[7] = static_cast<float>(no) / 8.f;
+      x[12] = qualifiesRoom(p, i) ? 1.f : 0.f;
       for (std::size_t j : objs) {
         if (j == i) continue;
         const int slot = 8 + (small[j] ? 0 : 2) + (p.mentions[j].begin < m.begin ? 0 : 1);
@@ -258,8 +348,9 @@ struct GoalReader::Impl {
   // Per token: its word vector (zero for punctuation and unknown words), then
   // whether it is in a mention of a small object (or the held one unnamed), of
   // a large one, of a room, begins a mention, is no word of the vocabulary, is
-  // in a mention of a label named before ("the whisk" again).
-  void tokenFeatures(const Part& p, const std::vector<bool>& small, Example& e) const {
+  // in a mention of an object named before ("the whisk" again: saidAgain).
+  void tokenFeatures(const Part& p, const std::vector<bool>& small,
+                     const std::set<std::string>& colours, Example& e) const {
     const int d = glove->dim();
     e.tokens = p.tokens.size();
     e.tok.assign(e.tokens * static_cast<std::size_t>(tokenDim()), 0.f);
@@ -270,12 +361,11 @@ struct GoalReader::Impl {
       if (id >= 0) std::copy_n(glove->vector(static_cast<std::size_t>(id)), d, f);
       f[d + 4] = id < 0 && !isPunctuation(t) ? 1.f : 0.f;
     }
-    std::set<std::string> named;
     e.spans.clear();
     for (std::size_t i = 0; i < p.mentions.size(); ++i) {
       const Mention& m = p.mentions[i];
       e.spans.emplace_back(m.begin, m.end);
-      const bool again = !named.insert((m.room ? "room:" : "") + m.label).second;
+      const bool again = saidAgain(p, i, colours);
       for (std::size_t k = m.begin; k < m.end && k < e.tokens; ++k) {
         float* f = e.tok.data() + k * static_cast<std::size_t>(tokenDim()) + d;
         f[m.room ? 2 : small[i] ? 0 : 1] = 1.f;
@@ -291,7 +381,7 @@ struct GoalReader::Impl {
     for (std::size_t i = 0; i < small.size(); ++i)
       small[i] = p.mentions[i].pseudo || (!p.mentions[i].room && isSmall(w, p.mentions[i].label));
     features(p, w, small, e.x);
-    tokenFeatures(p, small, e);
+    tokenFeatures(p, small, coloursOf(w), e);
   }
 
   // The role scores of every mention of `batch`, in order, by member `m`.
@@ -387,21 +477,13 @@ double distance(const std::array<double, 3>& a, const std::array<double, 3>& b) 
   return std::hypot(a[0] - b[0], a[1] - b[1], a[2] - b[2]);
 }
 
-bool anyOf(const std::vector<std::string>& toks, std::size_t a, std::size_t b,
-           std::initializer_list<std::string_view> words) {
-  for (std::size_t i = a; i < std::min(b, toks.size()); ++i)
-    for (auto wd : words)
-      if (toks[i] == wd) return true;
-  return false;
-}
-
 std::optional<NodeId> ground(const Mention& m, const Part& p, const World& w,
                              std::optional<NodeId> avoid = std::nullopt, int depth = 0);
 
 // Points for each of several candidates of a mention from what the words
 // say of them besides their label (the scores of ground below):
-//  * a room qualifier with an object: "the towel rail in the bathroom with
-//    the bathtub" (the room holds a bathtub), +3;
+//  * the room it is in, said after it: "the towel rail in the bathroom with
+//    the bathtub", "the closet in that same room" (ground's room), +3;
 //  * nearness to the next object named, "the lamp next to the small table",
 //    "the chair at the big table" (by the scene's geometry: those about as
 //    near as the nearest; without it, the same room), +3; "isn't near",
@@ -410,18 +492,18 @@ std::optional<NodeId> ground(const Mention& m, const Part& p, const World& w,
 //    smallest or largest box, among the near ones where a nearness is said,
 //    +3;
 //  * "the far lamp", "the corner lamp", "the lamp in the far corner": the one
-//    farthest from the scene's other objects, +3.
+//    farthest from the scene's other objects, +3;
+//  * "that table", "the same table": the one its label's previous mention
+//    names, +3; "the other lamp": any other, +3.
 std::vector<int> qualifierPoints(const std::vector<const engine::Node*>& cand, const Mention& m,
                                  const Part& p, const World& w, int depth) {
   std::vector<int> pts(cand.size(), 0);
   const auto& t = p.tokens;
-  std::size_t at = 0;
-  while (at < p.mentions.size() &&
-         !(p.mentions[at].begin == m.begin && p.mentions[at].end == m.end))
-    ++at;
+  const std::size_t at = indexOf(p, m);
   // The next mentions after m: a room, then an object said "with" it.
   const Mention* room = nullptr;
   const Mention* relatum = nullptr;
+  std::size_t relatum_at = 0;
   for (std::size_t j = at + 1; j < p.mentions.size(); ++j) {
     const Mention& o = p.mentions[j];
     if (o.begin > m.end + 6) break;
@@ -429,22 +511,30 @@ std::vector<int> qualifierPoints(const std::vector<const engine::Node*>& cand, c
       if (!room) room = &o;
       continue;
     }
-    if (!o.pseudo && !relatum) relatum = &o;
+    if (!o.pseudo && !relatum) relatum = &o, relatum_at = j;
     break;
   }
-  if (room && relatum && relatum->begin > room->end && relatum->begin <= room->end + 4 &&
-      anyOf(t, room->end, relatum->begin, {"with", "has", "have", "containing", "where"})) {
-    for (std::size_t c = 0; c < cand.size(); ++c) {
-      const auto r = w.scene.roomOf(cand[c]->id);
-      if (!r) continue;
-      for (const auto& x : w.scene.nodes())
-        if (isObjectType(x) && x.label == relatum->label && w.scene.roomOf(x.id) == r) {
-          pts[c] += 3;
-          break;
-        }
+  // The room it is in, said after it ("the towel in the bathroom with the
+  // shower stall", "the closet in that same room"); not where it goes ("to
+  // the kitchen").
+  std::optional<NodeId> in_room;
+  if (depth < 2) {
+    const std::size_t said_to = room ? room->begin : std::min(m.end + 5, t.size());
+    const bool in = anyOf(t, m.end, said_to, {"in", "inside", "from", "of"}) &&
+                    !anyOf(t, m.end, said_to, {"to", "into", "onto", "toward", "towards"});
+    if (in && room) {
+      in_room = ground(*room, p, w, std::nullopt, depth + 1);
+    } else if (in && anyOf(t, m.end, said_to, {"room"}) &&
+               anyOf(t, m.end, said_to, {"same", "that"})) {
+      for (std::size_t j = at; j-- > 0 && !in_room;)
+        if (p.mentions[j].room) in_room = ground(p.mentions[j], p, w, std::nullopt, depth + 1);
     }
-    relatum = nullptr;  // the qualifier's object, not a neighbour
   }
+  if (in_room)
+    for (std::size_t c = 0; c < cand.size(); ++c)
+      if (w.scene.roomOf(cand[c]->id) == in_room) pts[c] += 3;
+  if (room && relatum && qualifiesRoom(p, relatum_at))
+    relatum = nullptr;  // the room's qualifier, not a neighbour
   std::vector<std::optional<std::array<double, 3>>> at_(cand.size());
   bool geometry = true;
   for (std::size_t c = 0; c < cand.size(); ++c)
@@ -456,7 +546,8 @@ std::vector<int> qualifierPoints(const std::vector<const engine::Node*>& cand, c
                                  {"next", "by", "beside", "near", "at", "close", "nearest",
                                   "closest", "alongside", "against"});
     const bool said_far =
-        anyOf(t, m.end, relatum->begin, {"away", "far", "farthest", "furthest", "not", "isn't"});
+        anyOf(t, m.end, relatum->begin,
+              {"away", "far", "farthest", "furthest", "not", "n't"});  // "isn't": is n't
     const auto r =
         (said_near || said_far) ? ground(*relatum, p, w, std::nullopt, depth + 1) : std::nullopt;
     const engine::Node* rn = r && *r != engine::kHeldNode ? w.scene.findNode(*r) : nullptr;
@@ -485,9 +576,11 @@ std::vector<int> qualifierPoints(const std::vector<const engine::Node*>& cand, c
   }
   // Size, said before the label.
   const std::size_t before = m.begin >= 4 ? m.begin - 4 : 0;
-  const bool small = anyOf(t, before, m.begin, {"small", "smaller", "smallest", "little", "tiny"});
-  const bool big =
-      anyOf(t, before, m.begin, {"big", "bigger", "biggest", "large", "larger", "largest", "huge"});
+  bool small = false, big = false;
+  for (std::size_t k = before; k < m.begin; ++k) {
+    small |= sizeWord(t[k]) < 0;
+    big |= sizeWord(t[k]) > 0;
+  }
   if (small != big) {
     std::optional<std::size_t> best;
     std::optional<double> best_v;
@@ -498,9 +591,27 @@ std::vector<int> qualifierPoints(const std::vector<const engine::Node*>& cand, c
     }
     if (best) pts[*best] += 3;
   }
+  // "That table", "the same table": the one its label named before; "the
+  // other lamp", "another chair": not that one.
+  const std::size_t just = m.begin >= 2 ? m.begin - 2 : 0;
+  const bool same = anyOf(t, just, m.begin, {"that", "same", "this"});
+  const bool other = anyOf(t, just, m.begin, {"other", "another"});
+  if ((same || other) && depth < 2)
+    for (std::size_t j = at; j-- > 0;) {
+      const Mention& o = p.mentions[j];
+      if (o.room || o.pseudo || o.label != m.label) continue;
+      if (const auto before_node = ground(o, p, w, std::nullopt, depth + 1))
+        for (std::size_t c = 0; c < cand.size(); ++c)
+          if ((cand[c]->id == *before_node) == same) pts[c] += 3;
+      break;
+    }
   // Far, in a corner: the farthest from the other objects' middle.
+  // "In the far corner" after it counts up to the next mention ("the lamp by
+  // the small table goes on the big table, and the corner lamp ...": not the
+  // big table's).
+  const std::size_t next_at = at + 1 < p.mentions.size() ? p.mentions[at + 1].begin : t.size();
   const bool corner = anyOf(t, m.begin >= 2 ? m.begin - 2 : 0, m.begin, {"far", "corner"}) ||
-                      (anyOf(t, m.end, m.end + 4, {"corner"}));
+                      anyOf(t, m.end, std::min(m.end + 4, next_at), {"corner"});
   if (corner && geometry) {
     std::array<double, 3> mid{0, 0, 0};
     int k = 0;
@@ -532,11 +643,22 @@ std::optional<NodeId> ground(const Mention& m, const Part& p, const World& w,
   const engine::Node* held = heldNode(w);
   if (m.pseudo) return engine::kHeldNode;
   if (m.room) {
-    // A room; of several with the label, the first that holds an object the
-    // words name ("the bathroom with the shower stall").
+    // A room. "That same bathroom": the one its label named before.
+    const std::size_t at = indexOf(p, m);
+    // "That same room" (the last word of a room's label alone): the last one named.
+    const bool generic = m.end == m.begin + 1 && p.tokens[m.begin] == "room";
+    if (depth < 2 && anyOf(p.tokens, m.begin >= 2 ? m.begin - 2 : 0, m.begin, {"same", "that"}))
+      for (std::size_t j = at; j-- > 0;)
+        if (p.mentions[j].room && (generic || p.mentions[j].label == m.label))
+          return ground(p.mentions[j], p, w, std::nullopt, depth + 1);
+    // Of several with the label, the first that holds the object said with
+    // it ("the bathroom with the shower stall"), else one the words name.
     std::set<std::string> named;
-    for (const auto& o : p.mentions)
-      if (!o.room && !o.pseudo) named.insert(o.label);
+    if (qualifiesRoom(p, at + 1))
+      named.insert(p.mentions[at + 1].label);
+    else
+      for (const auto& o : p.mentions)
+        if (!o.room && !o.pseudo) named.insert(o.label);
     std::optional<NodeId> first;
     for (const auto& n : w.scene.nodes()) {
       if (n.blank() || n.type != engine::node_type::kRoom || n.label != m.label) continue;
@@ -732,22 +854,31 @@ std::vector<Example> GoalReader::Impl::examples(const std::vector<std::string>& 
         const Reference ref = walkSubtasks(ex.start, t.subtasks);
         ex.reference = goalOf(ex.start, ref);
         // The reference pairs in the order of the words: the moved object's
-        // first mention after the previous pair, then its destination's after it.
+        // first mention after the previous pair, then its destination's; of
+        // several mentions of a label, the first that names the node itself
+        // ("from the red table to the blue table": the blue one) and tells no
+        // room apart, else the first.
         const Part p = mentionsOf(t.instruction, ex.start, known());
         const std::size_t n = p.mentions.size();
         std::vector<Role> roles(n, kOther);
         std::size_t from = 0;
         for (const auto& placed : ref.placed) {
-          const std::string& o = placed.label;
-          const std::string& tg = placed.target_label;
-          auto first = [&](const std::string& label) {
-            std::size_t i = from;
-            while (i < n &&
-                   (p.mentions[i].room || p.mentions[i].label != label || roles[i] != kOther))
-              ++i;
-            return i;
+          auto first = [&](const std::string& label, engine::ObjectUid uid, std::size_t not_at) {
+            const auto node = startNode(ex.start, uid);
+            std::size_t by_label = n, qualifier = n;
+            for (std::size_t i = from; i < n; ++i) {
+              const Mention& m = p.mentions[i];
+              if (m.room || m.label != label || roles[i] != kOther || i == not_at) continue;
+              if (by_label == n) by_label = i;
+              if (!node || ground(m, p, ex.start) != node) continue;
+              // "The bedroom with the sofa bed ... on the sofa bed": the second.
+              if (!qualifiesRoom(p, i)) return i;
+              if (qualifier == n) qualifier = i;
+            }
+            return qualifier < n ? qualifier : by_label;
           };
-          const std::size_t i = first(o), j = first(tg);
+          const std::size_t i = first(placed.label, placed.object, n);
+          const std::size_t j = first(placed.target_label, placed.target, i);
           if (i >= n || j >= n || i == j) continue;  // not both named after the previous pair
           roles[i] = kMoved;
           roles[j] = kDestination;
@@ -969,15 +1100,13 @@ engine::Goal GoalReader::read(std::string_view instruction, const World& w) cons
   auto pr = [&](std::size_t i, Role r) {
     return static_cast<double>(pp[i * static_cast<std::size_t>(kRoles) + r]);
   };
-  // Each mention takes its most probable role its node can take.  A moved
-  // object's destination is the likeliest destination among the mentions
-  // after it, up to the next moved object ("take the cup to the desk"); where
-  // there is none, among those before it, back to the previous moved object
-  // ("go to the desk and put the cup there").
+  // A moved object's destination is the likeliest destination among the
+  // mentions after it, up to the next moved object ("take the cup to the
+  // desk"); where there is none, among those before it, back to the previous
+  // moved object ("go to the desk and put the cup there").
   const std::size_t n = p.mentions.size();
-  std::vector<Role> role(n, kOther);
   std::vector<std::optional<NodeId>> node(n);
-  std::vector<std::size_t> moved;
+  for (std::size_t i = 0; i < n; ++i) node[i] = ground(p.mentions[i], p, w);
   // The roles a mention's node can take: only a small object (or the one in
   // hand) is moved or fetched, only a large one is a destination, only a
   // closed container is opened; the held object is only moved.
@@ -999,39 +1128,95 @@ engine::Goal GoalReader::read(std::string_view instruction, const World& w) cons
         return true;
     }
   };
+  // Pairs each moved object of `role` with its destination (pair[i], and
+  // shared[i] where it shares the next moved object's: "move the plum and the
+  // pear to the desk"); whether every moved object has one and every
+  // destination is some moved object's.
+  auto isDestination = [&](const std::vector<Role>& role, std::size_t j) {
+    return role[j] == kDestination && !p.mentions[j].room && node[j] &&
+           *node[j] != engine::kHeldNode;
+  };
+  struct Pairing {
+    std::vector<std::optional<std::size_t>> pair;
+    std::vector<bool> shared, used;
+    std::vector<std::size_t> moved;
+    bool whole = true;
+  };
+  auto pairUp = [&](const std::vector<Role>& role) {
+    Pairing q{std::vector<std::optional<std::size_t>>(n),
+              std::vector<bool>(n, false),
+              std::vector<bool>(n, false),
+              {},
+              true};
+    for (std::size_t i = 0; i < n; ++i)
+      if (role[i] == kMoved && node[i]) q.moved.push_back(i);
+    auto best = [&](std::size_t a, std::size_t b) -> std::optional<std::size_t> {
+      std::optional<std::size_t> d;
+      for (std::size_t j = a; j < b; ++j)
+        if (!q.used[j] && isDestination(role, j) &&
+            (!d || pr(j, kDestination) > pr(*d, kDestination)))
+          d = j;
+      return d;
+    };
+    const auto& mv = q.moved;
+    for (std::size_t k = 0; k < mv.size(); ++k) {
+      const std::size_t i = mv[k];
+      const std::size_t next = k + 1 < mv.size() ? mv[k + 1] : n;
+      auto d = best(i + 1, next);
+      if (!d) d = best(k > 0 ? mv[k - 1] + 1 : 0, i);
+      if (!d && k + 1 < mv.size() && p.mentions[next].begin <= p.mentions[i].end + 3) {
+        d = best(next + 1, k + 2 < mv.size() ? mv[k + 2] : n);
+        q.shared[i] = d.has_value();
+      }
+      q.pair[i] = d;
+      if (d && !q.shared[i]) q.used[*d] = true;
+      q.whole = q.whole && d.has_value();
+    }
+    for (std::size_t j = 0; j < n; ++j) q.whole = q.whole && (!isDestination(role, j) || q.used[j]);
+    return q;
+  };
+  // The roles read: of the assignments of likely, feasible roles to the
+  // mentions, the likeliest (product of the probabilities) in which every moved
+  // object has a destination and every destination a moved object; a room is
+  // only gone to, named as any target.  Where none is whole, each mention's
+  // likeliest role.
+  std::vector<std::vector<Role>> options(n);
+  std::vector<Role> role(n, kOther);
   for (std::size_t i = 0; i < n; ++i) {
-    node[i] = ground(p.mentions[i], p, w);
     double best = pr(i, kOther);
     for (Role r : {kMoved, kDestination, kFetched, kGoto, kOpened})
       if (feasible(i, r) && pr(i, r) > best) role[i] = r, best = pr(i, r);
-    // A room is only gone to: named as any target, it is the go-to's.
     if (p.mentions[i].room) role[i] = pr(i, kOther) < 0.5 ? kGoto : kOther;
-    if (role[i] == kMoved && node[i]) moved.push_back(i);
+    options[i].push_back(role[i]);
+    if (!p.mentions[i].room)
+      for (Role r : {kOther, kMoved, kDestination, kFetched, kGoto, kOpened})
+        if (r != role[i] && feasible(i, r) && pr(i, r) >= 0.05) options[i].push_back(r);
   }
+  std::size_t combos = 1;
+  for (const auto& o : options) combos = std::min<std::size_t>(combos * o.size(), 1u << 13);
+  if (combos < (1u << 13)) {
+    std::optional<double> best_score;
+    std::vector<Role> best_role, r(n);
+    for (std::size_t c = 0; c < combos; ++c) {
+      std::size_t x = c;
+      double score = 0;
+      for (std::size_t i = 0; i < n; ++i) {
+        r[i] = options[i][x % options[i].size()];
+        x /= options[i].size();
+        score += std::log(std::max(pr(i, r[i]), 1e-9));
+      }
+      if ((!best_score || score > *best_score) && pairUp(r).whole)
+        best_score = score, best_role = r;
+    }
+    if (best_score) role = best_role;
+  }
+  const Pairing q = pairUp(role);
   std::vector<bool> used(n, false);
-  auto bestDestination = [&](std::size_t a, std::size_t b) -> std::optional<std::size_t> {
-    std::optional<std::size_t> d;
-    for (std::size_t j = a; j < b; ++j)
-      if (!used[j] && role[j] == kDestination && !p.mentions[j].room && node[j] &&
-          *node[j] != engine::kHeldNode && (!d || pr(j, kDestination) > pr(*d, kDestination)))
-        d = j;
-    return d;
-  };
   // Facts in the order of the words (GoalFact::part numbers them).
   std::vector<std::pair<std::size_t, engine::GoalFact>> facts;
-  for (std::size_t k = 0; k < moved.size(); ++k) {
-    const std::size_t i = moved[k];
-    const std::size_t next = k + 1 < moved.size() ? moved[k + 1] : n;
-    const std::size_t prev = k > 0 ? moved[k - 1] + 1 : 0;
-    auto d = bestDestination(i + 1, next);
-    if (!d) d = bestDestination(prev, i);
-    bool shared = false;
-    if (!d && k + 1 < moved.size() && p.mentions[next].begin <= p.mentions[i].end + 3) {
-      // One verb over two objects said together ("move the plum and the pear
-      // to the desk"): the next moved object's destination, shared.
-      d = bestDestination(next + 1, k + 2 < moved.size() ? moved[k + 2] : n);
-      shared = d.has_value();
-    }
+  for (const std::size_t i : q.moved) {
+    const auto d = q.pair[i];
+    const bool shared = q.shared[i];
     if (d) {
       std::optional<NodeId> where;
       if (*node[i] != engine::kHeldNode) where = w.scene.containerOf(*node[i]);
@@ -1039,6 +1224,14 @@ engine::Goal GoalReader::read(std::string_view instruction, const World& w) cons
       if (target && *target != *node[i]) {
         if (!shared) used[*d] = true;
         facts.push_back({i, {engine::FactKind::kIn, *node[i], *target, "", -1}});
+        // "Both lamps", "all the cups": every object of the label goes there.
+        const Mention& m = p.mentions[i];
+        if (m.plural && anyOf(p.tokens, m.begin >= 3 ? m.begin - 3 : 0, m.begin,
+                              {"both", "all", "two", "three"}))
+          for (const auto& x : w.scene.nodes())
+            if (x.type == engine::node_type::kSmall && x.label == m.label && x.id != *node[i] &&
+                x.id != *target)
+              facts.push_back({i, {engine::FactKind::kIn, x.id, *target, "", -1}});
         continue;
       }
       if (!shared) continue;

@@ -30,10 +30,11 @@
 // target) pair of every place_to, the object held at the end, the target of
 // a final move, and each container closed at the start and open at the end.
 // Several classifiers trained alike from different seeds are averaged
-// (GoalReaderOptions::members), and each mention takes the likeliest role its
-// node can take (only a small object is moved or fetched, only a large one is
-// a destination, only a closed container is opened).  The hand-written suite
-// (tests/data/ood) is never trained on.
+// (GoalReaderOptions::members).  The roles read are the likeliest assignment of
+// roles the mentions' nodes can take (only a small object is moved or fetched,
+// only a large one is a destination, only a closed container is opened) in
+// which every moved object has a destination and every destination a moved
+// object.  The hand-written suite (tests/data/ood) is never trained on.
 #pragma once
 
 #include <cstdint>

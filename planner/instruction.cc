@@ -198,6 +198,25 @@ bool oneSlip(const std::string& a, const std::string& b) {
   return s.compare(i, std::string::npos, l, i + 1, std::string::npos) == 0;
 }
 
+namespace {
+
+// Whether `t` is the plural of `w` ("lamps", "boxes", "shelves", "berries").
+bool isPlural(const std::string& t, const std::string& w) {
+  if (w.size() < 3 || t.size() <= w.size()) return false;
+  auto ends = [](const std::string& s, std::string_view e) {
+    return s.size() >= e.size() && s.compare(s.size() - e.size(), e.size(), e) == 0;
+  };
+  const std::string stem = w.substr(0, w.size() - 1);
+  const bool vowel_y =
+      w.size() >= 2 && std::string_view("aeiou").find(w[w.size() - 2]) != std::string_view::npos;
+  if (ends(w, "y") && !vowel_y) return t == stem + "ies";
+  if (ends(w, "f")) return t == stem + "ves" || t == w + "s";
+  if (ends(w, "s") || ends(w, "x") || ends(w, "ch") || ends(w, "sh")) return t == w + "es";
+  return t == w + "s";
+}
+
+}  // namespace
+
 std::vector<LabelMention> findLabels(const std::vector<std::string>& tokens,
                                      const std::vector<std::vector<std::string>>& labels,
                                      const std::function<bool(const std::string&)>& known) {
@@ -229,11 +248,13 @@ std::vector<LabelMention> findLabels(const std::vector<std::string>& tokens,
       for (std::size_t li : order) {
         const auto& toks = labels[li];
         if (toks.empty() || i + toks.size() > tokens.size()) continue;
-        bool ok = true;
-        for (std::size_t k = 0; k < toks.size() && ok; ++k)
-          ok = !taken[i + k] && wordMatches(tokens[i + k], toks[k], fuzzy == 1);
+        bool ok = true, plural = false;
+        for (std::size_t k = 0; k < toks.size() && ok; ++k) {
+          plural = k + 1 == toks.size() && isPlural(tokens[i + k], toks[k]);
+          ok = !taken[i + k] && (plural || wordMatches(tokens[i + k], toks[k], fuzzy == 1));
+        }
         if (!ok) continue;
-        out.push_back({li, i, i + toks.size()});
+        out.push_back({li, i, i + toks.size(), plural});
         for (std::size_t k = i; k < i + toks.size(); ++k) taken[k] = true;
         i += toks.size();
         hit = true;
@@ -243,7 +264,7 @@ std::vector<LabelMention> findLabels(const std::vector<std::string>& tokens,
       if (fuzzy == 1 && !taken[i] && !whole.count(tokens[i])) {
         const auto h = heads.find(tokens[i]);
         if (h != heads.end() && h->second.size() == 1 && labels[h->second.front()].size() > 1) {
-          out.push_back({h->second.front(), i, i + 1});
+          out.push_back({h->second.front(), i, i + 1, false});
           taken[i] = true;
         }
       }

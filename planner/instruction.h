@@ -38,10 +38,12 @@ std::vector<std::string> namedObjects(std::string_view text, const engine::Scene
 //     changed, or two neighbours swapped: "towl", "lmap", "dubble bed") where
 //     the token is no word of `known` ("place" is never "plate");
 //   * by its last word alone ("the counter" for "kitchen counter") where that
-//     word is the last word of no other label and no label itself.
-// `label` indexes `labels`; tokens [begin, end).
+//     word is the last word of no other label and no label itself;
+//   * with its last word plural ("the two chairs", "both lamps").
+// `label` indexes `labels`; tokens [begin, end); `plural`, said plural.
 struct LabelMention {
   std::size_t label = 0, begin = 0, end = 0;
+  bool plural = false;
 };
 std::vector<LabelMention> findLabels(const std::vector<std::string>& tokens,
                                      const std::vector<std::vector<std::string>>& labels,

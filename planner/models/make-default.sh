@@ -41,10 +41,11 @@
 # members: where the object lies said with one verb and a delivery then a go-to
 # (seeds 1010-1013), containers left open (1014-1015), more go-to tasks to
 # small objects (1016) and deliveries to a look-alike of the object's support
-# (1017-1018); its data does not change the network's.  Readers are
-# compared on gen-read-near, gen-read-people, gen-read-from, gen-read-goto,
-# gen-read-open and gen-read-alike (seeds 2006, 2004, 2010, 2008, 2012, 2017;
-# unseen layouts), never on the hand-written suite.  The reader averages 5
+# (1017-1018), deliveries said as a list (1019-1020); its data does not change
+# the network's.  Readers are compared on gen-read-near, gen-read-people,
+# gen-read-from, gen-read-goto, gen-read-open, gen-read-alike and gen-read-list
+# (seeds 2006, 2004, 2010, 2008, 2012, 2017, 2019; unseen layouts), never on
+# the hand-written suite.  The reader averages 5
 # classifiers trained from seeds 2 to 6 (--members 5).
 # Training: planner/models/grid-default.json (seed 0, 1 torch thread: the same
 # data and config give the same weights; two trainings side by side wrote
@@ -192,6 +193,15 @@ ALIKE_FLAGS=(--look-alikes 0.4 --same-label-target 0.8 --nearness 0.6 --extra-co
 gen gen-train-alike-70 70 8 40 1017 "${ALIKE_FLAGS[@]}"
 gen gen-train-alike-house-90 90 8 40 1018 --rooms 10 --no-colors 0.7 --repeat-rooms 0.4 \
   "${ALIKE_FLAGS[@]}"
+# Two or three deliveries said as a list ("put the mug on the shelf, the plate
+# on the table"; "the lamp goes on the desk, and the vase on the shelf";
+# --listed), in few rooms.
+LIST_FLAGS=(--long-horizon --min-goals 2 --max-goals 3 --min-rooms 1 --min-subtasks 6
+  --listed 0.8 --label-only 0.7 --look-alikes 0.3 --nearness 0.8 --size-words 0.3
+  --extra-container 0.2 --relative-clauses 0.2 --typos 0.06)
+gen gen-train-list-70 70 8 40 1019 "${LIST_FLAGS[@]}"
+gen gen-train-list-house-90 90 8 40 1020 --rooms 10 --no-colors 0.7 --repeat-rooms 0.4 \
+  "${LIST_FLAGS[@]}"
 # Held-out sets to compare goal readers on (sgdb eval --read-goals): unseen
 # layouts, the wordings above.
 gen gen-read-near 80 4 50 2006 "${HOUSE_CORE[@]}" --nearness 0.6 --extra-container 0.6 \
@@ -208,13 +218,16 @@ gen gen-read-open 80 4 50 2012 --rooms 10 --no-colors 0.5 --repeat-rooms 0.4 "${
   --unseen-from "$WORK/gen-train-open-house-90"
 gen gen-read-alike 80 4 50 2017 --rooms 10 --no-colors 0.5 --repeat-rooms 0.4 "${ALIKE_FLAGS[@]}" \
   --unseen-from "$WORK/gen-train-alike-house-90"
+gen gen-read-list 80 4 50 2019 --rooms 10 --no-colors 0.5 --repeat-rooms 0.4 "${LIST_FLAGS[@]}" \
+  --unseen-from "$WORK/gen-train-list-house-90"
 READER_DATA=""
 for d in gen-train-70 gen-train-work-70 gen-train-house-90 gen-train-long-70 gen-train-talk-70 \
   gen-train-long-b gen-train-long-c gen-train-long-d gen-train-long-e gen-train-people-70 \
   gen-train-people-house-90 gen-train-people-box-90 gen-train-people-box-70 gen-train-near-70 \
   gen-train-near-house-90 gen-train-goto-70 gen-train-goto-house-90 gen-train-from-70 \
   gen-train-from-house-90 gen-train-then-70 gen-train-then-house-90 gen-train-open-70 \
-  gen-train-open-house-90 gen-train-goto-small-80 gen-train-alike-70 gen-train-alike-house-90; do
+  gen-train-open-house-90 gen-train-goto-small-80 gen-train-alike-70 gen-train-alike-house-90 \
+  gen-train-list-70 gen-train-list-house-90; do
   READER_DATA="${READER_DATA:+$READER_DATA,}$WORK/$d"
 done
 TEST=()

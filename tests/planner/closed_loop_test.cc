@@ -546,4 +546,7 @@ TEST_CASE(
   CHECK(found("close the drawer") == V{});
   // An exact mention is never taken by a slip or a last word.
   CHECK(found("the kitchen counter and the counter") == V{"0:kitchen counter", "0:counter"});
+  // A plural names the label ("the two tables", "both plates").
+  CHECK(found("both plates go on the kitchen tables") == V{"3:plates", "2:kitchen tables"});
+  CHECK(found("the tablets") == V{});
 }

@@ -241,6 +241,21 @@ TEST_CASE("the shipped GoalReader tells repeated labels apart by size, nearness 
   CHECK(facts("Put the corner lamp on the larger chair at the big table.") ==
         "in(lamp 79000000000084, chair 79000000000056)");
   CHECK(facts("Go to the smaller chair at the big table.") == "near(chair 79000000000061)");
+  // "Isn't near" (is n't): the other lamp.
+  CHECK(facts("Fetch the lamp that isn't near the small table.") == "holds(lamp 79000000000084)");
+  // A label said again with another size word is another table: the destination.
+  CHECK(facts("Put the lamp from the small table on the big table.") ==
+        "in(lamp 79000000000011, table 79000000000033)");
+  // "Both lamps": every lamp goes there.
+  CHECK(facts("Bring both lamps to the big table.") ==
+        "in(lamp 79000000000011, table 79000000000033); in(lamp 79000000000084, table "
+        "79000000000033)");
+  // A list, the verb said once; "that table" is the one named before, "the
+  // other lamp" the one not named.
+  CHECK(facts("Put the lamp next to the small table on the chair by that table, and the other "
+              "lamp on the big table.") ==
+        "in(lamp 79000000000011, chair 79000000000000); in(lamp 79000000000084, table "
+        "79000000000033)");
 }
 
 }  // namespace
@@ -273,6 +288,9 @@ TEST_CASE("the shipped GoalReader on people's wording: rooms, slips, a last word
   // A container opened and left open; a go-to to a small object.
   CHECK(facts("Open the fridge and leave it open.") == "state(fridge 13, open)");
   CHECK(facts("Go to the teacup.") == "near(teacup 3)");
+  // A delivery whose verb the words leave likelier a fetch: the destination
+  // named makes it a delivery.
+  CHECK(facts("Teacup onto the kitchen table, please.") == "in(teacup 3, kitchen table 10)");
   // "from X" is where the object is, not where it goes.
   CHECK(facts("Please take the teacup from the dining table to the kitchen table") ==
         "in(teacup 3, kitchen table 10)");
