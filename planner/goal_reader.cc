@@ -480,6 +480,16 @@ double distance(const std::array<double, 3>& a, const std::array<double, 3>& b) 
 std::optional<NodeId> ground(const Mention& m, const Part& p, const World& w,
                              std::optional<NodeId> avoid = std::nullopt, int depth = 0);
 
+// The room that the last room mention before mention `at` names (of label
+// `label`; any where empty): "that same bathroom", "in that same room".
+std::optional<NodeId> roomNamedBefore(const Part& p, const World& w, std::size_t at,
+                                      const std::string& label, int depth) {
+  for (std::size_t j = at; j-- > 0;)
+    if (p.mentions[j].room && (label.empty() || p.mentions[j].label == label))
+      return ground(p.mentions[j], p, w, std::nullopt, depth + 1);
+  return std::nullopt;
+}
+
 // Points for each of several candidates of a mention from what the words
 // say of them besides their label (the scores of ground below):
 //  * the room it is in, said after it: "the towel rail in the bathroom with
@@ -526,8 +536,7 @@ std::vector<int> qualifierPoints(const std::vector<const engine::Node*>& cand, c
       in_room = ground(*room, p, w, std::nullopt, depth + 1);
     } else if (in && anyOf(t, m.end, said_to, {"room"}) &&
                anyOf(t, m.end, said_to, {"same", "that"})) {
-      for (std::size_t j = at; j-- > 0 && !in_room;)
-        if (p.mentions[j].room) in_room = ground(p.mentions[j], p, w, std::nullopt, depth + 1);
+      in_room = roomNamedBefore(p, w, at, "", depth);
     }
   }
   if (in_room)
@@ -648,9 +657,7 @@ std::optional<NodeId> ground(const Mention& m, const Part& p, const World& w,
     // "That same room" (the last word of a room's label alone): the last one named.
     const bool generic = m.end == m.begin + 1 && p.tokens[m.begin] == "room";
     if (depth < 2 && anyOf(p.tokens, m.begin >= 2 ? m.begin - 2 : 0, m.begin, {"same", "that"}))
-      for (std::size_t j = at; j-- > 0;)
-        if (p.mentions[j].room && (generic || p.mentions[j].label == m.label))
-          return ground(p.mentions[j], p, w, std::nullopt, depth + 1);
+      if (auto r = roomNamedBefore(p, w, at, generic ? "" : m.label, depth)) return r;
     // Of several with the label, the first that holds the object said with
     // it ("the bathroom with the shower stall"), else one the words name.
     std::set<std::string> named;
@@ -1192,9 +1199,10 @@ engine::Goal GoalReader::read(std::string_view instruction, const World& w) cons
       for (Role r : {kOther, kMoved, kDestination, kFetched, kGoto, kOpened})
         if (r != role[i] && feasible(i, r) && pr(i, r) >= 0.05) options[i].push_back(r);
   }
+  constexpr std::size_t kMaxAssignments = 1u << 13;  // beyond: each mention's likeliest
   std::size_t combos = 1;
-  for (const auto& o : options) combos = std::min<std::size_t>(combos * o.size(), 1u << 13);
-  if (combos < (1u << 13)) {
+  for (const auto& o : options) combos = std::min(combos * o.size(), kMaxAssignments);
+  if (combos < kMaxAssignments) {
     std::optional<double> best_score;
     std::vector<Role> best_role, r(n);
     for (std::size_t c = 0; c < combos; ++c) {
@@ -1211,7 +1219,6 @@ engine::Goal GoalReader::read(std::string_view instruction, const World& w) cons
     if (best_score) role = best_role;
   }
   const Pairing q = pairUp(role);
-  std::vector<bool> used(n, false);
   // Facts in the order of the words (GoalFact::part numbers them).
   std::vector<std::pair<std::size_t, engine::GoalFact>> facts;
   for (const std::size_t i : q.moved) {
@@ -1222,7 +1229,6 @@ engine::Goal GoalReader::read(std::string_view instruction, const World& w) cons
       if (*node[i] != engine::kHeldNode) where = w.scene.containerOf(*node[i]);
       const auto target = ground(p.mentions[*d], p, w, where);
       if (target && *target != *node[i]) {
-        if (!shared) used[*d] = true;
         facts.push_back({i, {engine::FactKind::kIn, *node[i], *target, "", -1}});
         // "Both lamps", "all the cups": every object of the label goes there.
         const Mention& m = p.mentions[i];
@@ -1241,7 +1247,7 @@ engine::Goal GoalReader::read(std::string_view instruction, const World& w) cons
     role[i] = pr(i, kGoto) > pr(i, kFetched) ? kGoto : kFetched;
   }
   for (std::size_t i = 0; i < n; ++i)
-    if (node[i] && *node[i] != engine::kHeldNode && !used[i]) {
+    if (node[i] && *node[i] != engine::kHeldNode) {
       if (role[i] == kFetched)
         facts.push_back({i, {engine::FactKind::kHolds, *node[i], 0, "", -1}});
       if (role[i] == kOpened)

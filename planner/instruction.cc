@@ -203,15 +203,12 @@ namespace {
 // Whether `t` is the plural of `w` ("lamps", "boxes", "shelves", "berries").
 bool isPlural(const std::string& t, const std::string& w) {
   if (w.size() < 3 || t.size() <= w.size()) return false;
-  auto ends = [](const std::string& s, std::string_view e) {
-    return s.size() >= e.size() && s.compare(s.size() - e.size(), e.size(), e) == 0;
-  };
   const std::string stem = w.substr(0, w.size() - 1);
-  const bool vowel_y =
-      w.size() >= 2 && std::string_view("aeiou").find(w[w.size() - 2]) != std::string_view::npos;
-  if (ends(w, "y") && !vowel_y) return t == stem + "ies";
-  if (ends(w, "f")) return t == stem + "ves" || t == w + "s";
-  if (ends(w, "s") || ends(w, "x") || ends(w, "ch") || ends(w, "sh")) return t == w + "es";
+  const bool vowel_y = std::string_view("aeiou").find(w[w.size() - 2]) != std::string_view::npos;
+  if (w.ends_with("y") && !vowel_y) return t == stem + "ies";
+  if (w.ends_with("f")) return t == stem + "ves" || t == w + "s";
+  if (w.ends_with("s") || w.ends_with("x") || w.ends_with("ch") || w.ends_with("sh"))
+    return t == w + "es";
   return t == w + "s";
 }
 
